@@ -1,0 +1,33 @@
+//! Geometry for penumbra: triangle meshes (from OBJ/MTL or generated), their placement in one
+//! scene, and a bounding volume hierarchy answering the two questions a ray tracer asks: what does
+//! this ray hit first ([`Bvh::closest_hit`]), and is anything between here and there
+//! ([`Bvh::occluded`]). This crate knows nothing of light.
+
+mod bvh;
+mod error;
+mod hit;
+mod mesh;
+mod mtl;
+mod normals;
+mod obj;
+mod offset;
+pub mod primitives;
+mod scene;
+mod stats;
+mod transform;
+mod triangle;
+
+pub use bvh::{BuildPreset, Bvh, MAX_TRAVERSAL_DEPTH};
+pub use error::{BvhError, ObjError};
+pub use hit::{Hit, Ray};
+pub use mesh::{Group, Mesh};
+pub use mtl::MtlMaterial;
+pub use normals::angle_weighted_normals;
+pub use obj::{LoadedObj, load_obj, load_obj_str};
+pub use offset::offset_ray_origin;
+pub use scene::{SceneGeometry, TriangleInfo};
+pub use stats::BvhStats;
+pub use transform::Transform;
+
+/// Re-exported so that users of this crate name the same vector types.
+pub use glam::{Vec2, Vec3};

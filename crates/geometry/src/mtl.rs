@@ -1,0 +1,63 @@
+//! Wavefront MTL materials as plain data: every field the lighting model reads
+//! (Ka, Kd, Ks, Ns, Ke, d, Tr, Ni, illum, map_Kd). Dissolve follows the MTL convention:
+//! where `d` is absent and `Tr` present, d = 1 − Tr.
+
+use std::path::PathBuf;
+
+/// One material from an MTL file, with absent fields as `None`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MtlMaterial {
+    /// The `newmtl` name.
+    pub name: String,
+    /// Ambient reflectance `Ka`.
+    pub ka: Option<[f32; 3]>,
+    /// Diffuse reflectance `Kd`.
+    pub kd: Option<[f32; 3]>,
+    /// Specular reflectance `Ks`.
+    pub ks: Option<[f32; 3]>,
+    /// Specular exponent `Ns`.
+    pub ns: Option<f32>,
+    /// Emission `Ke`.
+    pub ke: Option<[f32; 3]>,
+    /// Dissolve (opacity) `d`, or 1 − `Tr` where only `Tr` is given.
+    pub d: Option<f32>,
+    /// Transparency `Tr` as written.
+    pub tr: Option<f32>,
+    /// Index of refraction `Ni`.
+    pub ni: Option<f32>,
+    /// Illumination model `illum`.
+    pub illum: Option<u8>,
+    /// Diffuse texture `map_Kd`, resolved against the OBJ's folder.
+    pub map_kd: Option<PathBuf>,
+}
+
+impl MtlMaterial {
+    /// The material used where a file names none or its library is missing.
+    pub fn fallback() -> Self {
+        MtlMaterial {
+            name: "default".into(),
+            ..Self::default()
+        }
+    }
+
+    /// Converts tobj's material, resolving texture paths against `dir`.
+    pub(crate) fn from_tobj(m: &tobj::Material, dir: &std::path::Path) -> Self {
+        let tr = m
+            .unknown_param
+            .get("Tr")
+            .and_then(|s| s.trim().parse().ok());
+        MtlMaterial {
+            name: m.name.clone(),
+            ka: m.ambient,
+            kd: m.diffuse,
+            ks: m.specular,
+            ns: m.shininess,
+            ke: m.emissive,
+            d: m.dissolve.or(tr.map(|t: f32| 1.0 - t)),
+            tr,
+            ni: m.optical_density,
+            illum: m.illumination_model,
+            map_kd: m.diffuse_texture.as_ref().map(|p| dir.join(p)),
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! Angle-weighted vertex normals (Thürmer & Wüthrich 1998): each triangle adds its unit normal to
+//! each of its corners, weighted by the corner's interior angle, so the result does not depend on
+//! how a surface happens to be tessellated.
+
+use glam::Vec3;
+
+/// Unit vertex normals averaged from the triangles around each vertex, weighted by corner angle.
+/// A vertex that no non-degenerate triangle touches gets the zero vector.
+pub fn angle_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; positions.len()];
+    for tri in triangles {
+        let p = tri.map(|i| positions[i as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        if n == Vec3::ZERO {
+            continue;
+        }
+        for k in 0..3 {
+            let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
+            let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
+            let angle = a.dot(b).clamp(-1.0, 1.0).acos();
+            normals[tri[k] as usize] += n * angle;
+        }
+    }
+    normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+    normals
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cube_corner_normal_is_the_diagonal_whatever_the_tessellation() {
+        // Three faces meeting at the origin; the x face is split into two triangles, the others
+        // are one each. Angle weighting makes the split irrelevant: the normal is -(1,1,1)/√3.
+        let p = vec![
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::Z,
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::X,
+        ];
+        let tris = vec![[0, 2, 1], [1, 2, 3], [0, 1, 4], [0, 4, 2]];
+        let n = angle_weighted_normals(&p, &tris);
+        let expected = -Vec3::ONE.normalize();
+        assert!((n[0] - expected).length() < 1e-6, "{:?}", n[0]);
+    }
+
+    #[test]
+    fn degenerate_triangles_contribute_nothing() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(2.0, 0.0, 0.0)];
+        let n = angle_weighted_normals(&p, &[[0, 1, 2], [0, 1, 3]]);
+        assert!((n[0] - Vec3::Z).length() < 1e-6);
+        assert_eq!(n[3], Vec3::ZERO);
+    }
+}

@@ -1,0 +1,252 @@
+//! Wavefront OBJ (plain or gzip-compressed) with its MTL libraries, through `tobj`: polygons are
+//! fan-triangulated and vertices single-indexed, every object and group becomes a named triangle
+//! range, and meshes without normals get angle-weighted smooth ones. A missing or broken MTL is a
+//! warning with the default material; a malformed OBJ is an error naming the file and the line.
+
+use crate::error::ObjError;
+use crate::mesh::{Group, Mesh};
+use crate::mtl::MtlMaterial;
+use crate::normals::angle_weighted_normals;
+use glam::{Vec2, Vec3};
+use std::cell::RefCell;
+use std::io::Read;
+use std::path::Path;
+
+/// The result of loading an OBJ: one mesh, its materials, and any warnings.
+#[derive(Clone, Debug)]
+pub struct LoadedObj {
+    /// All the file's triangles; `material_ids` index [`LoadedObj::materials`].
+    pub mesh: Mesh,
+    /// The materials the mesh refers to (the default material last, when some face has none).
+    pub materials: Vec<MtlMaterial>,
+    /// Problems that did not stop loading, such as a missing MTL file.
+    pub warnings: Vec<String>,
+}
+
+/// Loads an `.obj` or `.obj.gz` file; MTL and texture paths are relative to its folder.
+pub fn load_obj(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
+    let path = path.as_ref();
+    let io = |source| ObjError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let bytes = std::fs::read(path).map_err(io)?;
+    let text = if bytes.starts_with(&[0x1f, 0x8b]) {
+        let mut s = String::new();
+        flate2::read::GzDecoder::new(&bytes[..])
+            .read_to_string(&mut s)
+            .map_err(io)?;
+        s
+    } else {
+        String::from_utf8(bytes)
+            .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    load_obj_str(&text, path, dir)
+}
+
+/// Loads OBJ text; `path` names it in messages, `dir` is where MTL files are looked up.
+pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, ObjError> {
+    let warnings = RefCell::new(Vec::new());
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
+        load_mtl(&dir.join(mtl), text, path, &mut warnings.borrow_mut())
+    })
+    .map_err(|e| locate_error(text, path, e))?;
+    let mut warnings = warnings.into_inner();
+    let mut materials: Vec<MtlMaterial> = materials
+        .unwrap_or_default()
+        .iter()
+        .map(|m| MtlMaterial::from_tobj(m, dir))
+        .collect();
+    if models.iter().all(|m| m.mesh.indices.is_empty()) {
+        return Err(ObjError::Parse {
+            path: path.to_path_buf(),
+            line: text.lines().count().max(1),
+            message: "the file has no faces: expected `v` vertex lines and `f` face lines".into(),
+        });
+    }
+    let mesh = merge_models(&models, &mut materials, &mut warnings, path);
+    Ok(LoadedObj {
+        mesh,
+        materials,
+        warnings,
+    })
+}
+
+/// Reads one MTL library, turning a missing or malformed file into a warning.
+fn load_mtl(
+    file: &Path,
+    obj_text: &str,
+    obj_path: &Path,
+    warnings: &mut Vec<String>,
+) -> tobj::MTLLoadResult {
+    let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let line = obj_text
+        .lines()
+        .position(|l| l.trim_start().starts_with("mtllib") && l.contains(name))
+        .map_or(0, |i| i + 1);
+    let result = std::fs::read_to_string(file)
+        .map_err(|e| e.to_string())
+        .and_then(|s| tobj::load_mtl_buf(&mut s.as_bytes()).map_err(|e| e.to_string()));
+    result.map_err(|reason| {
+        warnings.push(format!(
+            "{}:{line}: material library {}: {reason}; using the default material",
+            obj_path.display(),
+            file.display()
+        ));
+        tobj::LoadError::OpenFileFailed
+    })
+}
+
+/// Concatenates tobj's models into one mesh, giving every triangle a valid material index.
+fn merge_models(
+    models: &[tobj::Model],
+    materials: &mut Vec<MtlMaterial>,
+    warnings: &mut Vec<String>,
+    path: &Path,
+) -> Mesh {
+    let any_uvs = models.iter().any(|m| !m.mesh.texcoords.is_empty());
+    let mut mesh = Mesh {
+        normals: Some(Vec::new()),
+        uvs: any_uvs.then(Vec::new),
+        ..Mesh::default()
+    };
+    let mut fallback: Option<u32> = None;
+    for model in models {
+        let m = &model.mesh;
+        let base = mesh.positions.len() as u32;
+        let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
+        let triangles: Vec<[u32; 3]> = m
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        let normals = if m.normals.len() == m.positions.len() {
+            m.normals
+                .chunks_exact(3)
+                .map(|n| Vec3::from_slice(n).normalize_or_zero())
+                .collect()
+        } else {
+            angle_weighted_normals(&positions, &triangles)
+        };
+        if let Some(uvs) = &mut mesh.uvs {
+            if m.texcoords.len() / 2 == positions.len() {
+                uvs.extend(m.texcoords.chunks_exact(2).map(Vec2::from_slice));
+            } else {
+                uvs.extend(std::iter::repeat_n(Vec2::ZERO, positions.len()));
+            }
+        }
+        let material = match m.material_id.filter(|&i| i < materials.len()) {
+            Some(i) => i as u32,
+            None => *fallback.get_or_insert_with(|| {
+                if !materials.is_empty() {
+                    warnings.push(format!(
+                        "{}: object `{}` has no known material; using the default material",
+                        path.display(),
+                        model.name
+                    ));
+                }
+                materials.push(MtlMaterial::fallback());
+                materials.len() as u32 - 1
+            }),
+        };
+        let start = mesh.triangles.len();
+        mesh.positions.extend(positions);
+        mesh.normals.as_mut().expect("set above").extend(normals);
+        mesh.triangles
+            .extend(triangles.iter().map(|t| t.map(|i| i + base)));
+        mesh.material_ids
+            .extend(std::iter::repeat_n(material, triangles.len()));
+        let end = mesh.triangles.len();
+        match mesh.groups.last_mut() {
+            Some(g) if g.name == model.name && g.triangles.end == start => g.triangles.end = end,
+            _ => mesh.groups.push(Group {
+                name: model.name.clone(),
+                triangles: start..end,
+            }),
+        }
+    }
+    mesh
+}
+
+/// Finds the line that made tobj fail, so the error can point at it.
+fn locate_error(text: &str, path: &Path, err: tobj::LoadError) -> ObjError {
+    use tobj::LoadError as E;
+    let totals = [("v", 0usize), ("vt", 1), ("vn", 2)].map(|(k, _)| {
+        text.lines()
+            .filter(|l| l.split_whitespace().next() == Some(k))
+            .count()
+    });
+    let mut found = None;
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let keyword = words.next().unwrap_or("");
+        let args: Vec<&str> = words.collect();
+        let problem = match keyword {
+            "v" | "vn" => check_floats(&args, 3, keyword),
+            "vt" => check_floats(&args, 1, keyword),
+            "f" => check_face(&args, &totals),
+            _ => None,
+        };
+        if let Some(message) = problem {
+            found = Some((i + 1, message));
+            break;
+        }
+    }
+    let (line, message) = found.unwrap_or_else(|| {
+        let fallback = match err {
+            E::FaceVertexOutOfBounds | E::FaceNormalOutOfBounds | E::FaceTexCoordOutOfBounds => {
+                "a face refers to a vertex that does not exist"
+            }
+            _ => "malformed statement",
+        };
+        (0, format!("{fallback} ({err})"))
+    });
+    ObjError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    }
+}
+
+/// A problem with a `v`/`vn`/`vt` line: too few numbers or a non-number.
+fn check_floats(args: &[&str], min: usize, keyword: &str) -> Option<String> {
+    if let Some(bad) = args.iter().find(|a| a.parse::<f32>().is_err()) {
+        return Some(format!("`{keyword}` expects numbers, found `{bad}`"));
+    }
+    (args.len() < min).then(|| format!("`{keyword}` expects at least {min} numbers"))
+}
+
+/// A problem with an `f` line: fewer than three corners, a non-integer or out-of-range index.
+fn check_face(args: &[&str], totals: &[usize; 3]) -> Option<String> {
+    if args.len() < 3 {
+        return Some(format!(
+            "a face needs at least 3 vertices, found {}",
+            args.len()
+        ));
+    }
+    const NAMES: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    for corner in args {
+        for (k, part) in corner.split('/').enumerate().take(3) {
+            if part.is_empty() && k > 0 {
+                continue;
+            }
+            let Ok(index) = part.parse::<i64>() else {
+                return Some(format!("face index `{part}` is not an integer"));
+            };
+            let n = totals[k] as i64;
+            if index == 0 || index > n || index < -n {
+                return Some(format!(
+                    "face {} index {index} is out of range: the file has {n} (indices run 1..={n} or -{n}..=-1)",
+                    NAMES[k]
+                ));
+            }
+        }
+    }
+    None
+}

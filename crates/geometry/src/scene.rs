@@ -1,0 +1,118 @@
+//! Many placed meshes merged into one triangle set, each triangle remembering the mesh it came
+//! from and its scene-wide material. Degenerate triangles (zero area, or a non-finite corner) are
+//! dropped here, since no ray can hit them and they only slow the BVH down.
+
+use crate::mesh::{Group, Mesh};
+use glam::{Vec2, Vec3};
+
+/// Where a triangle's attributes live and what it is made of.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleInfo {
+    /// Indices into the scene's vertex arrays.
+    pub vertices: [u32; 3],
+    /// Scene-wide material index.
+    pub material: u32,
+    /// Index of the placed mesh.
+    pub mesh: u32,
+    /// Whether vertex normals are interpolated (false: flat, geometric normal).
+    pub smooth: bool,
+}
+
+/// The merged triangles of a whole scene.
+#[derive(Clone, Debug, Default)]
+pub struct SceneGeometry {
+    /// Vertex positions of all meshes.
+    pub positions: Vec<Vec3>,
+    /// Vertex normals (zero for vertices of flat meshes).
+    pub normals: Vec<Vec3>,
+    /// Vertex texture coordinates (zero where a mesh has none).
+    pub uvs: Vec<Vec2>,
+    /// Every kept triangle.
+    pub triangles: Vec<TriangleInfo>,
+    /// Object and group names with their triangle ranges in [`SceneGeometry::triangles`].
+    pub groups: Vec<Group>,
+    /// Name of each placed mesh.
+    pub mesh_names: Vec<String>,
+    /// How many degenerate triangles were dropped.
+    pub degenerate_dropped: usize,
+}
+
+impl SceneGeometry {
+    /// An empty scene.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a placed mesh; its material ids are shifted by `material_offset`. Returns its index.
+    pub fn add(&mut self, name: &str, mesh: &Mesh, material_offset: u32) -> u32 {
+        let mesh_id = self.mesh_names.len() as u32;
+        self.mesh_names.push(name.to_string());
+        let base = self.positions.len() as u32;
+        self.positions.extend(&mesh.positions);
+        match &mesh.normals {
+            Some(n) => self.normals.extend(n),
+            None => self
+                .normals
+                .extend(std::iter::repeat_n(Vec3::ZERO, mesh.positions.len())),
+        }
+        match &mesh.uvs {
+            Some(uv) => self.uvs.extend(uv),
+            None => self
+                .uvs
+                .extend(std::iter::repeat_n(Vec2::ZERO, mesh.positions.len())),
+        }
+        let smooth = mesh.normals.is_some();
+        for group in &mesh.groups {
+            let start = self.triangles.len();
+            for i in group.triangles.clone() {
+                if is_degenerate(mesh.corners(i)) {
+                    self.degenerate_dropped += 1;
+                    continue;
+                }
+                self.triangles.push(TriangleInfo {
+                    vertices: mesh.triangles[i].map(|v| v + base),
+                    material: mesh.material_ids[i] + material_offset,
+                    mesh: mesh_id,
+                    smooth,
+                });
+            }
+            self.groups.push(Group {
+                name: group.name.clone(),
+                triangles: start..self.triangles.len(),
+            });
+        }
+        mesh_id
+    }
+
+    /// The corner positions of triangle `i`.
+    pub fn corners(&self, i: usize) -> [Vec3; 3] {
+        self.triangles[i]
+            .vertices
+            .map(|v| self.positions[v as usize])
+    }
+
+    /// Axis-aligned bounds of all kept triangles, or `None` when there are none.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        (0..self.triangles.len())
+            .flat_map(|i| self.corners(i))
+            .fold(None, |acc, p| match acc {
+                None => Some((p, p)),
+                Some((lo, hi)) => Some((p.min(lo), p.max(hi))),
+            })
+    }
+
+    /// Bytes held by the vertex and triangle arrays.
+    pub fn bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.positions.len() * size_of::<Vec3>()
+            + self.normals.len() * size_of::<Vec3>()
+            + self.uvs.len() * size_of::<Vec2>()
+            + self.triangles.len() * size_of::<TriangleInfo>()
+    }
+}
+
+/// True for triangles no ray can hit: zero area or a non-finite corner.
+fn is_degenerate([a, b, c]: [Vec3; 3]) -> bool {
+    let n = (b - a).cross(c - a);
+    !(a.is_finite() && b.is_finite() && c.is_finite()) || n == Vec3::ZERO || !n.is_finite()
+}

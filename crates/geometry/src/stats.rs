@@ -1,0 +1,22 @@
+//! What building the BVH produced and cost.
+
+use std::time::Duration;
+
+/// Statistics of one BVH build.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BvhStats {
+    /// Triangles in the hierarchy.
+    pub triangles: usize,
+    /// Degenerate (zero-area or non-finite) triangles dropped before the build.
+    pub degenerate_dropped: usize,
+    /// CWBVH nodes.
+    pub nodes: usize,
+    /// Depth of the deepest node (the root is 0).
+    pub depth: u32,
+    /// Wall-clock time of the build, including the reorder into leaf order.
+    pub build_time: Duration,
+    /// Bytes held by the nodes, the leaf-ordered triangles and the index map.
+    pub bvh_bytes: usize,
+    /// Bytes held by the scene's vertex and triangle attributes.
+    pub mesh_bytes: usize,
+}

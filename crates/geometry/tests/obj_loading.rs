@@ -1,0 +1,181 @@
+//! OBJ/MTL loading: counts, bounds and materials of every shared mesh match `stats.json`, and bad
+//! input gives an error (or, for a missing .mtl, a warning) naming the file and the line.
+
+mod common;
+
+use common::data;
+use geometry::{ObjError, load_obj, load_obj_str};
+use std::collections::BTreeSet;
+use std::path::Path;
+
+#[test]
+fn every_shared_mesh_matches_its_recorded_counts_and_bounds() {
+    let text = std::fs::read_to_string(data("stats.json")).expect("stats.json");
+    let stats: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for entry in stats.as_array().unwrap() {
+        let file = entry["file"].as_str().unwrap();
+        let obj = load_obj(data(file)).unwrap_or_else(|e| panic!("{e}"));
+        let mesh = &obj.mesh;
+        assert_eq!(
+            mesh.triangle_count() as u64,
+            entry["triangles"].as_u64().unwrap(),
+            "{file}"
+        );
+        // stats.json bounds cover every `v` line; tobj drops unreferenced vertices, so ours may
+        // only be smaller, and by little.
+        let (lo, hi) = mesh.bounds().unwrap();
+        let vec = |k: &str| {
+            let a: Vec<f32> = entry[k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap() as f32)
+                .collect();
+            geometry::Vec3::from_slice(&a)
+        };
+        let (slo, shi) = (vec("bbox_min"), vec("bbox_max"));
+        let tol = (shi - slo).length() * 1e-5;
+        assert!(
+            lo.cmpge(slo - tol).all() && hi.cmple(shi + tol).all(),
+            "{file}: {lo} {hi}"
+        );
+        assert!(
+            (lo - slo).length() + (hi - shi).length() < (shi - slo).length() * 0.02,
+            "{file}"
+        );
+        assert!(mesh.normals.as_ref().unwrap().iter().all(|n| n.is_finite()));
+        let used: BTreeSet<&str> = mesh
+            .material_ids
+            .iter()
+            .map(|&m| obj.materials[m as usize].name.as_str())
+            .collect();
+        let expected: BTreeSet<&str> = entry["materials_used"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m.as_str().unwrap())
+            .collect();
+        if !expected.is_empty() {
+            assert_eq!(used, expected, "{file}");
+            assert!(obj.warnings.is_empty(), "{file}: {:?}", obj.warnings);
+        }
+    }
+}
+
+#[test]
+fn cornell_box_has_36_triangles_8_materials_and_an_emissive_light() {
+    let obj = load_obj(data("cornell_box/CornellBox-Original.obj")).unwrap();
+    assert_eq!(obj.mesh.triangle_count(), 36);
+    assert_eq!(obj.materials.len(), 8);
+    let light = obj.materials.iter().find(|m| m.name == "light").unwrap();
+    let ke = light.ke.expect("Ke");
+    assert!(ke.iter().all(|&c| c > 0.0), "{ke:?}");
+    // Eight `g` lines, but `g tallBox` comes after the tall box's faces and owns none (the
+    // file puts each box's faces under the group line before it): seven groups have triangles.
+    let names: Vec<&str> = obj.mesh.groups.iter().map(|g| g.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "floor",
+            "ceiling",
+            "backWall",
+            "rightWall",
+            "leftWall",
+            "shortBox",
+            "light"
+        ]
+    );
+}
+
+#[test]
+fn sibenik_has_73564_triangles_14_used_materials_and_textures() {
+    let obj = load_obj(data("sibenik/sibenik.obj.gz")).unwrap();
+    assert_eq!(obj.mesh.triangle_count(), 73_564);
+    let used: BTreeSet<u32> = obj.mesh.material_ids.iter().copied().collect();
+    assert_eq!(used.len(), 14);
+    assert!(obj.mesh.uvs.is_some());
+    let textured = obj
+        .materials
+        .iter()
+        .filter(|m| m.map_kd.as_ref().is_some_and(|p| p.exists()))
+        .count();
+    assert_eq!(textured, 8);
+}
+
+#[test]
+fn full_dragon_has_871414_triangles() {
+    let obj = load_obj(data("dragon/dragon_vrip.obj.gz")).unwrap();
+    assert_eq!(obj.mesh.triangle_count(), 871_414);
+}
+
+#[test]
+fn dissolve_falls_back_to_one_minus_tr() {
+    let dir = std::env::temp_dir().join(format!("penumbra-mtl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl a\nKd 1 0 0\nTr 0.25\nnewmtl b\nd 0.5\nTr 0.9\n",
+    )
+    .unwrap();
+    let obj = load_obj_str(
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n",
+        Path::new("t.obj"),
+        &dir,
+    )
+    .unwrap();
+    let d: Vec<_> = obj.materials.iter().map(|m| m.d).collect();
+    assert_eq!(d, vec![Some(0.75), Some(0.5)]);
+    std::fs::remove_dir_all(dir).ok();
+}
+
+fn parse_error(text: &str) -> (usize, String) {
+    match load_obj_str(text, Path::new("bad.obj"), Path::new(".")) {
+        Err(e @ ObjError::Parse { line, .. }) => (line, e.to_string()),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_input_names_the_file_and_the_line() {
+    let (line, msg) = parse_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n");
+    assert_eq!(line, 4, "{msg}");
+    assert!(
+        msg.starts_with("bad.obj:4:") && msg.contains("out of range"),
+        "{msg}"
+    );
+
+    let (line, msg) = parse_error("v 0 0 0\nv 1 zero 0\nv 0 1 0\nf 1 2 3\n");
+    assert_eq!(line, 2, "{msg}");
+    assert!(msg.contains("`zero`"), "{msg}");
+
+    let (line, msg) = parse_error("# nothing here\n");
+    assert_eq!(line, 1);
+    assert!(msg.contains("no faces"), "{msg}");
+    let (line, _) = parse_error("");
+    assert_eq!(line, 1);
+
+    let err = load_obj("/nonexistent/penumbra/missing.obj").unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("/nonexistent/penumbra/missing.obj"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_missing_mtl_is_a_warning_with_the_default_material() {
+    let obj = load_obj_str(
+        "# a comment\nmtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+        Path::new("scene.obj"),
+        Path::new("/nonexistent"),
+    )
+    .expect("loads with a warning");
+    assert_eq!(obj.materials.len(), 1);
+    assert_eq!(obj.materials[0].name, "default");
+    assert_eq!(obj.warnings.len(), 1, "{:?}", obj.warnings);
+    let w = &obj.warnings[0];
+    assert!(
+        w.starts_with("scene.obj:2:") && w.contains("nowhere.mtl"),
+        "{w}"
+    );
+}
