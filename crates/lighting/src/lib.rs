@@ -1,1 +1,27 @@
-//! placeholder
+//! The classic local lighting model (Hearn & Baker, *Computer Graphics with OpenGL*, §10; OpenGL's
+//! fixed-function lighting), term by term:
+//!
+//! I = ka·Ia + ke + Σ_l v_l · f_rad,l · f_ang,l · I_l · (kd·max(N·L, 0) + ks·max(N·H, 0)^ns)
+//!
+//! with every product taken per RGB channel. Lights ([`Light`]) say what arrives at a point;
+//! materials ([`Material`]) say what a surface reflects; [`shade`] combines them and returns each
+//! part separately, so shadowed, unshadowed and per-term images are sums of the same numbers.
+//! Visibility v_l is supplied by the caller: this crate never traces a ray.
+
+mod attenuation;
+mod error;
+mod light;
+mod material;
+mod opengl;
+mod shading;
+mod validate;
+
+pub use attenuation::{RadialAttenuation, SpotFalloff, angular_attenuation};
+pub use error::LightingError;
+pub use light::{Incident, Light, LightKind};
+pub use material::{Material, MtlParams, SpecularModel};
+pub use opengl::{GlLight, SPOT_CUTOFF_NONE};
+pub use shading::{LightTerms, Shaded, SurfacePoint, ambient_term, light_terms, shade};
+
+/// A linear RGB colour or intensity (channels may exceed 1).
+pub type Rgb = glam::Vec3;

@@ -1,0 +1,362 @@
+//! Light sources (Hearn & Baker §10.1): what arrives at a surface point p from each.
+//!
+//! | kind | L (towards the light) | distance | intensity at p |
+//! |---|---|---|---|
+//! | point | (P − p)/‖P − p‖ | ‖P − p‖ | I·f_rad(d) |
+//! | directional (at infinity) | −direction | ∞ | I (f_rad = 1) |
+//! | spot | (P − p)/‖P − p‖ | ‖P − p‖ | I·f_rad(d)·f_ang(V_light·V_obj), V_obj = −L |
+//!
+//! A light knows nothing of shadows: [`Light::illuminate`] returns the unshadowed intensity and
+//! where the light is, and the tracer decides whether to cast a shadow ray.
+
+use crate::Rgb;
+use crate::attenuation::{RadialAttenuation, SpotFalloff, angular_attenuation};
+use crate::error::LightingError;
+use crate::validate::{colour, direction, finite, finite3};
+use glam::Vec3;
+
+/// The kinds of light, with their geometric parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    /// A local light radiating equally in all directions.
+    Point {
+        /// Position of the light.
+        position: Vec3,
+        /// Radial attenuation.
+        attenuation: RadialAttenuation,
+    },
+    /// A light at infinity: parallel rays, no distance attenuation.
+    Directional {
+        /// Unit direction the light travels in (from the light towards the scene).
+        direction: Vec3,
+    },
+    /// A local light limited to a cone around `axis`.
+    Spot {
+        /// Position of the light.
+        position: Vec3,
+        /// Unit cone axis V_light, pointing away from the light.
+        axis: Vec3,
+        /// Cone half-angle θ_l in degrees, in (0, 90].
+        cutoff_degrees: f32,
+        /// Angular falloff inside the cone.
+        falloff: SpotFalloff,
+        /// Radial attenuation.
+        attenuation: RadialAttenuation,
+    },
+}
+
+/// A named light source with a linear RGB colour (channels may exceed 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// Name used for per-light output layers.
+    pub name: String,
+    /// Emitted intensity I_l per channel.
+    pub color: Rgb,
+    /// Geometry of the light.
+    pub kind: LightKind,
+}
+
+/// The light arriving at a point, before any shadow test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Incident {
+    /// Unit vector from the point towards the light.
+    pub l: Vec3,
+    /// Distance to the light (`f32::INFINITY` for a directional light).
+    pub distance: f32,
+    /// I_l·f_rad·f_ang per channel.
+    pub intensity: Rgb,
+}
+
+impl Light {
+    /// A point light; fails on non-finite or negative parameters.
+    pub fn point(
+        name: &str,
+        position: Vec3,
+        color: Rgb,
+        attenuation: RadialAttenuation,
+    ) -> Result<Self, LightingError> {
+        Light {
+            name: name.into(),
+            color,
+            kind: LightKind::Point {
+                position,
+                attenuation,
+            },
+        }
+        .validated()
+    }
+
+    /// A light at infinity shining along `direction` (normalised here; must be non-zero).
+    pub fn directional(name: &str, direction: Vec3, color: Rgb) -> Result<Self, LightingError> {
+        Light {
+            name: name.into(),
+            color,
+            kind: LightKind::Directional { direction },
+        }
+        .validated()
+    }
+
+    /// A textbook spotlight: cone half-angle `cutoff_degrees` in (0, 90], falloff cos^exponent.
+    pub fn spot(
+        name: &str,
+        position: Vec3,
+        axis: Vec3,
+        cutoff_degrees: f32,
+        exponent: f32,
+        color: Rgb,
+        attenuation: RadialAttenuation,
+    ) -> Result<Self, LightingError> {
+        Light {
+            name: name.into(),
+            color,
+            kind: LightKind::Spot {
+                position,
+                axis,
+                cutoff_degrees,
+                falloff: SpotFalloff::Textbook { exponent },
+                attenuation,
+            },
+        }
+        .validated()
+    }
+
+    /// Replaces a spotlight's falloff (for example with glTF's smooth one); checked again.
+    pub fn with_falloff(mut self, new: SpotFalloff) -> Result<Self, LightingError> {
+        if let LightKind::Spot { falloff, .. } = &mut self.kind {
+            *falloff = new;
+        }
+        self.validated()
+    }
+
+    /// True for lights at a finite position (point and spot).
+    pub fn is_local(&self) -> bool {
+        !matches!(self.kind, LightKind::Directional { .. })
+    }
+
+    /// Checks every parameter and normalises directions.
+    pub fn validated(mut self) -> Result<Self, LightingError> {
+        colour("color", self.color)?;
+        match &mut self.kind {
+            LightKind::Point {
+                position,
+                attenuation,
+            } => {
+                finite3("position", *position)?;
+                *attenuation =
+                    RadialAttenuation::new(attenuation.a0, attenuation.a1, attenuation.a2)?;
+            }
+            LightKind::Directional { direction: d } => *d = direction("direction", *d)?,
+            LightKind::Spot {
+                position,
+                axis,
+                cutoff_degrees,
+                falloff,
+                attenuation,
+            } => {
+                finite3("position", *position)?;
+                *axis = direction("axis", *axis)?;
+                let c = finite("cutoff", *cutoff_degrees)?;
+                if !(c > 0.0 && c <= 90.0) {
+                    return Err(LightingError::new(
+                        "cutoff",
+                        format!("expected a cone half-angle in (0°, 90°], found {c}°"),
+                    ));
+                }
+                match *falloff {
+                    SpotFalloff::Textbook { exponent } => {
+                        if finite("exponent", exponent)? < 0.0 {
+                            return Err(LightingError::new(
+                                "exponent",
+                                format!("expected an angular exponent ≥ 0, found {exponent}"),
+                            ));
+                        }
+                    }
+                    SpotFalloff::Smooth { inner_degrees } => {
+                        let i = finite("inner_cutoff", inner_degrees)?;
+                        if !(0.0..c).contains(&i) {
+                            return Err(LightingError::new(
+                                "inner_cutoff",
+                                format!(
+                                    "expected an inner angle in [0°, cutoff = {c}°), found {i}°"
+                                ),
+                            ));
+                        }
+                    }
+                }
+                *attenuation =
+                    RadialAttenuation::new(attenuation.a0, attenuation.a1, attenuation.a2)?;
+            }
+        }
+        Ok(self)
+    }
+
+    /// The light arriving at `p`: direction to the light, distance and unshadowed intensity;
+    /// `None` where nothing arrives (outside a spot's cone, or at the light's own position).
+    pub fn illuminate(&self, p: Vec3) -> Option<Incident> {
+        match &self.kind {
+            LightKind::Directional { direction } => Some(Incident {
+                l: -*direction,
+                distance: f32::INFINITY,
+                intensity: self.color,
+            }),
+            LightKind::Point {
+                position,
+                attenuation,
+            } => {
+                let (l, d) = towards(*position, p)?;
+                Some(Incident {
+                    l,
+                    distance: d,
+                    intensity: self.color * attenuation.factor(d),
+                })
+            }
+            LightKind::Spot {
+                position,
+                axis,
+                cutoff_degrees,
+                falloff,
+                attenuation,
+            } => {
+                let (l, d) = towards(*position, p)?;
+                // V_obj = −L: from the light to the surface point.
+                let f_ang = angular_attenuation(falloff, *cutoff_degrees, axis.dot(-l));
+                (f_ang > 0.0).then(|| Incident {
+                    l,
+                    distance: d,
+                    intensity: self.color * (attenuation.factor(d) * f_ang),
+                })
+            }
+        }
+    }
+}
+
+/// Unit vector from `p` to `light` and the distance, or `None` if they coincide.
+fn towards(light: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
+    let v = light - p;
+    let d = v.length();
+    (d > 0.0 && d.is_finite()).then(|| (v / d, d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WHITE: Rgb = Vec3::ONE;
+
+    #[test]
+    fn point_light_direction_distance_and_attenuation() {
+        let a = RadialAttenuation::new(1.0, 0.1, 0.01).unwrap();
+        let light =
+            Light::point("p", Vec3::new(0.0, 4.0, 0.0), Vec3::new(2.0, 1.0, 0.5), a).unwrap();
+        let inc = light.illuminate(Vec3::new(3.0, 0.0, 0.0)).unwrap();
+        assert!((inc.distance - 5.0).abs() < 1e-6);
+        assert!((inc.l - Vec3::new(-0.6, 0.8, 0.0)).length() < 1e-6);
+        let f = 1.0 / (1.0 + 0.5 + 0.25);
+        assert!((inc.intensity - Vec3::new(2.0, 1.0, 0.5) * f).length() < 1e-6);
+        assert!(light.illuminate(Vec3::new(0.0, 4.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn directional_lights_are_never_attenuated() {
+        let light = Light::directional("sun", Vec3::new(0.0, -2.0, 0.0), WHITE * 3.0).unwrap();
+        for p in [Vec3::ZERO, Vec3::splat(1e6), Vec3::new(-1e4, 5.0, 2.0)] {
+            let inc = light.illuminate(p).unwrap();
+            assert_eq!(inc.intensity, WHITE * 3.0);
+            assert_eq!(inc.l, Vec3::Y);
+            assert_eq!(inc.distance, f32::INFINITY);
+        }
+    }
+
+    #[test]
+    fn spot_is_dark_just_outside_the_cone_and_cos_a_inside() {
+        let light = Light::spot(
+            "s",
+            Vec3::new(0.0, 1.0, 0.0),
+            -Vec3::Y,
+            30.0,
+            4.0,
+            WHITE,
+            RadialAttenuation::NONE,
+        )
+        .unwrap();
+        // On the axis: f_ang = 1.
+        assert_eq!(light.illuminate(Vec3::ZERO).unwrap().intensity, WHITE);
+        // At 29.9° and 30.1° off the axis.
+        let at = |deg: f32| Vec3::new(deg.to_radians().tan(), 0.0, 0.0);
+        let inside = light.illuminate(at(29.9)).unwrap();
+        let c = 29.9f32.to_radians().cos();
+        assert!((inside.intensity.x - c.powf(4.0)).abs() < 1e-5);
+        assert!(light.illuminate(at(30.1)).is_none());
+    }
+
+    #[test]
+    fn invalid_parameters_name_their_field() {
+        let field = |r: Result<Light, LightingError>| r.unwrap_err().field;
+        let none = RadialAttenuation::NONE;
+        assert_eq!(
+            field(Light::directional("d", Vec3::ZERO, WHITE)),
+            "direction"
+        );
+        assert_eq!(field(Light::directional("d", Vec3::Y, -WHITE)), "color");
+        assert_eq!(
+            field(Light::point("p", Vec3::splat(f32::NAN), WHITE, none)),
+            "position"
+        );
+        assert_eq!(
+            field(Light::spot(
+                "s",
+                Vec3::ZERO,
+                Vec3::Y,
+                120.0,
+                1.0,
+                WHITE,
+                none
+            )),
+            "cutoff"
+        );
+        assert_eq!(
+            field(Light::spot("s", Vec3::ZERO, Vec3::Y, 0.0, 1.0, WHITE, none)),
+            "cutoff"
+        );
+        assert_eq!(
+            field(Light::spot(
+                "s",
+                Vec3::ZERO,
+                Vec3::ZERO,
+                30.0,
+                1.0,
+                WHITE,
+                none
+            )),
+            "axis"
+        );
+        assert_eq!(
+            field(Light::spot(
+                "s",
+                Vec3::ZERO,
+                Vec3::Y,
+                30.0,
+                -1.0,
+                WHITE,
+                none
+            )),
+            "exponent"
+        );
+        let spot = Light::spot("s", Vec3::ZERO, Vec3::Y, 30.0, 1.0, WHITE, none).unwrap();
+        assert_eq!(
+            field(spot.with_falloff(SpotFalloff::Smooth {
+                inner_degrees: 35.0
+            })),
+            "inner_cutoff"
+        );
+        let bad = RadialAttenuation {
+            a0: 0.0,
+            a1: 0.0,
+            a2: 0.0,
+        };
+        assert_eq!(
+            field(Light::point("p", Vec3::ZERO, WHITE, bad)),
+            "attenuation"
+        );
+    }
+}

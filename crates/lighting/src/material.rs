@@ -1,0 +1,232 @@
+//! Surface materials of the local lighting model.
+//!
+//! | field | meaning | default | MTL |
+//! |---|---|---|---|
+//! | `ka` | ambient reflectance (of Ia) | = kd | `Ka` |
+//! | `kd` | Lambert diffuse reflectance | 0.8 grey | `Kd` |
+//! | `ks` | specular reflectance | 0 | `Ks` |
+//! | `ke` | emission, added unlit and unshadowed | 0 | `Ke` |
+//! | `ns` | specular (shininess) exponent, ≥ 0 | 32 | `Ns` |
+//! | `specular_model` | Blinn-Phong (N·H) or Phong (V·R) | Blinn-Phong | |
+//! | `kr` | mirror reflectance (stored for later) | 0 | `illum` 3–7: = Ks |
+//! | `kt` | transmittance (stored for later) | 0 | 1 − `d` |
+//! | `ior` | index of refraction (stored for later) | 1 | `Ni` |
+//!
+//! Colours are linear RGB reflectances per channel, so a red surface (kd = (1, 0, 0)) under a
+//! green light is black.
+
+use crate::Rgb;
+use crate::error::LightingError;
+use crate::validate::{colour, finite};
+use glam::Vec3;
+
+/// Which highlight term the specular reflection uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SpecularModel {
+    /// ks·max(N·H, 0)^ns with H the unit half-vector of L and V (OpenGL's; the default).
+    #[default]
+    BlinnPhong,
+    /// ks·max(V·R, 0)^ns with R = 2(N·L)N − L the mirror direction of L.
+    Phong,
+}
+
+/// A surface's reflectances and emission.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Ambient reflectance.
+    pub ka: Rgb,
+    /// Diffuse reflectance.
+    pub kd: Rgb,
+    /// Specular reflectance.
+    pub ks: Rgb,
+    /// Emitted intensity.
+    pub ke: Rgb,
+    /// Specular exponent.
+    pub ns: f32,
+    /// Highlight formula.
+    pub specular_model: SpecularModel,
+    /// Mirror reflectance (not yet rendered).
+    pub kr: Rgb,
+    /// Transmittance (not yet rendered).
+    pub kt: Rgb,
+    /// Index of refraction (not yet rendered).
+    pub ior: f32,
+}
+
+/// The MTL statements a material is built from, absent ones as `None`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MtlParams {
+    /// `Ka`.
+    pub ka: Option<Rgb>,
+    /// `Kd`.
+    pub kd: Option<Rgb>,
+    /// `Ks`.
+    pub ks: Option<Rgb>,
+    /// `Ke`.
+    pub ke: Option<Rgb>,
+    /// `Ns`.
+    pub ns: Option<f32>,
+    /// `d` (opacity).
+    pub d: Option<f32>,
+    /// `Ni`.
+    pub ni: Option<f32>,
+    /// `illum`.
+    pub illum: Option<u8>,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material::matte(Vec3::splat(0.8))
+    }
+}
+
+impl Material {
+    /// A purely diffuse surface; ka = kd.
+    pub fn matte(kd: Rgb) -> Self {
+        Material {
+            ka: kd,
+            kd,
+            ks: Vec3::ZERO,
+            ke: Vec3::ZERO,
+            ns: 32.0,
+            specular_model: SpecularModel::BlinnPhong,
+            kr: Vec3::ZERO,
+            kt: Vec3::ZERO,
+            ior: 1.0,
+        }
+    }
+
+    /// A diffuse surface with a white-ish highlight of reflectance `ks` and exponent `ns`.
+    pub fn plastic(kd: Rgb, ks: Rgb, ns: f32) -> Self {
+        Material {
+            ks,
+            ns,
+            ..Material::matte(kd)
+        }
+    }
+
+    /// A highlight-dominated surface whose specular colour is `ks`, with little diffuse.
+    pub fn metal(ks: Rgb, ns: f32) -> Self {
+        Material {
+            ks,
+            ns,
+            ..Material::matte(ks * 0.1)
+        }
+    }
+
+    /// A surface that emits `ke` (and reflects nothing).
+    pub fn emissive(ke: Rgb) -> Self {
+        Material {
+            ke,
+            ..Material::matte(Vec3::ZERO)
+        }
+    }
+
+    /// Uses Phong's V·R highlight instead of Blinn-Phong's N·H.
+    pub fn with_phong(mut self) -> Self {
+        self.specular_model = SpecularModel::Phong;
+        self
+    }
+
+    /// Builds a material from MTL data: Ka absent means ka = kd; `illum` 0 and 1 have no
+    /// highlight; `illum` 3 to 7 reflect (kr = Ks); opacity `d` gives kt = 1 − d.
+    pub fn from_mtl(m: &MtlParams) -> Result<Self, LightingError> {
+        let base = Material::default();
+        let kd = m.kd.unwrap_or(base.kd);
+        let illum = m.illum.unwrap_or(2);
+        let ks = if illum < 2 {
+            Vec3::ZERO
+        } else {
+            m.ks.unwrap_or(Vec3::ZERO)
+        };
+        Material {
+            ka: m.ka.unwrap_or(kd),
+            kd,
+            ks,
+            ke: m.ke.unwrap_or(Vec3::ZERO),
+            ns: m.ns.unwrap_or(base.ns),
+            specular_model: SpecularModel::BlinnPhong,
+            kr: if (3..=7).contains(&illum) {
+                ks
+            } else {
+                Vec3::ZERO
+            },
+            kt: Vec3::splat(1.0 - m.d.unwrap_or(1.0).clamp(0.0, 1.0)),
+            ior: m.ni.unwrap_or(1.0),
+        }
+        .validated()
+    }
+
+    /// Checks that colours are finite and non-negative and the exponent is ≥ 0.
+    pub fn validated(self) -> Result<Self, LightingError> {
+        for (field, c) in [
+            ("ka", self.ka),
+            ("kd", self.kd),
+            ("ks", self.ks),
+            ("ke", self.ke),
+            ("kr", self.kr),
+            ("kt", self.kt),
+        ] {
+            colour(field, c)?;
+        }
+        if finite("ns", self.ns)? < 0.0 {
+            return Err(LightingError::new(
+                "ns",
+                format!("expected a shininess ≥ 0, found {}", self.ns),
+            ));
+        }
+        if finite("ior", self.ior)? <= 0.0 {
+            return Err(LightingError::new(
+                "ior",
+                format!("expected an index of refraction > 0, found {}", self.ior),
+            ));
+        }
+        Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mtl_conventions() {
+        let m = Material::from_mtl(&MtlParams {
+            kd: Some(Vec3::new(0.5, 0.2, 0.1)),
+            ks: Some(Vec3::splat(0.3)),
+            d: Some(0.25),
+            illum: Some(1),
+            ..MtlParams::default()
+        })
+        .unwrap();
+        assert_eq!(m.ka, m.kd);
+        assert_eq!(m.ks, Vec3::ZERO, "illum 1 has no highlight");
+        assert_eq!(m.kt, Vec3::splat(0.75));
+        let mirror = Material::from_mtl(&MtlParams {
+            ks: Some(Vec3::splat(0.9)),
+            illum: Some(3),
+            ..MtlParams::default()
+        })
+        .unwrap();
+        assert_eq!(mirror.kr, Vec3::splat(0.9));
+    }
+
+    #[test]
+    fn invalid_fields_are_named() {
+        let e = Material {
+            ns: -1.0,
+            ..Material::default()
+        }
+        .validated()
+        .unwrap_err();
+        assert_eq!(e.field, "ns");
+        let e = Material::matte(Vec3::new(0.5, -0.1, 0.0))
+            .validated()
+            .unwrap_err();
+        assert_eq!(e.field, "ka");
+        let e = Material::plastic(Vec3::ONE, Vec3::splat(f32::NAN), 8.0)
+            .validated()
+            .unwrap_err();
+        assert_eq!(e.field, "ks");
+    }
+}
