@@ -128,6 +128,14 @@ impl Light {
         self.validated()
     }
 
+    /// The position of a local light; `None` for a light at infinity.
+    pub fn position(&self) -> Option<Vec3> {
+        match &self.kind {
+            LightKind::Point { position, .. } | LightKind::Spot { position, .. } => Some(*position),
+            LightKind::Directional { .. } => None,
+        }
+    }
+
     /// True for lights at a finite position (point and spot).
     pub fn is_local(&self) -> bool {
         !matches!(self.kind, LightKind::Directional { .. })

@@ -1,1 +1,28 @@
-//! placeholder
+//! The tracer: a scene file in, a still out. A pinhole [`Camera`] shoots stratified samples;
+//! each hit is shaded with the local lighting model of the `lighting` crate, each light's
+//! visibility decided by a shadow ray through the `geometry` crate's BVH. One render yields the
+//! shadowed and unshadowed images and every term as a layer of the [`Film`], written as PNG or
+//! multi-layer OpenEXR.
+
+mod camera;
+mod compare;
+mod error;
+mod film;
+mod output;
+mod render;
+mod sampler;
+mod scene;
+mod scene_file;
+mod stats;
+mod tonemap;
+
+pub use camera::Camera;
+pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
+pub use error::TracerError;
+pub use film::{Film, luminance};
+pub use output::{Picture, atomic_write, write_exr, write_png};
+pub use render::{RenderOptions, render};
+pub use sampler::sample_offset;
+pub use scene::{MAX_IMAGE_SIDE, MAX_SPP, Scene, SceneLight, Settings};
+pub use stats::{RayCounts, RenderStats};
+pub use tonemap::{Tone, encode};

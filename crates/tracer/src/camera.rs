@@ -1,0 +1,63 @@
+//! The pinhole camera: rays from the eye through a virtual screen at unit distance whose half
+//! height is tan(fov/2). Image rows run top to bottom and x runs to the right of the view
+//! direction (along forward × up), as in OpenGL's gluLookAt and gluPerspective.
+
+use geometry::Ray;
+use glam::Vec3;
+
+/// A pinhole camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    tan_half_fov: f32,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `target`; `None` if the eye is at the target, `up` is
+    /// parallel to the view direction, or the field of view is outside (0°, 180°).
+    pub fn look_at(eye: Vec3, target: Vec3, up: Vec3, fov_degrees: f32) -> Option<Self> {
+        let forward = (target - eye).try_normalize()?;
+        let right = forward.cross(up).try_normalize()?;
+        let up = right.cross(forward);
+        (fov_degrees > 0.0 && fov_degrees < 180.0).then(|| Camera {
+            eye,
+            forward,
+            right,
+            up,
+            tan_half_fov: (fov_degrees.to_radians() * 0.5).tan(),
+        })
+    }
+
+    /// The ray through image position (x, y) in pixels (continuous: the centre of pixel (i, j)
+    /// is (i + 0.5, j + 0.5)) of a `width` × `height` image; the direction is unit length.
+    pub fn ray(&self, x: f32, y: f32, width: u32, height: u32) -> Ray {
+        let aspect = width as f32 / height as f32;
+        let sx = (2.0 * x / width as f32 - 1.0) * aspect * self.tan_half_fov;
+        let sy = (1.0 - 2.0 * y / height as f32) * self.tan_half_fov;
+        let d = (self.forward + self.right * sx + self.up * sy).normalize();
+        Ray::new(self.eye, d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centre_ray_looks_at_the_target_and_corners_follow_the_fov() {
+        let c = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 90.0).unwrap();
+        assert!((c.ray(50.0, 50.0, 100, 100).direction - -Vec3::Z).length() < 1e-6);
+        // Top edge centre: 45° up. Right edge centre: 45° right (+x when looking down −z).
+        let top = c.ray(50.0, 0.0, 100, 100).direction;
+        assert!((top - Vec3::new(0.0, 1.0, -1.0).normalize()).length() < 1e-6);
+        let right = c.ray(100.0, 50.0, 100, 100).direction;
+        assert!((right - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6);
+        assert!(Camera::look_at(Vec3::ZERO, Vec3::ZERO, Vec3::Y, 40.0).is_none());
+        assert!(Camera::look_at(Vec3::ZERO, Vec3::Y, Vec3::Y, 40.0).is_none());
+        assert!(Camera::look_at(Vec3::ZERO, Vec3::X, Vec3::Y, 180.0).is_none());
+    }
+}

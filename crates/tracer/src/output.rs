@@ -1,0 +1,129 @@
+//! Writing images, always atomically: the bytes go to a temporary file in the destination's
+//! folder, which is renamed over the destination only once complete. A failed or interrupted
+//! write leaves no partial file and never clobbers an existing one.
+//!
+//! - PNG: each linear channel through [`crate::tonemap::encode`] (exposure, tone curve, sRGB), 8 bits.
+//! - OpenEXR: linear f32, one part with channels `R`, `G`, `B` (the shadowed image);
+//!   `unshadowed.{R,G,B}`, `ambient.{R,G,B}`, `emission.{R,G,B}`, `diffuse.{R,G,B}`,
+//!   `specular.{R,G,B}`; and `shadow.<light name>`, the fraction of each pixel's samples that
+//!   reached that light.
+
+use crate::error::TracerError;
+use crate::film::Film;
+use crate::tonemap::{Tone, encode};
+use glam::Vec3;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+/// An 8-bit sRGB picture.
+pub struct Picture {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// RGB bytes, row-major, top row first.
+    pub rgb: Vec<u8>,
+}
+
+impl Picture {
+    /// Encodes linear pixels with an exposure and tone curve.
+    pub fn from_linear(
+        width: u32,
+        height: u32,
+        pixels: &[Vec3],
+        exposure: f32,
+        tone: Tone,
+    ) -> Self {
+        let rgb = pixels
+            .iter()
+            .flat_map(|c| c.to_array().map(|v| encode(v, exposure, tone)))
+            .collect();
+        Picture { width, height, rgb }
+    }
+}
+
+/// Writes a file atomically: `write` fills a temporary file that then replaces `path`.
+pub fn atomic_write(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> Result<(), String>,
+) -> Result<(), TracerError> {
+    let fail = |message: String| TracerError::Output {
+        path: path.to_path_buf(),
+        message,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".penumbra-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| {
+            fail(format!(
+                "cannot create a temporary file in {}: {e}",
+                dir.display()
+            ))
+        })?;
+    write(tmp.as_file_mut()).map_err(&fail)?;
+    tmp.as_file().sync_all().map_err(|e| fail(e.to_string()))?;
+    tmp.persist(path).map_err(|e| fail(e.error.to_string()))?;
+    Ok(())
+}
+
+/// Writes a picture as PNG.
+pub fn write_png(picture: &Picture, path: &Path) -> Result<(), TracerError> {
+    atomic_write(path, |file| {
+        let mut w = BufWriter::new(file);
+        image::RgbImage::from_raw(picture.width, picture.height, picture.rgb.clone())
+            .ok_or("picture buffer has the wrong size")?
+            .write_to(&mut w, image::ImageFormat::Png)
+            .map_err(|e| e.to_string())?;
+        w.flush().map_err(|e| e.to_string())
+    })
+}
+
+/// Writes the film's layers as a multi-channel OpenEXR file; `lights` names the shadow channels.
+pub fn write_exr(film: &Film, lights: &[String], path: &Path) -> Result<(), TracerError> {
+    use exr::prelude::*;
+    let shadowed = film.shadowed_image();
+    let unshadowed = film.unshadowed_image();
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    let mut rgb = |prefix: &str, layer: &[Vec3]| {
+        for (k, c) in ["R", "G", "B"].iter().enumerate() {
+            let name = if prefix.is_empty() {
+                c.to_string()
+            } else {
+                format!("{prefix}.{c}")
+            };
+            let samples = layer.iter().map(|p| p[k]).collect();
+            channels.push(AnyChannel::new(name.as_str(), FlatSamples::F32(samples)));
+        }
+    };
+    rgb("", &shadowed);
+    rgb("unshadowed", &unshadowed);
+    rgb("ambient", &film.ambient);
+    rgb("emission", &film.emission);
+    rgb("diffuse", &film.diffuse);
+    rgb("specular", &film.specular);
+    for (name, vis) in lights.iter().zip(&film.visibility) {
+        channels.push(AnyChannel::new(
+            format!("shadow.{name}").as_str(),
+            FlatSamples::F32(vis.clone()),
+        ));
+    }
+    let size = (film.width as usize, film.height as usize);
+    let layer = Layer::new(
+        size,
+        LayerAttributes::named("penumbra"),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
+    let image = Image::from_layer(layer);
+    atomic_write(path, |file| {
+        image
+            .write()
+            .to_buffered(BufWriter::new(file))
+            .map_err(|e| e.to_string())
+    })
+}

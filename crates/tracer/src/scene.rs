@@ -1,0 +1,640 @@
+//! A scene ready to render: the scene file resolved into a camera, settings, materials, lights
+//! and one BVH over every placed object. Materials named in the scene come first; each OBJ's own
+//! MTL materials follow, unless the object names a material that overrides them.
+
+use crate::camera::Camera;
+use crate::error::TracerError;
+use crate::scene_file::{self, LightDesc, MaterialDesc, ObjectDesc, SceneFile};
+use crate::tonemap::Tone;
+use geometry::{BuildPreset, Bvh, Mesh, MtlMaterial, SceneGeometry, Transform, primitives};
+use glam::Vec3;
+use lighting::{Light, LightingError, Material, MtlParams, RadialAttenuation, SpotFalloff};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Largest accepted image side, in pixels.
+pub const MAX_IMAGE_SIDE: u32 = 16_384;
+/// Largest accepted number of samples per pixel.
+pub const MAX_SPP: u32 = 65_536;
+
+/// Image and sampling settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed of the sample jitter.
+    pub seed: u64,
+    /// Colour where primary rays miss.
+    pub background: Vec3,
+    /// Exposure in stops (PNG).
+    pub exposure: f32,
+    /// Tone curve (PNG).
+    pub tone: Tone,
+}
+
+impl Settings {
+    /// Checks the image size and sample count; `prefix` names where they came from.
+    pub fn validate(&self, prefix: &str) -> Result<(), TracerError> {
+        let bad = |key: &str, message: String| TracerError::Setting {
+            key: format!("{prefix}{key}"),
+            message,
+        };
+        for (key, v) in [("width", self.width), ("height", self.height)] {
+            if !(1..=MAX_IMAGE_SIDE).contains(&v) {
+                return Err(bad(
+                    key,
+                    format!("expected 1 to {MAX_IMAGE_SIDE} pixels, found {v}"),
+                ));
+            }
+        }
+        if !(1..=MAX_SPP).contains(&self.spp) {
+            return Err(bad(
+                "spp",
+                format!(
+                    "expected 1 to {MAX_SPP} samples per pixel, found {}",
+                    self.spp
+                ),
+            ));
+        }
+        if !self.exposure.is_finite() {
+            return Err(bad(
+                "exposure",
+                format!("expected a finite number of stops, found {}", self.exposure),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A light of the scene and whether it casts shadows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneLight {
+    /// The light.
+    pub light: Light,
+    /// False for POV-Ray's `shadowless`: no shadow rays are cast towards it.
+    pub shadows: bool,
+}
+
+/// Everything a render needs.
+pub struct Scene {
+    /// The scene file.
+    pub path: PathBuf,
+    /// The camera.
+    pub camera: Camera,
+    /// Image settings from the file (the command line may override them).
+    pub settings: Settings,
+    /// Ambient intensity Ia.
+    pub ambient: Vec3,
+    /// All materials, indexed by the BVH's material ids.
+    pub materials: Vec<Material>,
+    /// Their names.
+    pub material_names: Vec<String>,
+    /// The lights.
+    pub lights: Vec<SceneLight>,
+    /// The triangles and their hierarchy.
+    pub bvh: Bvh,
+    /// Non-fatal problems (a missing MTL, say).
+    pub warnings: Vec<String>,
+    /// Time spent reading the scene and its meshes.
+    pub load_time: Duration,
+}
+
+impl Scene {
+    /// Loads a scene file and everything it references, and builds the BVH.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, TracerError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| TracerError::Scene {
+            path: path.to_path_buf(),
+            line: 0,
+            column: 0,
+            key: String::new(),
+            message: format!("cannot read the scene file: {e}"),
+        })?;
+        Self::from_text(&text, path, BuildPreset::Medium)
+    }
+
+    /// Resolves scene text; `path` names it in messages and anchors relative mesh paths.
+    pub fn from_text(text: &str, path: &Path, preset: BuildPreset) -> Result<Self, TracerError> {
+        let start = Instant::now();
+        let file = scene_file::parse(text, path)?;
+        let ctx = Ctx { text, path };
+        let camera = camera(&file, &ctx)?;
+        let settings = settings(&file, &ctx)?;
+        let ambient = finite3(&ctx, "ambient", None, "ambient", file.ambient)?;
+        if ambient.min_element() < 0.0 {
+            return Err(ctx.error(
+                None,
+                "ambient",
+                "ambient",
+                "expected non-negative channels".into(),
+            ));
+        }
+        let mut materials = Vec::new();
+        let mut material_names = Vec::new();
+        for (name, desc) in &file.materials {
+            materials.push(
+                material(desc).map_err(|e| ctx.lighting(&format!("materials.{name}"), None, e))?,
+            );
+            material_names.push(name.clone());
+        }
+        let mut lights = Vec::new();
+        for (i, desc) in file.lights.iter().enumerate() {
+            let light = light(desc, i).map_err(|e| ctx.lighting("lights", Some(i), e))?;
+            if lights
+                .iter()
+                .any(|l: &SceneLight| l.light.name == light.name)
+            {
+                return Err(ctx.error(
+                    Some(i),
+                    "lights",
+                    "name",
+                    format!(
+                        "a second light is named `{}`: names must be unique",
+                        light.name
+                    ),
+                ));
+            }
+            lights.push(SceneLight {
+                light,
+                shadows: desc.shadows,
+            });
+        }
+        let mut geometry = SceneGeometry::new();
+        let mut warnings = Vec::new();
+        for (i, desc) in file.objects.iter().enumerate() {
+            let (name, mesh, mtl) = object_mesh(desc, i, &ctx, &mut warnings)?;
+            let offset = materials.len() as u32;
+            let (mesh, offset) = match &desc.material {
+                Some(m) => {
+                    let id = material_names.iter().position(|n| n == m).ok_or_else(|| {
+                        ctx.error(
+                            Some(i),
+                            "objects",
+                            "material",
+                            format!("no material named `{m}` in [materials]"),
+                        )
+                    })?;
+                    (mesh.with_material(id as u32), 0)
+                }
+                None => {
+                    for m in &mtl {
+                        let mat = Material::from_mtl(&mtl_params(m)).map_err(|e| {
+                            ctx.error(
+                                Some(i),
+                                "objects",
+                                "mesh",
+                                format!("material `{}`: {e}", m.name),
+                            )
+                        })?;
+                        materials.push(mat);
+                        material_names.push(m.name.clone());
+                    }
+                    (mesh, offset)
+                }
+            };
+            geometry.add(&name, &mesh, offset);
+        }
+        if materials.is_empty() {
+            materials.push(Material::default());
+            material_names.push("default".into());
+        }
+        let load_time = start.elapsed();
+        let bvh = Bvh::build(geometry, preset)?;
+        Ok(Scene {
+            path: path.to_path_buf(),
+            camera,
+            settings,
+            ambient,
+            materials,
+            material_names,
+            lights,
+            bvh,
+            warnings,
+            load_time,
+        })
+    }
+}
+
+/// The scene text and path, for locating errors.
+struct Ctx<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Ctx<'_> {
+    /// An error at `key` of `table` (the `index`-th when it is an array of tables).
+    fn error(&self, index: Option<usize>, table: &str, key: &str, message: String) -> TracerError {
+        let (line, column) = scene_file::locate(self.text, table, index, key);
+        let full_key = match index {
+            Some(i) => format!("{table}[{i}].{key}"),
+            None if table == key => key.to_string(),
+            None => format!("{table}.{key}"),
+        };
+        TracerError::Scene {
+            path: self.path.to_path_buf(),
+            line,
+            column,
+            key: full_key,
+            message,
+        }
+    }
+
+    /// A lighting-crate error, located at its field's key.
+    fn lighting(&self, table: &str, index: Option<usize>, e: LightingError) -> TracerError {
+        let key = e.field.split('.').next().unwrap_or(&e.field).to_string();
+        self.error(index, table, &key, e.to_string())
+    }
+}
+
+fn finite3(
+    ctx: &Ctx,
+    table: &str,
+    index: Option<usize>,
+    key: &str,
+    v: [f32; 3],
+) -> Result<Vec3, TracerError> {
+    let v = Vec3::from(v);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ctx.error(
+            index,
+            table,
+            key,
+            format!("expected finite numbers, found {v}"),
+        ))
+    }
+}
+
+fn camera(file: &SceneFile, ctx: &Ctx) -> Result<Camera, TracerError> {
+    let c = &file.camera;
+    let eye = finite3(ctx, "camera", None, "eye", c.eye)?;
+    let target = finite3(ctx, "camera", None, "target", c.target)?;
+    let up = finite3(ctx, "camera", None, "up", c.up)?;
+    if !(c.fov > 0.0 && c.fov < 180.0) {
+        return Err(ctx.error(
+            None,
+            "camera",
+            "fov",
+            format!(
+                "expected a vertical field of view in (0°, 180°), found {}",
+                c.fov
+            ),
+        ));
+    }
+    Camera::look_at(eye, target, up, c.fov).ok_or_else(|| {
+        ctx.error(
+            None,
+            "camera",
+            "target",
+            "the eye equals the target, or `up` is parallel to the view direction".into(),
+        )
+    })
+}
+
+fn settings(file: &SceneFile, ctx: &Ctx) -> Result<Settings, TracerError> {
+    let i = &file.image;
+    let tone = i
+        .tone
+        .parse()
+        .map_err(|m| ctx.error(None, "image", "tone", m))?;
+    let background = finite3(ctx, "image", None, "background", i.background)?;
+    let s = Settings {
+        width: i.width,
+        height: i.height,
+        spp: i.spp,
+        seed: i.seed,
+        background,
+        exposure: i.exposure,
+        tone,
+    };
+    s.validate("image.").map_err(|e| match e {
+        TracerError::Setting { key, message } => {
+            ctx.error(None, "image", key.trim_start_matches("image."), message)
+        }
+        other => other,
+    })?;
+    Ok(s)
+}
+
+fn material(d: &MaterialDesc) -> Result<Material, LightingError> {
+    let base = Material::matte(d.kd.map_or(Material::default().kd, Vec3::from));
+    let model = match d.specular.as_deref() {
+        None | Some("blinn-phong") => lighting::SpecularModel::BlinnPhong,
+        Some("phong") => lighting::SpecularModel::Phong,
+        Some(other) => {
+            return Err(LightingError::new(
+                "specular",
+                format!("expected \"blinn-phong\" or \"phong\", found \"{other}\""),
+            ));
+        }
+    };
+    Material {
+        ka: d.ka.map_or(base.kd, Vec3::from),
+        ks: d.ks.map_or(base.ks, Vec3::from),
+        ke: d.ke.map_or(base.ke, Vec3::from),
+        ns: d.ns.unwrap_or(base.ns),
+        specular_model: model,
+        kr: d.kr.map_or(base.kr, Vec3::from),
+        kt: d.kt.map_or(base.kt, Vec3::from),
+        ior: d.ior.unwrap_or(base.ior),
+        ..base
+    }
+    .validated()
+}
+
+fn mtl_params(m: &MtlMaterial) -> MtlParams {
+    let v = |c: Option<[f32; 3]>| c.map(Vec3::from);
+    MtlParams {
+        ka: v(m.ka),
+        kd: v(m.kd),
+        ks: v(m.ks),
+        ke: v(m.ke),
+        ns: m.ns,
+        d: m.d,
+        ni: m.ni,
+        illum: m.illum,
+    }
+}
+
+fn light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
+    let name = d.name.clone().unwrap_or_else(|| format!("light{index}"));
+    let color = Vec3::from(d.color);
+    let need = |v: Option<[f32; 3]>, key: &str| {
+        v.map(Vec3::from)
+            .ok_or_else(|| LightingError::new(key, format!("a {} light needs `{key}`", d.kind)))
+    };
+    let attenuation = || {
+        let [a0, a1, a2] = d.attenuation.unwrap_or([1.0, 0.0, 0.0]);
+        RadialAttenuation::new(a0, a1, a2)
+    };
+    let reject = |present: bool, key: &str| {
+        if present {
+            Err(LightingError::new(
+                key,
+                format!("`{key}` does not apply to a {} light", d.kind),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    let spot_keys = [
+        (d.axis.is_some(), "axis"),
+        (d.cutoff.is_some(), "cutoff"),
+        (d.exponent.is_some(), "exponent"),
+        (d.falloff.is_some(), "falloff"),
+        (d.inner_cutoff.is_some(), "inner_cutoff"),
+    ];
+    match d.kind.as_str() {
+        "point" => {
+            reject(d.direction.is_some(), "direction")?;
+            for (present, key) in spot_keys {
+                reject(present, key)?;
+            }
+            Light::point(&name, need(d.position, "position")?, color, attenuation()?)
+        }
+        "directional" => {
+            reject(d.position.is_some(), "position")?;
+            reject(d.attenuation.is_some(), "attenuation")?;
+            for (present, key) in spot_keys {
+                reject(present, key)?;
+            }
+            Light::directional(&name, need(d.direction, "direction")?, color)
+        }
+        "spot" => {
+            reject(d.direction.is_some(), "direction")?;
+            let cutoff = d.cutoff.ok_or_else(|| {
+                LightingError::new("cutoff", "a spot light needs `cutoff` (degrees)")
+            })?;
+            let spot = Light::spot(
+                &name,
+                need(d.position, "position")?,
+                need(d.axis, "axis")?,
+                cutoff,
+                d.exponent.unwrap_or(1.0),
+                color,
+                attenuation()?,
+            )?;
+            match d.falloff.as_deref() {
+                None | Some("textbook") => {
+                    reject(d.inner_cutoff.is_some(), "inner_cutoff")?;
+                    Ok(spot)
+                }
+                Some("smooth") => {
+                    reject(d.exponent.is_some(), "exponent")?;
+                    let inner = d.inner_cutoff.ok_or_else(|| {
+                        LightingError::new(
+                            "inner_cutoff",
+                            "a smooth falloff needs `inner_cutoff` (degrees)",
+                        )
+                    })?;
+                    spot.with_falloff(SpotFalloff::Smooth {
+                        inner_degrees: inner,
+                    })
+                }
+                Some(other) => Err(LightingError::new(
+                    "falloff",
+                    format!("expected \"textbook\" or \"smooth\", found \"{other}\""),
+                )),
+            }
+        }
+        other => Err(LightingError::new(
+            "type",
+            format!("expected \"point\", \"directional\" or \"spot\", found \"{other}\""),
+        )),
+    }
+}
+
+/// Builds an object's mesh (loaded or generated, then placed) and its MTL materials.
+fn object_mesh(
+    d: &ObjectDesc,
+    i: usize,
+    ctx: &Ctx,
+    warnings: &mut Vec<String>,
+) -> Result<(String, Mesh, Vec<MtlMaterial>), TracerError> {
+    let err = |key: &str, message: String| ctx.error(Some(i), "objects", key, message);
+    let (name, mesh, mtl) = match (&d.mesh, &d.shape) {
+        (Some(file), None) => {
+            for (present, key) in [
+                (d.size.is_some(), "size"),
+                (d.radius.is_some(), "radius"),
+                (d.height.is_some(), "height"),
+                (d.segments.is_some(), "segments"),
+                (d.subdivisions.is_some(), "subdivisions"),
+            ] {
+                if present {
+                    return Err(err(
+                        key,
+                        format!("`{key}` applies to generated shapes, not to a mesh file"),
+                    ));
+                }
+            }
+            let full = ctx.path.parent().unwrap_or(Path::new(".")).join(file);
+            let obj = geometry::load_obj(&full).map_err(|e| err("mesh", e.to_string()))?;
+            warnings.extend(obj.warnings);
+            let name = Path::new(file)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or(file)
+                .to_string();
+            (name, obj.mesh, obj.materials)
+        }
+        (None, Some(shape)) => (
+            shape.clone(),
+            shape_mesh(d, shape).map_err(|(k, m)| err(k, m))?,
+            vec![MtlMaterial::fallback()],
+        ),
+        (Some(_), Some(_)) => {
+            return Err(err(
+                "shape",
+                "give either `mesh` or `shape`, not both".into(),
+            ));
+        }
+        (None, None) => {
+            return Err(err(
+                "mesh",
+                "an object needs `mesh` (an OBJ file) or `shape`".into(),
+            ));
+        }
+    };
+    let transform = transform(d).map_err(|(k, m)| err(k, m))?;
+    let mesh = match d.shading.as_deref() {
+        None | Some("smooth") => mesh,
+        Some("flat") => mesh.with_flat_shading(),
+        Some(other) => {
+            return Err(err(
+                "shading",
+                format!("expected \"smooth\" or \"flat\", found \"{other}\""),
+            ));
+        }
+    };
+    Ok((
+        d.name.clone().unwrap_or(name),
+        mesh.transformed(&transform),
+        mtl,
+    ))
+}
+
+type KeyError = (&'static str, String);
+
+/// A number or [x, y, z] as a vector.
+fn scalar_or_vec3(v: &toml::Value, key: &'static str) -> Result<Vec3, KeyError> {
+    let num = |v: &toml::Value| {
+        v.as_float()
+            .or_else(|| v.as_integer().map(|i| i as f64))
+            .map(|f| f as f32)
+    };
+    let out = match v {
+        toml::Value::Array(a) if a.len() == 3 => {
+            let c: Option<Vec<f32>> = a.iter().map(num).collect();
+            c.map(|c| Vec3::from_slice(&c))
+        }
+        other => num(other).map(Vec3::splat),
+    };
+    match out {
+        Some(v) if v.is_finite() && v.min_element() > 0.0 => Ok(v),
+        _ => Err((
+            key,
+            format!("expected a positive number or [x, y, z] of positive numbers, found {v}"),
+        )),
+    }
+}
+
+fn shape_mesh(d: &ObjectDesc, shape: &str) -> Result<Mesh, KeyError> {
+    let allowed: &[&str] = match shape {
+        "plane" | "quad" | "box" => &["size"],
+        "cylinder" => &["radius", "height", "segments"],
+        "sphere" | "uv-sphere" => &["radius", "subdivisions"],
+        other => {
+            return Err((
+                "shape",
+                format!(
+                    "unknown shape \"{other}\": expected plane, quad, box, cylinder, sphere or uv-sphere"
+                ),
+            ));
+        }
+    };
+    for (present, key) in [
+        (d.size.is_some(), "size"),
+        (d.radius.is_some(), "radius"),
+        (d.height.is_some(), "height"),
+        (d.segments.is_some(), "segments"),
+        (d.subdivisions.is_some(), "subdivisions"),
+    ] {
+        if present && !allowed.contains(&key) {
+            return Err((
+                key,
+                format!(
+                    "`{key}` does not apply to shape \"{shape}\" (it takes {})",
+                    allowed.join(", ")
+                ),
+            ));
+        }
+    }
+    let positive = |v: Option<f32>, default: f32, key: &'static str| match v {
+        None => Ok(default),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Some(x) => Err((key, format!("expected a positive number, found {x}"))),
+    };
+    let size = d
+        .size
+        .as_ref()
+        .map(|s| scalar_or_vec3(s, "size"))
+        .transpose()?;
+    let subdivisions = d.subdivisions.unwrap_or(3);
+    if subdivisions > 8 {
+        return Err((
+            "subdivisions",
+            format!("expected a level from 0 to 8, found {subdivisions}"),
+        ));
+    }
+    Ok(match shape {
+        "plane" => primitives::plane(size.map_or(10.0, |s| s.x)),
+        "quad" => {
+            let s = size.unwrap_or(Vec3::ONE);
+            primitives::quad(s.x, s.z)
+        }
+        "box" => primitives::cuboid(size.unwrap_or(Vec3::ONE)),
+        "cylinder" => {
+            let segments = d.segments.unwrap_or(64);
+            if !(3..=65_536).contains(&segments) {
+                return Err((
+                    "segments",
+                    format!("expected 3 to 65536 sides, found {segments}"),
+                ));
+            }
+            primitives::cylinder(
+                positive(d.radius, 0.5, "radius")?,
+                positive(d.height, 1.0, "height")?,
+                segments,
+            )
+        }
+        "sphere" => primitives::icosphere(positive(d.radius, 1.0, "radius")?, subdivisions),
+        _ => primitives::uv_sphere(positive(d.radius, 1.0, "radius")?, subdivisions + 2),
+    })
+}
+
+fn transform(d: &ObjectDesc) -> Result<Transform, KeyError> {
+    let check = |v: Option<[f32; 3]>, key: &'static str, default: Vec3| {
+        let v = v.map_or(default, Vec3::from);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err((key, format!("expected finite numbers, found {v}")))
+        }
+    };
+    Ok(Transform {
+        translate: check(d.translate, "translate", Vec3::ZERO)?,
+        rotate_degrees: check(d.rotate, "rotate", Vec3::ZERO)?,
+        scale: d
+            .scale
+            .as_ref()
+            .map(|s| scalar_or_vec3(s, "scale"))
+            .transpose()?
+            .unwrap_or(Vec3::ONE),
+    })
+}

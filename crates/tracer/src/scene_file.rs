@@ -1,0 +1,316 @@
+//! The TOML scene format, parsed strictly: every table rejects keys it does not know, and every
+//! error names the file, line, column and key. `docs/scene-format.md` documents each key.
+
+use crate::error::TracerError;
+use serde::Deserialize;
+use std::path::Path;
+
+/// A whole scene file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// The pinhole camera.
+    pub camera: CameraDesc,
+    /// Image size, sampling and output settings.
+    #[serde(default)]
+    pub image: ImageDesc,
+    /// Ambient intensity Ia, constant over the scene.
+    #[serde(default = "default_ambient")]
+    pub ambient: [f32; 3],
+    /// Named materials.
+    #[serde(default)]
+    pub materials: std::collections::BTreeMap<String, MaterialDesc>,
+    /// Placed objects.
+    #[serde(default)]
+    pub objects: Vec<ObjectDesc>,
+    /// Light sources.
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+fn default_ambient() -> [f32; 3] {
+    [0.0; 3]
+}
+
+/// `[camera]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye position.
+    pub eye: [f32; 3],
+    /// Point looked at.
+    pub target: [f32; 3],
+    /// Up direction.
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees.
+    #[serde(default = "default_fov")]
+    pub fov: f32,
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    40.0
+}
+
+/// `[image]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageDesc {
+    /// Width in pixels.
+    #[serde(default = "default_width")]
+    pub width: u32,
+    /// Height in pixels.
+    #[serde(default = "default_height")]
+    pub height: u32,
+    /// Samples per pixel.
+    #[serde(default = "default_spp")]
+    pub spp: u32,
+    /// Colour where rays miss.
+    #[serde(default)]
+    pub background: [f32; 3],
+    /// Exposure in stops for PNG output.
+    #[serde(default)]
+    pub exposure: f32,
+    /// Tone curve for PNG output: "clamp" or "reinhard".
+    #[serde(default = "default_tone")]
+    pub tone: String,
+    /// Seed of the sample jitter.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_width() -> u32 {
+    512
+}
+fn default_height() -> u32 {
+    512
+}
+fn default_spp() -> u32 {
+    4
+}
+fn default_tone() -> String {
+    "clamp".into()
+}
+
+impl Default for ImageDesc {
+    fn default() -> Self {
+        ImageDesc {
+            width: default_width(),
+            height: default_height(),
+            spp: default_spp(),
+            background: [0.0; 3],
+            exposure: 0.0,
+            tone: default_tone(),
+            seed: 0,
+        }
+    }
+}
+
+/// `[materials.NAME]`: every lighting-crate field.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    /// Ambient reflectance (defaults to kd).
+    pub ka: Option<[f32; 3]>,
+    /// Diffuse reflectance.
+    pub kd: Option<[f32; 3]>,
+    /// Specular reflectance.
+    pub ks: Option<[f32; 3]>,
+    /// Emission.
+    pub ke: Option<[f32; 3]>,
+    /// Shininess exponent.
+    pub ns: Option<f32>,
+    /// "blinn-phong" or "phong".
+    pub specular: Option<String>,
+    /// Mirror reflectance (stored).
+    pub kr: Option<[f32; 3]>,
+    /// Transmittance (stored).
+    pub kt: Option<[f32; 3]>,
+    /// Index of refraction (stored).
+    pub ior: Option<f32>,
+}
+
+/// `[[objects]]`: a mesh file or a generated shape, placed by a transform.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// Name (defaults to the file name or the shape).
+    pub name: Option<String>,
+    /// OBJ file, relative to the scene file.
+    pub mesh: Option<String>,
+    /// Generated shape: "quad", "plane", "box", "cylinder", "sphere", "uv-sphere".
+    pub shape: Option<String>,
+    /// Shape size: plane side, quad [width, depth], box [x, y, z].
+    pub size: Option<toml::Value>,
+    /// Sphere or cylinder radius.
+    pub radius: Option<f32>,
+    /// Cylinder height.
+    pub height: Option<f32>,
+    /// Cylinder sides.
+    pub segments: Option<u32>,
+    /// Sphere subdivision level.
+    pub subdivisions: Option<u32>,
+    /// Translation.
+    pub translate: Option<[f32; 3]>,
+    /// Rotation in degrees about x, y, z (applied in that order).
+    pub rotate: Option<[f32; 3]>,
+    /// Scale: one number or [x, y, z].
+    pub scale: Option<toml::Value>,
+    /// Material overriding the mesh's own.
+    pub material: Option<String>,
+    /// "smooth" (default) or "flat".
+    pub shading: Option<String>,
+}
+
+/// `[[lights]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDesc {
+    /// "point", "directional" or "spot".
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Name (defaults to `light<N>`).
+    pub name: Option<String>,
+    /// Colour (linear RGB, may exceed 1).
+    #[serde(default = "default_colour")]
+    pub color: [f32; 3],
+    /// Position of a point or spot light.
+    pub position: Option<[f32; 3]>,
+    /// Travel direction of a directional light.
+    pub direction: Option<[f32; 3]>,
+    /// Spot axis.
+    pub axis: Option<[f32; 3]>,
+    /// Spot cutoff half-angle in degrees.
+    pub cutoff: Option<f32>,
+    /// Spot exponent.
+    pub exponent: Option<f32>,
+    /// "textbook" (default) or "smooth".
+    pub falloff: Option<String>,
+    /// Inner angle of the smooth falloff, degrees.
+    pub inner_cutoff: Option<f32>,
+    /// [a0, a1, a2].
+    pub attenuation: Option<[f32; 3]>,
+    /// Whether the light casts shadows.
+    #[serde(default = "default_true")]
+    pub shadows: bool,
+}
+
+fn default_colour() -> [f32; 3] {
+    [1.0; 3]
+}
+fn default_true() -> bool {
+    true
+}
+
+/// Parses scene text; errors carry the line, column and key.
+pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
+    toml::from_str(text).map_err(|e| {
+        let (line, column) = e
+            .span()
+            .map(|s| line_column(text, s.start))
+            .unwrap_or((0, 0));
+        let message = e.message().to_string();
+        let key = message
+            .split('`')
+            .nth(1)
+            .filter(|_| {
+                message.starts_with("unknown field") || message.starts_with("missing field")
+            })
+            .unwrap_or("")
+            .to_string();
+        TracerError::Scene {
+            path: path.to_path_buf(),
+            line,
+            column,
+            key,
+            message,
+        }
+    })
+}
+
+/// The key assigned on the line containing `offset`, if the offset lies after its `=`.
+fn key_before(text: &str, offset: usize) -> Option<String> {
+    let start = text[..offset.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+    let (key, _) = text[start..offset].split_once('=')?;
+    let key = key.trim();
+    (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
+}
+
+/// 1-based line and column of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// Where `key` is set inside the `index`-th `[[table]]` (or in `[table]` when `index` is None):
+/// the line and column of the key, else of the table header, else (0, 0).
+pub fn locate(text: &str, table: &str, index: Option<usize>, key: &str) -> (usize, usize) {
+    let header = match index {
+        Some(_) => format!("[[{table}]]"),
+        None => format!("[{table}]"),
+    };
+    let mut seen = 0;
+    let mut inside = false;
+    let mut header_line = (0, 0);
+    for (i, line) in text.lines().enumerate() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            if inside {
+                break;
+            }
+            if trimmed.starts_with(&header) {
+                if index.is_none_or(|n| n == seen) {
+                    inside = true;
+                    header_line = (i + 1, line.len() - trimmed.len() + 1);
+                }
+                seen += 1;
+            }
+            continue;
+        }
+        if inside
+            && let Some(rest) = trimmed.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return (i + 1, line.len() - trimmed.len() + 1);
+        }
+    }
+    header_line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n";
+
+    #[test]
+    fn unknown_keys_and_wrong_types_name_line_and_key() {
+        let text = format!(
+            "{MINIMAL}[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\ncolour = [1, 1, 1]\n"
+        );
+        let e = parse(&text, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.toml:7:1: colour: unknown field `colour`"),
+            "{e}"
+        );
+        let text = format!("{MINIMAL}[image]\nwidth = \"wide\"\n");
+        let e = parse(&text, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml:5:9: width: "), "{e}");
+        assert!(e.contains("expected u32"), "{e}");
+    }
+
+    #[test]
+    fn locate_finds_a_key_in_the_right_table() {
+        let text = format!(
+            "{MINIMAL}[[lights]]\ntype = \"point\"\n\n[[lights]]\ntype = \"spot\"\n  cutoff = 120\n"
+        );
+        assert_eq!(locate(&text, "lights", Some(1), "cutoff"), (9, 3));
+        assert_eq!(locate(&text, "lights", Some(0), "cutoff"), (4, 1));
+        assert_eq!(locate(&text, "camera", None, "target"), (3, 1));
+    }
+}

@@ -1,0 +1,83 @@
+//! The command line, declared with clap.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// A fast CPU ray tracer for the classic local lighting model, with ray-traced shadows.
+#[derive(Parser)]
+#[command(name = "penumbra", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene to a PNG (tone-mapped) or OpenEXR (linear, every layer) file.
+    Render(RenderArgs),
+    /// Render once and show shadowed, unshadowed and their difference side by side.
+    Compare(CompareArgs),
+    /// Print a scene's triangles, materials, lights, bounds and BVH statistics.
+    Info(InfoArgs),
+    /// Measure rays per second on a mesh or scene, with the Embree peer's workloads.
+    Bench(crate::bench::BenchArgs),
+}
+
+/// Settings shared by `render` and `compare`.
+#[derive(Args, Clone)]
+pub struct RenderSettings {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Image width in pixels (overrides the scene).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (overrides the scene).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel (overrides the scene).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Seed of the sample jitter (overrides the scene).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Exposure in stops for PNG output (overrides the scene).
+    #[arg(long, allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `penumbra render`.
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub common: RenderSettings,
+    /// Output file, `.png` or `.exr` (default: the scene's name with `.png`).
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Cast no shadow rays: every light reaches every point.
+    #[arg(long)]
+    pub no_shadows: bool,
+}
+
+/// `penumbra compare`.
+#[derive(Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub common: RenderSettings,
+    /// Output PNG (default: the scene's name with `-compare.png`).
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+}
+
+/// `penumbra info`.
+#[derive(Args)]
+pub struct InfoArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+}

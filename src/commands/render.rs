@@ -1,0 +1,177 @@
+//! `penumbra render` and `penumbra compare`: load, render with a progress bar, write atomically,
+//! summarise.
+
+use crate::Failure;
+use crate::cli::{CompareArgs, RenderArgs, RenderSettings};
+use crate::progress;
+use std::path::{Path, PathBuf};
+use tracer::{Film, RenderOptions, RenderStats, Scene, Settings};
+
+/// The output formats, chosen by extension.
+enum Format {
+    Png,
+    Exr,
+}
+
+/// `render`: the scene to PNG or EXR.
+pub fn render(args: &RenderArgs) -> Result<(), Failure> {
+    let out = output_path(&args.common.scene, args.output.as_deref(), ".png");
+    let format = match out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png") => Format::Png,
+        Some("exr") => Format::Exr,
+        _ => {
+            return Err(Failure::input(format!(
+                "{}: expected an output file ending in .png or .exr",
+                out.display()
+            )));
+        }
+    };
+    check_output_dir(&out)?;
+    let (scene, settings, film, stats) = load_and_render(&args.common, !args.no_shadows)?;
+    match format {
+        Format::Png => {
+            let picture = tracer::Picture::from_linear(
+                settings.width,
+                settings.height,
+                &film.shadowed_image(),
+                settings.exposure,
+                settings.tone,
+            );
+            tracer::write_png(&picture, &out)?;
+        }
+        Format::Exr => tracer::write_exr(&film, &light_names(&scene), &out)?,
+    }
+    if !args.common.quiet {
+        summary(&scene, &stats, &out);
+    }
+    Ok(())
+}
+
+/// `compare`: shadowed | unshadowed | difference, plus per-light shadow statistics.
+pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
+    let out = output_path(&args.common.scene, args.output.as_deref(), "-compare.png");
+    if out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+        != Some("png")
+    {
+        return Err(Failure::input(format!(
+            "{}: expected an output file ending in .png",
+            out.display()
+        )));
+    }
+    check_output_dir(&out)?;
+    let (scene, settings, film, stats) = load_and_render(&args.common, true)?;
+    let picture = tracer::compare_picture(&film, settings.exposure, settings.tone);
+    tracer::write_png(&picture, &out)?;
+    println!("{:<20} {:>16} {:>16}", "light", "in shadow", "light taken");
+    for r in tracer::shadow_reports(&film, &light_names(&scene)) {
+        println!(
+            "{:<20} {:>15.2}% {:>15.2}%",
+            r.name,
+            r.shadowed_share * 100.0,
+            r.light_taken * 100.0
+        );
+    }
+    if !args.common.quiet {
+        summary(&scene, &stats, &out);
+    }
+    Ok(())
+}
+
+fn light_names(scene: &Scene) -> Vec<String> {
+    scene.lights.iter().map(|l| l.light.name.clone()).collect()
+}
+
+/// `-o` or the scene's file stem with `suffix`, in the current folder.
+fn output_path(scene: &Path, output: Option<&Path>, suffix: &str) -> PathBuf {
+    output.map(Path::to_path_buf).unwrap_or_else(|| {
+        let stem = scene
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("penumbra");
+        PathBuf::from(format!("{stem}{suffix}"))
+    })
+}
+
+/// Fails before rendering when the output folder does not exist.
+fn check_output_dir(out: &Path) -> Result<(), Failure> {
+    match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(Failure::input(format!(
+            "{}: the folder {} does not exist",
+            out.display(),
+            d.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The scene's settings with the command line's overrides.
+fn settings(scene: &Scene, a: &RenderSettings) -> Result<Settings, Failure> {
+    let mut s = scene.settings.clone();
+    s.width = a.width.unwrap_or(s.width);
+    s.height = a.height.unwrap_or(s.height);
+    s.spp = a.spp.unwrap_or(s.spp);
+    s.seed = a.seed.unwrap_or(s.seed);
+    s.exposure = a.exposure.unwrap_or(s.exposure);
+    s.validate("--")?;
+    Ok(s)
+}
+
+fn load_and_render(
+    a: &RenderSettings,
+    shadows: bool,
+) -> Result<(Scene, Settings, Film, RenderStats), Failure> {
+    let scene = Scene::load(&a.scene)?;
+    if !a.quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    let settings = settings(&scene, a)?;
+    let bar = progress::bar(
+        settings.width as u64 * settings.height as u64,
+        settings.spp,
+        a.quiet,
+    );
+    let tick = |n: u64| bar.inc(n);
+    let options = RenderOptions {
+        settings: &settings,
+        threads: a.threads,
+        shadows,
+        progress: Some(&tick),
+    };
+    let (film, stats) = tracer::render(&scene, &options)?;
+    bar.finish_and_clear();
+    Ok((scene, settings, film, stats))
+}
+
+fn summary(scene: &Scene, stats: &RenderStats, out: &Path) {
+    let b = scene.bvh.stats();
+    let r = &stats.rays;
+    eprintln!("wrote {}", out.display());
+    eprintln!(
+        "{} triangles, {} lights; load {:.3} s, BVH {:.3} s, render {:.3} s on {} threads",
+        b.triangles,
+        scene.lights.len(),
+        scene.load_time.as_secs_f64(),
+        b.build_time.as_secs_f64(),
+        stats.render_time.as_secs_f64(),
+        stats.threads
+    );
+    eprintln!(
+        "{} primary rays ({:.1}% hit), {} shadow rays ({:.1}% blocked): {:.2} Mrays/s",
+        r.primary,
+        100.0 * r.primary_hits as f64 / r.primary.max(1) as f64,
+        r.shadow,
+        100.0 * r.shadow_blocked as f64 / r.shadow.max(1) as f64,
+        stats.mrays_per_second()
+    );
+}
