@@ -66,6 +66,15 @@ pub fn atomic_write(
             ))
         })?;
     write(tmp.as_file_mut()).map_err(&fail)?;
+    // tempfile creates 0600; an image is as readable as any file the user writes.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let perms = std::fs::Permissions::from_mode(0o644);
+        tmp.as_file()
+            .set_permissions(perms)
+            .map_err(|e| fail(e.to_string()))?;
+    }
     tmp.as_file().sync_all().map_err(|e| fail(e.to_string()))?;
     tmp.persist(path).map_err(|e| fail(e.error.to_string()))?;
     Ok(())

@@ -213,14 +213,14 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
             .map(|s| line_column(text, s.start))
             .unwrap_or((0, 0));
         let message = e.message().to_string();
-        let key = message
-            .split('`')
-            .nth(1)
-            .filter(|_| {
-                message.starts_with("unknown field") || message.starts_with("missing field")
-            })
-            .unwrap_or("")
-            .to_string();
+        let named = message.split('`').nth(1).filter(|_| {
+            message.starts_with("unknown field") || message.starts_with("missing field")
+        });
+        // A wrong type points at the value: the key is what stands before `=` on its line.
+        let key = named
+            .map(str::to_string)
+            .or_else(|| e.span().and_then(|s| key_before(text, s.start)))
+            .unwrap_or_default();
         TracerError::Scene {
             path: path.to_path_buf(),
             line,
@@ -233,7 +233,9 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
 
 /// The key assigned on the line containing `offset`, if the offset lies after its `=`.
 fn key_before(text: &str, offset: usize) -> Option<String> {
-    let start = text[..offset.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
     let (key, _) = text[start..offset].split_once('=')?;
     let key = key.trim();
     (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
