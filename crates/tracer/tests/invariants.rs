@@ -1,0 +1,80 @@
+//! Invariants of one render: shadows only take light away, and only where a light is blocked;
+//! ambient and emission ignore shadows; rendering without shadows gives the unshadowed layer;
+//! and the picture is the same bits for any number of threads.
+
+use geometry::BuildPreset;
+use std::path::Path;
+use tracer::{Film, RenderOptions, Scene};
+
+fn cornell() -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.toml");
+    let mut scene = Scene::load(&path).expect("scene");
+    scene.settings.width = 96;
+    scene.settings.height = 96;
+    scene.settings.spp = 4;
+    scene
+}
+
+fn spots() -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/spotlights.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut scene = Scene::from_text(&text, &path, BuildPreset::Fast).expect("scene");
+    scene.settings.width = 80;
+    scene.settings.height = 60;
+    scene.settings.spp = 3;
+    scene
+}
+
+fn render(scene: &Scene, threads: usize, shadows: bool) -> Film {
+    let options = RenderOptions { settings: &scene.settings, threads, shadows, progress: None };
+    tracer::render(scene, &options).expect("render").0
+}
+
+#[test]
+fn shadowed_never_exceeds_unshadowed_and_equals_it_where_nothing_is_blocked() {
+    for scene in [cornell(), spots()] {
+        let film = render(&scene, 2, true);
+        let mut blocked_pixels = 0;
+        for i in 0..film.ambient.len() {
+            let (s, u) = (film.shadowed(i), film.unshadowed(i));
+            assert!(s.cmple(u).all(), "pixel {i}: {s} > {u}");
+            if film.visibility.iter().all(|v| v[i] == 1.0) {
+                assert_eq!(s, u, "pixel {i} is blocked from no light");
+            } else {
+                blocked_pixels += 1;
+            }
+        }
+        assert!(blocked_pixels > 20, "the scene should have shadows: {blocked_pixels}");
+    }
+}
+
+#[test]
+fn ambient_and_emission_are_unchanged_by_shadows_and_no_shadows_is_the_unshadowed_layer() {
+    for scene in [cornell(), spots()] {
+        let with = render(&scene, 2, true);
+        let without = render(&scene, 2, false);
+        assert_eq!(with.ambient, without.ambient);
+        assert_eq!(with.emission, without.emission);
+        assert_eq!(without.shadowed_image(), with.unshadowed_image());
+        assert!(without.visibility.iter().flatten().all(|&v| v == 1.0));
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_bits() {
+    for scene in [cornell(), spots()] {
+        assert_eq!(render(&scene, 1, true), render(&scene, 2, true));
+    }
+}
+
+#[test]
+fn layers_sum_exactly_to_the_images() {
+    let scene = spots();
+    let film = render(&scene, 2, true);
+    for i in 0..film.ambient.len() {
+        assert_eq!(film.shadowed(i), film.ambient[i] + film.emission[i] + film.diffuse[i] + film.specular[i]);
+    }
+    // The emissive light panel of the Cornell box shows as emission.
+    let film = render(&cornell(), 2, true);
+    assert!(film.emission.iter().any(|e| e.x > 0.5));
+}
