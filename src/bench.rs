@@ -1,20 +1,383 @@
-//! `penumbra bench`: rays per second on the Embree peer's workloads (see BENCHMARKS.md).
+//! `penumbra bench`: rays per second on the Embree peer's workloads (`tracer::PeerSetup`), one
+//! warm-up then the best and median of several timed runs, for each thread count. Only the
+//! traversal loop is timed, as in the peer; `render` times a whole shaded frame with a shadow ray
+//! per hit. Output is a table, or with `--json` one JSON object per line like the peer's.
 
 use crate::Failure;
-use clap::Args;
-use std::path::PathBuf;
+use clap::{Args, ValueEnum};
+use geometry::{BuildPreset, Bvh, SceneGeometry, Vec3};
+use lighting::{Light, Material, RadialAttenuation};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use tracer::{Camera, PeerSetup, PrimaryResult, RenderOptions, Scene, SceneLight, Settings, Tone};
 
 /// `penumbra bench`.
 #[derive(Args)]
 pub struct BenchArgs {
-    /// An OBJ mesh or a scene file.
+    /// An OBJ mesh (`.obj`, `.obj.gz`) or a scene file (`.toml`).
     pub input: PathBuf,
+    /// Which workload to run.
+    #[arg(long, value_enum, default_value_t = Workload::All)]
+    pub workload: Workload,
+    /// Thread counts to measure, comma-separated (default: 1 and every core).
+    #[arg(long, value_delimiter = ',')]
+    pub threads: Vec<usize>,
+    /// Image width (rays per workload = width × height).
+    #[arg(long, default_value_t = 1024)]
+    pub width: u32,
+    /// Image height.
+    #[arg(long, default_value_t = 1024)]
+    pub height: u32,
+    /// obvhs build preset: fastest, very-fast, fast, medium, slow, very-slow.
+    #[arg(long, default_value = "medium", value_parser = |s: &str| s.parse::<BuildPreset>())]
+    pub bvh_preset: BuildPreset,
+    /// Timed runs after the warm-up.
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// One JSON object per line instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The workloads.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Workload {
+    /// Closest-hit camera rays.
+    Primary,
+    /// Occlusion rays from each primary hit to the light.
+    Shadow,
+    /// Incoherent closest-hit rays.
+    Random,
+    /// A whole shaded frame with a shadow ray per hit.
+    Render,
+    /// All of the above.
+    All,
+}
+
+/// Best and median of timed runs.
+struct Timing {
+    best: Duration,
+    median: Duration,
+}
+
+/// Runs `f` once to warm up, then `repeats` times, timing each run.
+fn measure(repeats: usize, mut f: impl FnMut() -> Duration) -> Timing {
+    f();
+    let mut runs: Vec<Duration> = (0..repeats.max(1)).map(|_| f()).collect();
+    runs.sort();
+    Timing {
+        best: runs[0],
+        median: runs[runs.len() / 2],
+    }
+}
+
+fn timed(f: impl FnOnce()) -> Duration {
+    let start = Instant::now();
+    f();
+    start.elapsed()
 }
 
 /// Runs the benchmark.
-pub fn run(_args: &BenchArgs) -> Result<(), Failure> {
-    Err(Failure {
-        code: 1,
-        message: "bench is not implemented yet".into(),
+pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    if !(1..=16_384).contains(&args.width) || !(1..=16_384).contains(&args.height) {
+        return Err(Failure::input(
+            "--width and --height: expected 1 to 16384 pixels",
+        ));
+    }
+    let threads = if args.threads.is_empty() {
+        let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if all > 1 { vec![1, all] } else { vec![1] }
+    } else {
+        args.threads.clone()
+    };
+    let (scene, bounds, load) = load(&args.input, args)?;
+    let (lo, hi) = bounds;
+    let b = scene.bvh.stats();
+    let report = Report {
+        json: args.json,
+        label: label(&args.input),
+    };
+    report.line(
+        json!({"event": "mesh", "file": args.input.display().to_string(), "triangles": b.triangles,
+        "load_s": load.as_secs_f64(), "bbox_min": lo.to_array(), "bbox_max": hi.to_array()}),
+    );
+    let builds = build_times(&scene, args);
+    report.line(json!({"event": "build", "preset": args.bvh_preset.name(), "best_s": builds.best.as_secs_f64(),
+        "median_s": builds.median.as_secs_f64(), "nodes": b.nodes, "depth": b.depth}));
+    let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
+    let np = args.width as usize * args.height as usize;
+    let mut primary = vec![PrimaryResult::default(); np];
+    let mut trace_seconds = [0.0f64; 2];
+    for &n in &threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| Failure {
+                code: 1,
+                message: e.to_string(),
+            })?;
+        let want = |w: Workload| args.workload == w || args.workload == Workload::All;
+        // Primary rays also produce the shadow rays, so they run whenever shadows are wanted.
+        if want(Workload::Primary) || want(Workload::Shadow) || want(Workload::Render) {
+            let t = measure(args.repeats, || {
+                pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)))
+            });
+            let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
+            trace_seconds[0] = t.best.as_secs_f64();
+            if want(Workload::Primary) {
+                report.rays(
+                    "primary",
+                    n,
+                    np,
+                    &t,
+                    json!({"hits": hits, "hit_fraction": hits as f64 / np as f64}),
+                );
+            }
+        }
+        let shadow_rays = setup.shadow_rays(&primary);
+        if want(Workload::Shadow) || want(Workload::Render) {
+            let mut occluded = vec![false; shadow_rays.len()];
+            let t = measure(args.repeats, || {
+                pool.install(|| {
+                    timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
+                })
+            });
+            let occ = occluded.iter().filter(|&&o| o).count();
+            trace_seconds[1] = t.best.as_secs_f64();
+            if want(Workload::Shadow) {
+                report.rays(
+                    "shadow",
+                    n,
+                    shadow_rays.len(),
+                    &t,
+                    json!({"occluded": occ,
+                    "occluded_fraction": occ as f64 / shadow_rays.len().max(1) as f64}),
+                );
+            }
+        }
+        if want(Workload::Random) {
+            let rays = setup.random_rays(tracer::PEER_SEED);
+            let mut hit = vec![0u32; rays.len()];
+            let t = measure(args.repeats, || {
+                pool.install(|| timed(|| tracer::trace_closest(&scene.bvh, &rays, &mut hit)))
+            });
+            let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
+            report.rays(
+                "random",
+                n,
+                rays.len(),
+                &t,
+                json!({"hit_fraction": hits as f64 / rays.len() as f64}),
+            );
+        }
+        if want(Workload::Render) {
+            let settings = Settings {
+                width: args.width,
+                height: args.height,
+                spp: 1,
+                seed: 0,
+                background: Vec3::ZERO,
+                exposure: 0.0,
+                tone: Tone::Clamp,
+            };
+            let options = RenderOptions {
+                settings: &settings,
+                threads: n,
+                shadows: true,
+                progress: None,
+            };
+            let mut rays = 0;
+            let t = measure(args.repeats, || {
+                let (_, stats) = tracer::render(&scene, &options).expect("valid settings");
+                rays = stats.rays.primary + stats.rays.shadow;
+                stats.render_time
+            });
+            let trace_only =
+                (np + shadow_rays.len()) as f64 / (trace_seconds[0] + trace_seconds[1]);
+            let render = rays as f64 / t.best.as_secs_f64();
+            report.rays(
+                "render",
+                n,
+                rays as usize,
+                &t,
+                json!({"vs_trace_only": render / trace_only}),
+            );
+        }
+    }
+    report.line(
+        json!({"event": "memory", "bvh_bytes": b.bvh_bytes, "mesh_bytes": b.mesh_bytes,
+        "bytes_per_triangle": (b.bvh_bytes + b.mesh_bytes) as f64 / b.triangles.max(1) as f64,
+        "peak_rss_kb": peak_rss_kb()}),
+    );
+    Ok(())
+}
+
+/// Builds the BVH again `3` times to time it (the first build came with loading).
+fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
+    let geometry = scene.bvh.geometry().clone();
+    let mut runs: Vec<Duration> = (0..3)
+        .map(|_| {
+            Bvh::build(geometry.clone(), args.bvh_preset)
+                .map(|b| b.stats().build_time)
+                .unwrap_or_default()
+        })
+        .collect();
+    runs.sort();
+    Timing {
+        best: runs[0],
+        median: runs[1],
+    }
+}
+
+/// Loads a mesh or scene; the bounds are those of every `v` line for a mesh, as the peer takes them.
+fn load(path: &Path, args: &BenchArgs) -> Result<(Scene, (Vec3, Vec3), Duration), Failure> {
+    let start = Instant::now();
+    let is_scene = path.extension().is_some_and(|e| e == "toml");
+    let scene = if is_scene {
+        Scene::load(path)?
+    } else {
+        let obj = geometry::load_obj(path).map_err(|e| Failure::input(e.to_string()))?;
+        let mut g = SceneGeometry::new();
+        g.add("mesh", &obj.mesh, 0);
+        mesh_scene(path, g, args)?
+    };
+    let load = start.elapsed();
+    let bounds = if is_scene {
+        scene.bvh.geometry().bounds()
+    } else {
+        obj_vertex_bounds(path)
+    }
+    .ok_or_else(|| Failure::input(format!("{}: no geometry", path.display())))?;
+    Ok((scene, bounds, load))
+}
+
+/// A scene around a bare mesh: the peer's camera and light, a grey material, one sample.
+fn mesh_scene(path: &Path, g: SceneGeometry, args: &BenchArgs) -> Result<Scene, Failure> {
+    let (lo, hi) = g
+        .bounds()
+        .ok_or_else(|| Failure::input(format!("{}: no triangles", path.display())))?;
+    let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
+    let camera = Camera::look_at(setup.eye, (lo + hi) * 0.5, Vec3::Y, 40.0).expect("valid camera");
+    let light = Light::point("light", setup.light, Vec3::ONE, RadialAttenuation::NONE)
+        .expect("valid light");
+    Ok(Scene {
+        path: path.to_path_buf(),
+        camera,
+        settings: Settings {
+            width: args.width,
+            height: args.height,
+            spp: 1,
+            seed: 0,
+            background: Vec3::ZERO,
+            exposure: 0.0,
+            tone: Tone::Clamp,
+        },
+        ambient: Vec3::splat(0.1),
+        materials: vec![Material::default()],
+        material_names: vec!["default".into()],
+        lights: vec![SceneLight {
+            light,
+            shadows: true,
+        }],
+        bvh: Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?,
+        warnings: Vec::new(),
+        load_time: Duration::ZERO,
     })
+}
+
+/// Bounds over every `v` line of an OBJ (including vertices no face uses).
+fn obj_vertex_bounds(path: &Path) -> Option<(Vec3, Vec3)> {
+    use std::io::Read;
+    let bytes = std::fs::read(path).ok()?;
+    let mut text = String::new();
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        flate2::read::GzDecoder::new(&bytes[..])
+            .read_to_string(&mut text)
+            .ok()?;
+    } else {
+        text = String::from_utf8(bytes).ok()?;
+    }
+    let mut b: Option<(Vec3, Vec3)> = None;
+    for line in text.lines() {
+        let mut w = line.split_whitespace();
+        if w.next() != Some("v") {
+            continue;
+        }
+        let p: Vec<f32> = w.take(3).filter_map(|s| s.parse().ok()).collect();
+        if p.len() == 3 {
+            let p = Vec3::from_slice(&p);
+            b = Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+        }
+    }
+    b
+}
+
+fn label(path: &Path) -> String {
+    path.file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
+/// Peak resident memory of this process (VmHWM), in KiB.
+fn peak_rss_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+/// Prints events as JSON lines or as a table.
+struct Report {
+    json: bool,
+    label: String,
+}
+
+impl Report {
+    fn line(&self, mut v: serde_json::Value) {
+        v["label"] = json!(self.label);
+        if self.json {
+            println!("{v}");
+        } else {
+            let event = v["event"].as_str().unwrap_or("").to_string();
+            let fields: Vec<String> = v
+                .as_object()
+                .into_iter()
+                .flatten()
+                .filter(|(k, _)| *k != "event" && *k != "label")
+                .map(|(k, x)| format!("{k}={x}"))
+                .collect();
+            println!("{event:<8} {}", fields.join(" "));
+        }
+    }
+
+    fn rays(&self, kind: &str, threads: usize, rays: usize, t: &Timing, extra: serde_json::Value) {
+        let mrays = |d: Duration| rays as f64 / d.as_secs_f64() / 1e6;
+        if self.json {
+            let mut v = json!({"event": "rays", "kind": kind, "threads": threads, "rays": rays,
+                "best_s": t.best.as_secs_f64(), "median_s": t.median.as_secs_f64(),
+                "mrays_best": mrays(t.best), "mrays_median": mrays(t.median)});
+            for (k, x) in extra.as_object().into_iter().flatten() {
+                v[k] = x.clone();
+            }
+            self.line(v);
+        } else {
+            let extra: Vec<String> = extra
+                .as_object()
+                .into_iter()
+                .flatten()
+                .map(|(k, x)| format!("{k}={x}"))
+                .collect();
+            println!(
+                "{kind:<8} {threads} thr  {rays:>9} rays  best {:>8.4} s  median {:>8.4} s  {:>7.2} Mrays/s  {}",
+                t.best.as_secs_f64(),
+                t.median.as_secs_f64(),
+                mrays(t.best),
+                extra.join(" ")
+            );
+        }
+    }
 }

@@ -5,11 +5,17 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn penumbra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_penumbra")).args(args).output().expect("run penumbra")
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(args)
+        .output()
+        .expect("run penumbra")
 }
 
 fn cornell() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml").display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes/cornell-box.toml")
+        .display()
+        .to_string()
 }
 
 fn stderr(o: &Output) -> String {
@@ -22,13 +28,33 @@ const SMALL: [&str; 6] = ["--width", "48", "--height", "40", "--spp", "2"];
 fn render_writes_a_png_of_the_requested_size() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("box.png");
-    let o = penumbra(&[&["render", &cornell(), "-o", out.to_str().unwrap()][..], &SMALL].concat());
+    let o = penumbra(
+        &[
+            &["render", &cornell(), "-o", out.to_str().unwrap()][..],
+            &SMALL,
+        ]
+        .concat(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("Mrays/s"), "summary expected: {}", stderr(&o));
+    assert!(
+        stderr(&o).contains("Mrays/s"),
+        "summary expected: {}",
+        stderr(&o)
+    );
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (48, 40));
-    let quiet = penumbra(&[&["render", &cornell(), "-q", "-o", out.to_str().unwrap()][..], &SMALL].concat());
-    assert!(quiet.status.success() && quiet.stderr.is_empty(), "{}", stderr(&quiet));
+    let quiet = penumbra(
+        &[
+            &["render", &cornell(), "-q", "-o", out.to_str().unwrap()][..],
+            &SMALL,
+        ]
+        .concat(),
+    );
+    assert!(
+        quiet.status.success() && quiet.stderr.is_empty(),
+        "{}",
+        stderr(&quiet)
+    );
 }
 
 fn exr_channels(path: &Path) -> Vec<(String, Vec<f32>)> {
@@ -56,23 +82,40 @@ fn exr_has_every_layer_and_no_shadows_equals_the_unshadowed_layer() {
     }
     let a = exr_channels(&with);
     let names: Vec<&str> = a.iter().map(|(n, _)| n.as_str()).collect();
-    for n in ["R", "G", "B", "unshadowed.R", "ambient.G", "emission.B", "diffuse.R", "specular.G", "shadow.ceiling"] {
+    for n in [
+        "R",
+        "G",
+        "B",
+        "unshadowed.R",
+        "ambient.G",
+        "emission.B",
+        "diffuse.R",
+        "specular.G",
+        "shadow.ceiling",
+    ] {
         assert!(names.contains(&n), "{n} missing from {names:?}");
     }
     let b = exr_channels(&without);
-    let get = |ch: &[(String, Vec<f32>)], n: &str| ch.iter().find(|(m, _)| m == n).unwrap().1.clone();
+    let get =
+        |ch: &[(String, Vec<f32>)], n: &str| ch.iter().find(|(m, _)| m == n).unwrap().1.clone();
     for c in ["R", "G", "B"] {
         assert_eq!(get(&b, c), get(&a, &format!("unshadowed.{c}")));
     }
     let shadow = get(&a, "shadow.ceiling");
-    assert!(shadow.iter().any(|&v| v == 0.0) && shadow.iter().any(|&v| v == 1.0));
+    assert!(shadow.contains(&0.0) && shadow.contains(&1.0));
 }
 
 #[test]
 fn compare_and_info_run_end_to_end() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp.png");
-    let o = penumbra(&[&["compare", &cornell(), "-q", "-o", out.to_str().unwrap()][..], &SMALL].concat());
+    let o = penumbra(
+        &[
+            &["compare", &cornell(), "-q", "-o", out.to_str().unwrap()][..],
+            &SMALL,
+        ]
+        .concat(),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("ceiling") && text.contains('%'), "{text}");
@@ -81,13 +124,18 @@ fn compare_and_info_run_end_to_end() {
     let o = penumbra(&["info", &cornell()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("triangles   32") && text.contains("ceiling") && text.contains("bvh"), "{text}");
+    assert!(
+        text.contains("triangles   32") && text.contains("ceiling") && text.contains("bvh"),
+        "{text}"
+    );
 }
 
 /// Writes a scene next to a copy of nothing else; returns its path.
 fn scene_file(dir: &Path, name: &str, body: &str) -> PathBuf {
     let path = dir.join(name);
-    let text = format!("[camera]\neye = [0, 1, 5]\ntarget = [0, 0, 0]\n[image]\nwidth = 16\nheight = 16\nspp = 1\n{body}");
+    let text = format!(
+        "[camera]\neye = [0, 1, 5]\ntarget = [0, 0, 0]\n[image]\nwidth = 16\nheight = 16\nspp = 1\n{body}"
+    );
     std::fs::write(&path, text).unwrap();
     path
 }
@@ -96,40 +144,93 @@ fn scene_file(dir: &Path, name: &str, body: &str) -> PathBuf {
 fn bad_scenes_exit_2_naming_line_and_key_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("unknown.toml", "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 3\n", ":11:1:", "intensity"),
-        ("type.toml", "[[objects]]\nshape = \"sphere\"\nradius = \"big\"\n", ":10:10:", "radius"),
-        ("missing.toml", "[[objects]]\nmesh = \"nowhere.obj\"\n", ":9:1:", "objects[0].mesh"),
-        ("cutoff.toml", "[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\naxis = [0, -1, 0]\ncutoff = 120\n", ":12:1:", "lights[0].cutoff"),
+        (
+            "unknown.toml",
+            "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 3\n",
+            ":11:1:",
+            "intensity",
+        ),
+        (
+            "type.toml",
+            "[[objects]]\nshape = \"sphere\"\nradius = \"big\"\n",
+            ":10:10:",
+            "radius",
+        ),
+        (
+            "missing.toml",
+            "[[objects]]\nmesh = \"nowhere.obj\"\n",
+            ":9:1:",
+            "objects[0].mesh",
+        ),
+        (
+            "cutoff.toml",
+            "[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\naxis = [0, -1, 0]\ncutoff = 120\n",
+            ":12:1:",
+            "lights[0].cutoff",
+        ),
     ];
     let existing = dir.path().join("existing.png");
     std::fs::write(&existing, b"keep me").unwrap();
     for (name, body, at, key) in cases {
         let scene = scene_file(dir.path(), name, body);
         for out in [dir.path().join("new.png"), existing.clone()] {
-            let o = penumbra(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+            let o = penumbra(&[
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ]);
             let err = stderr(&o);
             assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-            assert!(err.contains(&format!("{name}{at}")) && err.contains(key), "{name}: {err}");
+            assert!(
+                err.contains(&format!("{name}{at}")) && err.contains(key),
+                "{name}: {err}"
+            );
         }
-        assert!(!dir.path().join("new.png").exists(), "{name} wrote an output file");
-        assert_eq!(std::fs::read(&existing).unwrap(), b"keep me", "{name} clobbered a file");
+        assert!(
+            !dir.path().join("new.png").exists(),
+            "{name} wrote an output file"
+        );
+        assert_eq!(
+            std::fs::read(&existing).unwrap(),
+            b"keep me",
+            "{name} clobbered a file"
+        );
     }
-    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().filter_map(|e| {
-        let n = e.unwrap().file_name().to_string_lossy().into_owned();
-        n.ends_with(".tmp").then_some(n)
-    }).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().to_string_lossy().into_owned();
+            n.ends_with(".tmp").then_some(n)
+        })
+        .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
 #[test]
 fn absurd_settings_and_usage_errors_exit_2() {
     for (flag, value) in [("--width", "0"), ("--height", "100000"), ("--spp", "0")] {
-        let o = penumbra(&["render", &cornell(), flag, value, "-o", "/tmp/penumbra-never.png"]);
+        let o = penumbra(&[
+            "render",
+            &cornell(),
+            flag,
+            value,
+            "-o",
+            "/tmp/penumbra-never.png",
+        ]);
         assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
         assert!(stderr(&o).contains(flag), "{}", stderr(&o));
     }
     assert!(!Path::new("/tmp/penumbra-never.png").exists());
     assert_eq!(penumbra(&["render"]).status.code(), Some(2));
-    assert_eq!(penumbra(&["render", &cornell(), "-o", "x.jpg"]).status.code(), Some(2));
-    assert_eq!(penumbra(&["info", "/nonexistent.toml"]).status.code(), Some(2));
+    assert_eq!(
+        penumbra(&["render", &cornell(), "-o", "x.jpg"])
+            .status
+            .code(),
+        Some(2)
+    );
+    assert_eq!(
+        penumbra(&["info", "/nonexistent.toml"]).status.code(),
+        Some(2)
+    );
 }

@@ -10,7 +10,7 @@
 //! `break` in `traverse!` only leaves its inner loop.
 
 use crate::error::BvhError;
-use crate::hit::{Hit, Ray};
+use crate::hit::{Hit, Ray, RayHit};
 use crate::scene::SceneGeometry;
 use crate::stats::BvhStats;
 use crate::triangle::intersect;
@@ -172,6 +172,21 @@ impl Bvh {
         let r = self.obvhs_ray(ray, t_min, t_max)?;
         let (t, leaf) = self.traverse_closest(r)?;
         Some(self.describe_hit(ray, &r, t, leaf))
+    }
+
+    /// The closest hit reduced to what a ray-tracing kernel returns (Embree's `rtcIntersect1`
+    /// answers the same): distance, triangle, barycentrics and unnormalised geometric normal.
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<RayHit> {
+        let r = self.obvhs_ray(ray, t_min, t_max)?;
+        let (t, leaf) = self.traverse_closest(r)?;
+        let tri = &self.leaf_triangles[leaf];
+        Some(RayHit {
+            t,
+            triangle: self.leaf_to_triangle[leaf],
+            barycentrics: tri.compute_barycentric(&r),
+            // RtTriangle keeps ng = (v0 − v1) × (v2 − v0) = −(v1 − v0) × (v2 − v0).
+            normal: -Vec3::from(tri.ng),
+        })
     }
 
     /// True when some triangle lies on the ray with t in [t_min, t_max]; stops at the first found.

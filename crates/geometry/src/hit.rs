@@ -54,3 +54,16 @@ pub struct Hit {
     /// True when the ray arrived on the side the geometric normal points to.
     pub front_face: bool,
 }
+
+/// The minimal result of a closest-hit query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayHit {
+    /// Ray parameter of the hit.
+    pub t: f32,
+    /// Index of the triangle in the scene geometry's triangle list.
+    pub triangle: u32,
+    /// Barycentric weights (b1, b2) of vertices 1 and 2.
+    pub barycentrics: Vec2,
+    /// Geometric normal (v1 − v0) × (v2 − v0), not normalised.
+    pub normal: Vec3,
+}

@@ -19,7 +19,7 @@ mod triangle;
 
 pub use bvh::{BuildPreset, Bvh, MAX_TRAVERSAL_DEPTH};
 pub use error::{BvhError, ObjError};
-pub use hit::{Hit, Ray};
+pub use hit::{Hit, Ray, RayHit};
 pub use mesh::{Group, Mesh};
 pub use mtl::MtlMaterial;
 pub use normals::angle_weighted_normals;

@@ -99,3 +99,26 @@ fn bunny_agrees_with_brute_force() {
 fn dragon_res2_agrees_with_brute_force() {
     check_mesh("dragon/dragon_vrip_res2.obj.gz", 1_000);
 }
+
+#[test]
+fn lean_intersect_agrees_with_closest_hit() {
+    let bvh = bvh_of_obj("bunny/stanford-bunny.obj.gz");
+    let (lo, hi) = bvh.geometry().bounds().unwrap();
+    let mut rng = Rng(11);
+    let mut hits = 0;
+    for _ in 0..5_000 {
+        let o = (lo + hi) * 0.5 + rng.dir() * (hi - lo).length();
+        let ray = Ray::new(o, (lo + hi) * 0.5 - o + rng.dir() * 0.02);
+        let full = bvh.closest_hit(&ray, 0.0, f32::INFINITY);
+        let lean = bvh.intersect(&ray, 0.0, f32::INFINITY);
+        assert_eq!(
+            full.map(|h| (h.t, h.triangle, h.barycentrics)),
+            lean.map(|h| (h.t, h.triangle, h.barycentrics))
+        );
+        if let (Some(f), Some(l)) = (full, lean) {
+            assert!((l.normal.normalize() - f.geometric_normal).length() < 1e-4);
+            hits += 1;
+        }
+    }
+    assert!(hits > 1000, "{hits}");
+}

@@ -15,6 +15,7 @@ mod scene;
 mod scene_file;
 mod stats;
 mod tonemap;
+mod workload;
 
 pub use camera::Camera;
 pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
@@ -26,3 +27,4 @@ pub use sampler::sample_offset;
 pub use scene::{MAX_IMAGE_SIDE, MAX_SPP, Scene, SceneLight, Settings};
 pub use stats::{RayCounts, RenderStats};
 pub use tonemap::{Tone, encode};
+pub use workload::{PEER_SEED, PeerSetup, PrimaryResult, trace_closest, trace_shadow};

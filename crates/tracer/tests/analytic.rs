@@ -9,7 +9,12 @@ use tracer::{Film, RenderOptions, Scene};
 
 fn render(text: &str) -> (Scene, Film) {
     let scene = Scene::from_text(text, Path::new("test.toml"), BuildPreset::Medium).expect("scene");
-    let options = RenderOptions { settings: &scene.settings, threads: 2, shadows: true, progress: None };
+    let options = RenderOptions {
+        settings: &scene.settings,
+        threads: 2,
+        shadows: true,
+        progress: None,
+    };
     let (film, _) = tracer::render(&scene, &options).expect("render");
     (scene, film)
 }
@@ -17,7 +22,10 @@ fn render(text: &str) -> (Scene, Film) {
 /// The camera ray through the centre of pixel `i`.
 fn pixel_ray(scene: &Scene, i: usize) -> geometry::Ray {
     let s = &scene.settings;
-    let (x, y) = ((i as u32 % s.width) as f32 + 0.5, (i as u32 / s.width) as f32 + 0.5);
+    let (x, y) = (
+        (i as u32 % s.width) as f32 + 0.5,
+        (i as u32 / s.width) as f32 + 0.5,
+    );
     scene.camera.ray(x, y, s.width, s.height)
 }
 
@@ -50,8 +58,17 @@ attenuation = [1, 0.2, 0.05]
 #[test]
 fn plane_under_a_point_light_matches_the_closed_form_at_every_pixel() {
     let (scene, film) = render(PLANE);
-    let (ka, kd, ks, ns) = (Vec3::new(0.5, 0.4, 0.3), Vec3::new(0.6, 0.5, 0.4), Vec3::splat(0.3), 20.0f32);
-    let (ia, light, il) = (Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.5, 3.0, -0.5), Vec3::new(1.5, 1.2, 0.9));
+    let (ka, kd, ks, ns) = (
+        Vec3::new(0.5, 0.4, 0.3),
+        Vec3::new(0.6, 0.5, 0.4),
+        Vec3::splat(0.3),
+        20.0f32,
+    );
+    let (ia, light, il) = (
+        Vec3::new(0.1, 0.2, 0.3),
+        Vec3::new(0.5, 3.0, -0.5),
+        Vec3::new(1.5, 1.2, 0.9),
+    );
     let mut checked = 0;
     for i in 0..film.ambient.len() {
         let ray = pixel_ray(&scene, i);
@@ -66,12 +83,21 @@ fn plane_under_a_point_light_matches_the_closed_form_at_every_pixel() {
         let f_rad = 1.0 / (1.0 + 0.2 * d + 0.05 * d * d);
         let n_dot_l = l.y.max(0.0);
         let h = (l + v).normalize();
-        let spec = if n_dot_l > 0.0 { h.y.max(0.0).powf(ns) } else { 0.0 };
+        let spec = if n_dot_l > 0.0 {
+            h.y.max(0.0).powf(ns)
+        } else {
+            0.0
+        };
         let expected = ka * ia + il * f_rad * (kd * n_dot_l + ks * spec);
         let got = film.shadowed(i);
         for c in 0..3 {
             let rel = (got[c] - expected[c]).abs() / expected[c].abs().max(1e-6);
-            assert!(rel <= 1e-4, "pixel {i} channel {c}: got {} expected {}", got[c], expected[c]);
+            assert!(
+                rel <= 1e-4,
+                "pixel {i} channel {c}: got {} expected {}",
+                got[c],
+                expected[c]
+            );
         }
         checked += 1;
     }
@@ -144,7 +170,11 @@ type = "directional"
 direction = [1, -1, 0]
 "#;
     let (scene, film) = render(text);
-    let (c, dir, r) = (Vec3::new(0.0, 2.0, 0.0), Vec3::new(1.0, -1.0, 0.0).normalize(), 0.5f32);
+    let (c, dir, r) = (
+        Vec3::new(0.0, 2.0, 0.0),
+        Vec3::new(1.0, -1.0, 0.0).normalize(),
+        0.5f32,
+    );
     let (mut shadowed, mut lit) = (0, 0);
     for i in 0..film.ambient.len() {
         let ray = pixel_ray(&scene, i);
@@ -159,7 +189,10 @@ direction = [1, -1, 0]
         let dist = to_line.length();
         let v = film.visibility[0][i];
         if dist < r * 0.98 {
-            assert_eq!(v, 0.0, "pixel {i} at {dist} from the axis should be in shadow");
+            assert_eq!(
+                v, 0.0,
+                "pixel {i} at {dist} from the axis should be in shadow"
+            );
             shadowed += 1;
         } else if dist > r * 1.02 {
             assert_eq!(v, 1.0, "pixel {i} at {dist} from the axis should be lit");

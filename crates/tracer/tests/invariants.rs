@@ -26,7 +26,12 @@ fn spots() -> Scene {
 }
 
 fn render(scene: &Scene, threads: usize, shadows: bool) -> Film {
-    let options = RenderOptions { settings: &scene.settings, threads, shadows, progress: None };
+    let options = RenderOptions {
+        settings: &scene.settings,
+        threads,
+        shadows,
+        progress: None,
+    };
     tracer::render(scene, &options).expect("render").0
 }
 
@@ -44,7 +49,10 @@ fn shadowed_never_exceeds_unshadowed_and_equals_it_where_nothing_is_blocked() {
                 blocked_pixels += 1;
             }
         }
-        assert!(blocked_pixels > 20, "the scene should have shadows: {blocked_pixels}");
+        assert!(
+            blocked_pixels > 20,
+            "the scene should have shadows: {blocked_pixels}"
+        );
     }
 }
 
@@ -72,7 +80,10 @@ fn layers_sum_exactly_to_the_images() {
     let scene = spots();
     let film = render(&scene, 2, true);
     for i in 0..film.ambient.len() {
-        assert_eq!(film.shadowed(i), film.ambient[i] + film.emission[i] + film.diffuse[i] + film.specular[i]);
+        assert_eq!(
+            film.shadowed(i),
+            film.ambient[i] + film.emission[i] + film.diffuse[i] + film.specular[i]
+        );
     }
     // The emissive light panel of the Cornell box shows as emission.
     let film = render(&cornell(), 2, true);

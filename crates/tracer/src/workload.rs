@@ -1,0 +1,224 @@
+//! The benchmark workloads of the Embree peer (`../shared/peers/embree_native.c`), reproduced ray
+//! for ray so that rays per second can be compared side by side:
+//!
+//! - camera and light from the bounding box (centre c, diagonal length diag):
+//!   eye = c + (0, 0.2, 1.2)·diag, target = c, up = +y, vertical fov 40°, light =
+//!   c + (0.5, 1.0, 0.8)·diag; pixel (x, y) looks along unit(f + sx·r·tw + sy·u·th) with
+//!   sx = 2(x + ½)/W − 1, sy = 1 − 2(y + ½)/H, th = tan(fov/2), tw = th·W/H;
+//! - **primary**: one closest-hit ray per pixel;
+//! - **shadow**: one occlusion ray per primary hit: origin = p + 1e-4·diag·n̂ (n̂ the geometric
+//!   normal turned to face the camera), direction = light − origin (not normalised), t ∈ [0, 1 − 1e-4];
+//! - **random**: W·H rays with origins uniform in the bounding box enlarged by 5 % + 1e-3 per side
+//!   and directions uniform on the sphere, from SplitMix64 seeded with 1234.
+
+use geometry::{Bvh, Ray};
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+/// The peer's seed for random rays.
+pub const PEER_SEED: u64 = 1234;
+/// How far short of the light a shadow ray stops, as a fraction of its length.
+const SHADOW_TFAR: f32 = 1.0 - 1e-4;
+
+/// Camera, light and ray offsets derived from a bounding box, as the peer derives them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeerSetup {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Eye position.
+    pub eye: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// Point light position.
+    pub light: Vec3,
+    /// Shadow origin offset 1e-4·diag.
+    pub shadow_eps: f64,
+    lo: DVec3,
+    hi: DVec3,
+}
+
+/// One primary ray's result: distance (∞ for a miss), triangle and normal.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PrimaryResult {
+    /// Ray parameter, `f32::INFINITY` for a miss.
+    pub t: f32,
+    /// Triangle index (`u32::MAX` for a miss).
+    pub triangle: u32,
+    /// Geometric normal, not normalised.
+    pub normal: Vec3,
+}
+
+impl PeerSetup {
+    /// The peer's default camera and light for a box, rendering `width` × `height`.
+    pub fn from_bounds(lo: Vec3, hi: Vec3, width: u32, height: u32) -> Self {
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        let c = (lo + hi) * 0.5;
+        let diag = (hi - lo).length();
+        let eye = c + DVec3::new(0.0, 0.2, 1.2) * diag;
+        let light = c + DVec3::new(0.5, 1.0, 0.8) * diag;
+        let f = (c - eye).normalize();
+        let r = f.cross(DVec3::Y).normalize();
+        let u = r.cross(f);
+        let th = (40.0f64.to_radians() / 2.0).tan();
+        let tw = th * width as f64 / height as f64;
+        PeerSetup {
+            width,
+            height,
+            eye: eye.as_vec3(),
+            forward: f.as_vec3(),
+            right: (r * tw).as_vec3(),
+            up: (u * th).as_vec3(),
+            light: light.as_vec3(),
+            shadow_eps: 1e-4 * diag,
+            lo,
+            hi,
+        }
+    }
+
+    /// The unit direction of the primary ray through pixel (x, y), computed as the peer does.
+    #[inline]
+    pub fn primary_direction(&self, x: u32, y: u32) -> Vec3 {
+        let sx = 2.0 * (x as f32 + 0.5) / self.width as f32 - 1.0;
+        let sy = 1.0 - 2.0 * (y as f32 + 0.5) / self.height as f32;
+        let d = self.forward + sx * self.right + sy * self.up;
+        d * (1.0 / d.length())
+    }
+
+    /// Traces every primary ray into `out` (row-major), on the current rayon pool.
+    pub fn trace_primary(&self, bvh: &Bvh, out: &mut [PrimaryResult]) {
+        out.par_chunks_mut(self.width as usize)
+            .enumerate()
+            .for_each(|(y, row)| {
+                for (x, slot) in row.iter_mut().enumerate() {
+                    let ray = Ray::new(self.eye, self.primary_direction(x as u32, y as u32));
+                    *slot = match bvh.intersect(&ray, 0.0, f32::INFINITY) {
+                        Some(h) => PrimaryResult {
+                            t: h.t,
+                            triangle: h.triangle,
+                            normal: h.normal,
+                        },
+                        None => PrimaryResult {
+                            t: f32::INFINITY,
+                            triangle: u32::MAX,
+                            normal: Vec3::ZERO,
+                        },
+                    };
+                }
+            });
+    }
+
+    /// The shadow ray of each primary hit (origin, unnormalised direction), as the peer builds it.
+    pub fn shadow_rays(&self, primary: &[PrimaryResult]) -> Vec<Ray> {
+        let w = self.width as usize;
+        primary
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.triangle != u32::MAX)
+            .map(|(i, p)| {
+                let d = self
+                    .primary_direction((i % w) as u32, (i / w) as u32)
+                    .as_dvec3();
+                let hit = self.eye.as_dvec3() + p.t as f64 * d;
+                let mut n = p.normal.as_dvec3() / p.normal.as_dvec3().length().max(1e-30);
+                if n.dot(d) > 0.0 {
+                    n = -n;
+                }
+                let o = hit + self.shadow_eps * n;
+                let of = o.as_vec3();
+                Ray::new(of, self.light - of)
+            })
+            .collect()
+    }
+
+    /// W·H incoherent rays, the peer's random workload.
+    pub fn random_rays(&self, seed: u64) -> Vec<Ray> {
+        let mut state = seed;
+        let mut uniform = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
+        };
+        let ext = self.hi - self.lo;
+        let n = self.width as usize * self.height as usize;
+        (0..n)
+            .map(|_| {
+                let mut o = [0.0f64; 3];
+                for (k, ok) in o.iter_mut().enumerate() {
+                    let pad = 0.05 * ext[k] + 1e-3;
+                    *ok = self.lo[k] - pad + uniform() * (ext[k] + 2.0 * pad);
+                }
+                let z = 2.0 * uniform() - 1.0;
+                let phi = 2.0 * std::f64::consts::PI * uniform();
+                let s = (1.0 - z * z).max(0.0).sqrt();
+                Ray::new(
+                    DVec3::from(o).as_vec3(),
+                    DVec3::new(s * phi.cos(), s * phi.sin(), z).as_vec3(),
+                )
+            })
+            .collect()
+    }
+}
+
+/// Traces shadow rays (t up to 1 − 1e-4 of their length) into `occluded`, on the current pool.
+pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
+    occluded
+        .par_chunks_mut(1024)
+        .zip(rays.par_chunks(1024))
+        .for_each(|(out, rays)| {
+            for (o, r) in out.iter_mut().zip(rays) {
+                *o = bvh.occluded(r.origin, r.direction, SHADOW_TFAR);
+            }
+        });
+}
+
+/// Traces closest-hit rays into `triangles` (`u32::MAX` for a miss), on the current pool.
+pub fn trace_closest(bvh: &Bvh, rays: &[Ray], triangles: &mut [u32]) {
+    triangles
+        .par_chunks_mut(1024)
+        .zip(rays.par_chunks(1024))
+        .for_each(|(out, rays)| {
+            for (o, r) in out.iter_mut().zip(rays) {
+                *o = bvh
+                    .intersect(r, 0.0, f32::INFINITY)
+                    .map_or(u32::MAX, |h| h.triangle);
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_peers_camera_rule() {
+        let s = PeerSetup::from_bounds(Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), 64, 32);
+        assert!((s.eye - Vec3::new(1.0, 0.4, 2.4)).length() < 1e-6);
+        assert!((s.light - Vec3::new(2.0, 2.0, 1.6)).length() < 1e-6);
+        // The centre of the image looks at the box centre.
+        let mid = s.forward;
+        assert!((mid - (Vec3::new(1.0, 0.0, 0.0) - s.eye).normalize()).length() < 1e-6);
+        // Row 0 is at the top; x runs along forward × up.
+        assert!(s.primary_direction(32, 0).y > s.primary_direction(32, 31).y);
+        assert!(s.primary_direction(63, 16).x > s.primary_direction(0, 16).x);
+    }
+
+    #[test]
+    fn random_rays_fill_the_padded_box_with_unit_directions() {
+        let s = PeerSetup::from_bounds(Vec3::ZERO, Vec3::ONE, 16, 16);
+        let rays = s.random_rays(PEER_SEED);
+        assert_eq!(rays.len(), 256);
+        assert_eq!(rays, s.random_rays(PEER_SEED));
+        for r in &rays {
+            assert!((r.direction.length() - 1.0).abs() < 1e-5);
+            assert!(
+                r.origin.cmpge(Vec3::splat(-0.052)).all()
+                    && r.origin.cmple(Vec3::splat(1.052)).all()
+            );
+        }
+    }
+}
