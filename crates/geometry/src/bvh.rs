@@ -1,32 +1,37 @@
-//! The bounding volume hierarchy over a scene's triangles: an 8-wide compressed BVH (CWBVH,
-//! Ylitie et al. 2017) built by obvhs with PLOC, its triangles copied into leaf order so that
-//! traversal reads them sequentially. Two queries: the closest hit in (t_min, t_max], and whether
-//! anything at all lies in (0, t_max), which stops at the first triangle found.
+//! The bounding volume hierarchy over a scene's triangles. obvhs builds a binary BVH with PLOC
+//! (its build presets select the quality); [`crate::wide`] collapses it into four-wide nodes with
+//! float bounds that one SIMD slab test checks at once, and the triangles are copied into leaf
+//! order so that traversal reads them sequentially. Two queries: the closest hit in
+//! [t_min, t_max], and whether anything at all lies in [0, t_max], which stops at the first
+//! triangle found.
 //!
-//! obvhs pitfalls handled here: `Triangle::compute_barycentric` is wrongly scaled, so
-//! barycentrics come from the `RtTriangle` layout; the node test ignores `ray.tmin`, so callers
-//! offset origins with [`crate::offset_ray_origin`]; the traversal stack holds 32 entries, so a
-//! deeper tree is refused at build time; a −0.0 direction component would invert its slab test; and early exit uses a labelled block, since a plain
-//! `break` in `traverse!` only leaves its inner loop.
+//! Why our own traversal, and which obvhs pitfalls that avoids: its CWBVH node test clamps entry
+//! distances to 1e-4 and ignores `ray.tmin` (hits closer than that were lost); a −0.0 direction
+//! component inverts its slab test (the octant test and the reciprocal disagree on the sign); its
+//! fixed 32-entry stack silently overwrites its last slot; a plain `break` in `traverse!` only
+//! leaves the inner loop; and `Triangle::compute_barycentric` is wrongly scaled (barycentrics here
+//! come from the `RtTriangle` layout). Our slab test uses min/max (sign-agnostic) and the ray's
+//! own interval; our stack is checked against the tree's depth at build time.
 
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
 use crate::scene::SceneGeometry;
 use crate::stats::BvhStats;
 use crate::triangle::intersect;
-// `UVec2` must be in scope for obvhs's `traverse!` macro.
-use glam::{UVec2, Vec2, Vec3, Vec3A};
-use obvhs::cwbvh::CwBvh;
-use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use crate::wide::{STACK, SlabRay, Wide, leaf};
+use glam::{Vec2, Vec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::ray::Ray as ORay;
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
-use obvhs::{BvhBuildParams, traverse};
+use std::mem::MaybeUninit;
 use std::str::FromStr;
 use std::time::{Duration, Instant};
 
-/// Depth at which obvhs's fixed 32-entry traversal stack could overflow.
-pub const MAX_TRAVERSAL_DEPTH: u32 = 32;
+/// Depth at which the fixed traversal stack could overflow: ordered traversal keeps at most three
+/// pending children per level, plus the four of the node being expanded.
+pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - 4) / 3;
 
 /// obvhs's build presets, from fastest build to fastest traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -101,7 +106,7 @@ impl FromStr for BuildPreset {
 /// A scene's triangles with the hierarchy over them.
 pub struct Bvh {
     geometry: SceneGeometry,
-    cwbvh: CwBvh,
+    wide: Wide,
     /// Triangles in leaf order: `leaf_triangles[i]` is triangle `leaf_to_triangle[i]`.
     leaf_triangles: Vec<RtTriangle>,
     leaf_to_triangle: Vec<u32>,
@@ -123,14 +128,19 @@ impl Bvh {
                 Triangle { v0, v1, v2 }
             })
             .collect();
-        let cwbvh = if tris.is_empty() {
-            CwBvh::default()
+        let wide = if tris.is_empty() {
+            Wide::from_bvh2(&obvhs::bvh2::Bvh2::default())
         } else {
-            build_cwbvh_from_tris(&tris, preset.params(), &mut Duration::default())
+            let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+            if !Wide::leaves_fit(&bvh2) {
+                return Err(BvhError::TooLarge {
+                    triangles: tris.len(),
+                });
+            }
+            Wide::from_bvh2(&bvh2)
         };
-        let depth = tree_depth(&cwbvh);
-        check_depth(depth)?;
-        let leaf_to_triangle = cwbvh.primitive_indices.clone();
+        check_depth(wide.depth)?;
+        let leaf_to_triangle = wide.order.clone();
         let leaf_triangles = leaf_to_triangle
             .iter()
             .map(|&i| RtTriangle::from(&tris[i as usize]))
@@ -139,18 +149,18 @@ impl Bvh {
             stats: BvhStats {
                 triangles: geometry.triangles.len(),
                 degenerate_dropped: geometry.degenerate_dropped,
-                nodes: cwbvh.nodes.len(),
-                depth,
+                nodes: wide.nodes.len(),
+                depth: wide.depth,
                 build_time: start.elapsed(),
                 bvh_bytes: 0,
                 mesh_bytes: geometry.bytes(),
             },
             geometry,
-            cwbvh,
+            wide,
             leaf_triangles,
             leaf_to_triangle,
         };
-        bvh.stats.bvh_bytes = bvh.cwbvh.nodes.len() * size_of::<obvhs::cwbvh::node::CwBvhNode>()
+        bvh.stats.bvh_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node4>()
             + bvh.leaf_triangles.len() * size_of::<RtTriangle>()
             + bvh.leaf_to_triangle.len() * size_of::<u32>();
         Ok(bvh)
@@ -205,55 +215,73 @@ impl Bvh {
 
     /// Closest-hit traversal: the parameter and leaf index of the nearest triangle.
     fn traverse_closest(&self, mut r: ORay) -> Option<(f32, usize)> {
-        let mut node_ray = node_test_ray(&r);
+        let mut slab = SlabRay::new(r.origin.into(), r.direction.into(), r.tmin, r.tmax);
+        // Uninitialised: zeroing 1 KiB per ray costs more than the traversal of a small scene.
+        let mut stack = [MaybeUninit::<(f32, u32)>::uninit(); STACK];
+        stack[0].write((r.tmin, 0));
+        let mut sp = 1;
         let mut best = None;
-        let mut state = self.cwbvh.new_traversal(r.direction);
-        let mut node;
-        traverse!(
-            self.cwbvh,
-            node,
-            state,
-            node.intersect_ray(&node_ray, state.oct_inv4),
-            {
-                let id = state.primitive_id as usize;
-                let t = intersect(&self.leaf_triangles[id], &r);
-                if t < r.tmax {
-                    best = Some((t, id));
-                    r.tmax = t;
-                    node_ray.tmax = t + NODE_EPSILON;
-                }
+        let mut hits = [(0.0f32, 0u32); 4];
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: slots below `sp` were written before `sp` was raised past them.
+            let (entry, child) = unsafe { stack[sp].assume_init() };
+            if entry > slab.t_max {
+                continue;
             }
-        );
+            if let Some((first, count)) = leaf(child) {
+                for i in first..first + count {
+                    let t = intersect(&self.leaf_triangles[i], &r);
+                    // intersect() answers INFINITY for a miss and keeps t within [tmin, tmax].
+                    if t < f32::INFINITY && (best.is_none() || t < r.tmax) {
+                        best = Some((t, i));
+                        r.tmax = t;
+                        slab.t_max = t;
+                    }
+                }
+                continue;
+            }
+            // Push far to near so the nearest child is expanded next.
+            let k = self.wide.ordered_hits(child, &slab, &mut hits);
+            for &h in hits[..k].iter().rev() {
+                stack[sp].write(h);
+                sp += 1;
+            }
+        }
         best
     }
 
     /// Any-hit traversal that stops at the first triangle found; also counts triangle tests.
     fn traverse_any(&self, r: ORay) -> (bool, u32) {
-        let node_ray = node_test_ray(&r);
+        let slab = SlabRay::new(r.origin.into(), r.direction.into(), r.tmin, r.tmax);
+        let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
+        stack[0].write(0);
+        let mut sp = 1;
         let mut tests = 0;
-        let mut occluded = false;
-        let mut state = self.cwbvh.new_traversal(r.direction);
-        let mut node;
-        // The labelled block is what actually ends traversal at the first hit.
-        'traversal: {
-            traverse!(
-                self.cwbvh,
-                node,
-                state,
-                node.intersect_ray(&node_ray, state.oct_inv4),
-                {
-                    tests += 1;
-                    // intersect() answers INFINITY for a miss, a t within [tmin, tmax] for a hit.
-                    if intersect(&self.leaf_triangles[state.primitive_id as usize], &r)
-                        < f32::INFINITY
-                    {
-                        occluded = true;
-                        break 'traversal;
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: slots below `sp` were written before `sp` was raised past them.
+            let (mut mask, children) = self.wide.hits(unsafe { stack[sp].assume_init() }, &slab);
+            while mask != 0 {
+                let child = children[mask.trailing_zeros() as usize];
+                mask &= mask - 1;
+                match leaf(child) {
+                    Some((first, count)) => {
+                        for tri in &self.leaf_triangles[first..first + count] {
+                            tests += 1;
+                            if intersect(tri, &r) < f32::INFINITY {
+                                return (true, tests);
+                            }
+                        }
+                    }
+                    None => {
+                        stack[sp].write(child);
+                        sp += 1;
                     }
                 }
-            );
+            }
         }
-        (occluded, tests)
+        (false, tests)
     }
 
     /// The closest hit by testing every triangle: the oracle the BVH is checked against.
@@ -287,12 +315,8 @@ impl Bvh {
     /// obvhs's ray, or `None` when the ray or the interval cannot hit anything.
     fn obvhs_ray(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ORay> {
         let interval_ok = t_min >= 0.0 && t_max >= t_min; // false for NaN too
-        (ray.is_valid() && interval_ok && !self.leaf_triangles.is_empty()).then(|| {
-            // Adding +0.0 turns -0.0 into +0.0: obvhs inverts a -0.0 component to -1/ε while
-            // its octant test reads it as positive, and the ray would then miss every box.
-            let direction = Vec3A::from(ray.direction) + Vec3A::ZERO;
-            ORay::new(ray.origin.into(), direction, t_min, t_max)
-        })
+        (ray.is_valid() && interval_ok && !self.leaf_triangles.is_empty())
+            .then(|| ORay::new(ray.origin.into(), ray.direction.into(), t_min, t_max))
     }
 
     /// Fills in the attributes of a hit on leaf-ordered triangle `leaf` at parameter `t`.
@@ -334,41 +358,7 @@ impl Bvh {
     }
 }
 
-/// obvhs's CWBVH node test clamps each box's entry to this parameter and ignores `ray.tmin`.
-const NODE_EPSILON: f32 = 1e-4;
-
-/// The ray the node test sees: moved back by [`NODE_EPSILON`] so that every box reaching t ≥ 0
-/// of the real ray is entered (the clamp would otherwise drop hits closer than 1e-4). Triangles
-/// are still tested with the real ray and its exact interval.
-fn node_test_ray(r: &ORay) -> ORay {
-    ORay::new(
-        r.origin - r.direction * NODE_EPSILON,
-        r.direction,
-        0.0,
-        r.tmax + NODE_EPSILON,
-    )
-}
-
-/// Depth of the deepest node below the root (the root has depth 0).
-fn tree_depth(bvh: &CwBvh) -> u32 {
-    if bvh.nodes.is_empty() {
-        return 0;
-    }
-    let mut deepest = 0;
-    let mut stack = vec![(0u32, 0u32)];
-    while let Some((index, depth)) = stack.pop() {
-        deepest = deepest.max(depth);
-        let node = &bvh.nodes[index as usize];
-        for child in 0..8 {
-            if !node.is_child_empty(child) && !node.is_leaf(child) {
-                stack.push((node.child_node_index(child), depth + 1));
-            }
-        }
-    }
-    deepest
-}
-
-/// Refuses a tree whose traversal could overflow obvhs's fixed stack.
+/// Refuses a tree whose traversal could overflow the fixed stack.
 fn check_depth(depth: u32) -> Result<(), BvhError> {
     if depth >= MAX_TRAVERSAL_DEPTH {
         return Err(BvhError::TooDeep {
@@ -386,24 +376,40 @@ mod tests {
     #[test]
     fn depth_at_the_stack_limit_is_refused() {
         assert_eq!(check_depth(MAX_TRAVERSAL_DEPTH - 1), Ok(()));
+        let limit = MAX_TRAVERSAL_DEPTH;
         assert_eq!(
-            check_depth(MAX_TRAVERSAL_DEPTH),
+            check_depth(limit),
             Err(BvhError::TooDeep {
-                depth: 32,
-                limit: 32
+                depth: limit,
+                limit
             })
         );
     }
 
     #[test]
-    fn our_depth_matches_obvhs_validation() {
+    fn every_triangle_sits_in_exactly_one_leaf() {
         let mesh = crate::primitives::icosphere(1.0, 5);
         let mut g = SceneGeometry::new();
         g.add("s", &mesh, 0);
         let bvh = Bvh::new(g).unwrap();
-        let tris: Vec<RtTriangle> = bvh.leaf_triangles.clone();
-        let report = bvh.cwbvh.validate(&tris, true);
-        assert_eq!(bvh.stats.depth, report.max_depth);
-        assert!(bvh.stats.depth > 1);
+        let mut seen = vec![0u32; bvh.leaf_triangles.len()];
+        let mut stack = vec![0u32];
+        let mut depth_nodes = 0;
+        while let Some(n) = stack.pop() {
+            depth_nodes += 1;
+            let (used, children) = bvh.wide.nodes[n as usize].child_refs();
+            for (slot, &c) in children.iter().enumerate() {
+                match crate::wide::leaf(c) {
+                    _ if used & (1 << slot) == 0 => {}
+                    Some((first, count)) => (first..first + count).for_each(|i| seen[i] += 1),
+                    None => stack.push(c),
+                }
+            }
+        }
+        assert_eq!(depth_nodes, bvh.wide.nodes.len());
+        assert!(seen.iter().all(|&k| k == 1));
+        let mut order = bvh.leaf_to_triangle.clone();
+        order.sort_unstable();
+        assert!(order.iter().enumerate().all(|(i, &t)| i as u32 == t));
     }
 }

@@ -40,4 +40,10 @@ pub enum BvhError {
         /// The largest depth the traversal can handle, plus one.
         limit: u32,
     },
+    /// The scene has more triangles than a leaf reference can address.
+    #[error("{triangles} triangles: more than the BVH can address (2^26)")]
+    TooLarge {
+        /// The number of triangles.
+        triangles: usize,
+    },
 }

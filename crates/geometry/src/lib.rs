@@ -16,6 +16,7 @@ mod scene;
 mod stats;
 mod transform;
 mod triangle;
+mod wide;
 
 pub use bvh::{BuildPreset, Bvh, MAX_TRAVERSAL_DEPTH};
 pub use error::{BvhError, ObjError};
