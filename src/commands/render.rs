@@ -141,7 +141,8 @@ fn load_and_render(
         settings.spp,
         a.quiet,
     );
-    let tick = |n: u64| bar.inc(n);
+    let rays = progress::Rays::new();
+    let tick = |pixels: u64, n: u64| rays.tile(&bar, pixels, n);
     let options = RenderOptions {
         settings: &settings,
         threads: a.threads,

@@ -1,5 +1,5 @@
 //! The bounding volume hierarchy over a scene's triangles. obvhs builds a binary BVH with PLOC
-//! (its build presets select the quality); [`crate::wide`] collapses it into four-wide nodes with
+//! (its build presets select the quality); [`crate::wide`] collapses it into eight-wide nodes with
 //! float bounds that one SIMD slab test checks at once, and the triangles are copied into leaf
 //! order so that traversal reads them sequentially. Two queries: the closest hit in
 //! [t_min, t_max], and whether anything at all lies in [0, t_max], which stops at the first
@@ -17,21 +17,20 @@ use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
 use crate::scene::SceneGeometry;
 use crate::stats::BvhStats;
-use crate::triangle::intersect;
-use crate::wide::{STACK, SlabRay, Wide, leaf};
+use crate::tri4::{Ray4, Tri4};
+use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf};
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
-use obvhs::ray::Ray as ORay;
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
 use std::mem::MaybeUninit;
 use std::str::FromStr;
 use std::time::{Duration, Instant};
 
-/// Depth at which the fixed traversal stack could overflow: ordered traversal keeps at most three
-/// pending children per level, plus the four of the node being expanded.
-pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - 4) / 3;
+/// Depth at which the fixed traversal stack could overflow: traversal keeps at most seven pending
+/// children per level, plus the eight of the node being expanded.
+pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - WIDTH as u32) / (WIDTH as u32 - 1);
 
 /// obvhs's build presets, from fastest build to fastest traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -107,9 +106,6 @@ impl FromStr for BuildPreset {
 pub struct Bvh {
     geometry: SceneGeometry,
     wide: Wide,
-    /// Triangles in leaf order: `leaf_triangles[i]` is triangle `leaf_to_triangle[i]`.
-    leaf_triangles: Vec<RtTriangle>,
-    leaf_to_triangle: Vec<u32>,
     stats: BvhStats,
 }
 
@@ -128,8 +124,9 @@ impl Bvh {
                 Triangle { v0, v1, v2 }
             })
             .collect();
+        let rt: Vec<RtTriangle> = tris.iter().map(RtTriangle::from).collect();
         let wide = if tris.is_empty() {
-            Wide::from_bvh2(&obvhs::bvh2::Bvh2::default())
+            Wide::from_bvh2(&obvhs::bvh2::Bvh2::default(), &rt)
         } else {
             let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
             if !Wide::leaves_fit(&bvh2) {
@@ -137,14 +134,9 @@ impl Bvh {
                     triangles: tris.len(),
                 });
             }
-            Wide::from_bvh2(&bvh2)
+            Wide::from_bvh2(&bvh2, &rt)
         };
         check_depth(wide.depth)?;
-        let leaf_to_triangle = wide.order.clone();
-        let leaf_triangles = leaf_to_triangle
-            .iter()
-            .map(|&i| RtTriangle::from(&tris[i as usize]))
-            .collect();
         let mut bvh = Bvh {
             stats: BvhStats {
                 triangles: geometry.triangles.len(),
@@ -157,12 +149,10 @@ impl Bvh {
             },
             geometry,
             wide,
-            leaf_triangles,
-            leaf_to_triangle,
         };
-        bvh.stats.bvh_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node4>()
-            + bvh.leaf_triangles.len() * size_of::<RtTriangle>()
-            + bvh.leaf_to_triangle.len() * size_of::<u32>();
+        bvh.stats.bvh_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node8>()
+            + bvh.wide.groups.len() * size_of::<Tri4>()
+            + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>();
         Ok(bvh)
     }
 
@@ -179,23 +169,21 @@ impl Bvh {
     /// The closest hit with t in [t_min, t_max], or `None`; invalid rays (NaN, infinite or zero
     /// direction) hit nothing.
     pub fn closest_hit(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
-        let r = self.obvhs_ray(ray, t_min, t_max)?;
-        let (t, leaf) = self.traverse_closest(r)?;
-        Some(self.describe_hit(ray, &r, t, leaf))
+        let r = self.query(ray, t_min, t_max)?;
+        let found = self.traverse_closest(r)?;
+        Some(self.describe_hit(ray, &found))
     }
 
     /// The closest hit reduced to what a ray-tracing kernel returns (Embree's `rtcIntersect1`
     /// answers the same): distance, triangle, barycentrics and unnormalised geometric normal.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<RayHit> {
-        let r = self.obvhs_ray(ray, t_min, t_max)?;
-        let (t, leaf) = self.traverse_closest(r)?;
-        let tri = &self.leaf_triangles[leaf];
+        let r = self.query(ray, t_min, t_max)?;
+        let f = self.traverse_closest(r)?;
         Some(RayHit {
-            t,
-            triangle: self.leaf_to_triangle[leaf],
-            barycentrics: tri.compute_barycentric(&r),
-            // RtTriangle keeps ng = (v0 − v1) × (v2 − v0) = −(v1 − v0) × (v2 − v0).
-            normal: -Vec3::from(tri.ng),
+            t: f.t,
+            triangle: self.wide.group_triangles[f.group][f.lane],
+            barycentrics: f.barycentrics,
+            normal: self.wide.groups[f.group].normal(f.lane),
         })
     }
 
@@ -207,21 +195,22 @@ impl Bvh {
     /// [`Bvh::occluded`] that also reports how many triangles it tested (for tests and statistics).
     pub fn occluded_counting(&self, origin: Vec3, direction: Vec3, t_max: f32) -> (bool, u32) {
         let ray = Ray::new(origin, direction);
-        let Some(r) = self.obvhs_ray(&ray, 0.0, t_max) else {
+        let Some(r) = self.query(&ray, 0.0, t_max) else {
             return (false, 0);
         };
         self.traverse_any(r)
     }
 
-    /// Closest-hit traversal: the parameter and leaf index of the nearest triangle.
-    fn traverse_closest(&self, mut r: ORay) -> Option<(f32, usize)> {
-        let mut slab = SlabRay::new(r.origin.into(), r.direction.into(), r.tmin, r.tmax);
+    /// Closest-hit traversal: where the nearest triangle was found.
+    fn traverse_closest(&self, r: Query) -> Option<Found> {
+        let mut slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
+        let ray4 = Ray4::new(r.origin, r.direction);
         // Uninitialised: zeroing 1 KiB per ray costs more than the traversal of a small scene.
         let mut stack = [MaybeUninit::<(f32, u32)>::uninit(); STACK];
         stack[0].write((r.tmin, 0));
         let mut sp = 1;
-        let mut best = None;
-        let mut hits = [(0.0f32, 0u32); 4];
+        let mut best: Option<Found> = None;
+        let mut hits = [(0.0f32, 0u32); WIDTH];
         while sp > 0 {
             sp -= 1;
             // SAFETY: slots below `sp` were written before `sp` was raised past them.
@@ -230,13 +219,24 @@ impl Bvh {
                 continue;
             }
             if let Some((first, count)) = leaf(child) {
-                for i in first..first + count {
-                    let t = intersect(&self.leaf_triangles[i], &r);
-                    // intersect() answers INFINITY for a miss and keeps t within [tmin, tmax].
-                    if t < f32::INFINITY && (best.is_none() || t < r.tmax) {
-                        best = Some((t, i));
-                        r.tmax = t;
-                        slab.t_max = t;
+                for g in first..first + count {
+                    let h = self.wide.groups[g].intersect(&ray4, r.tmin, slab.t_max);
+                    let mut mask = h.mask;
+                    while mask != 0 {
+                        let lane = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let t = h.t[lane];
+                        // The first hit may lie exactly at t_max; later ones must be nearer.
+                        if best.is_none() || t < slab.t_max {
+                            slab.t_max = t;
+                            let barycentrics = Vec2::new(h.b1[lane], h.b2[lane]);
+                            best = Some(Found {
+                                t,
+                                group: g,
+                                lane,
+                                barycentrics,
+                            });
+                        }
                     }
                 }
                 continue;
@@ -252,8 +252,9 @@ impl Bvh {
     }
 
     /// Any-hit traversal that stops at the first triangle found; also counts triangle tests.
-    fn traverse_any(&self, r: ORay) -> (bool, u32) {
-        let slab = SlabRay::new(r.origin.into(), r.direction.into(), r.tmin, r.tmax);
+    fn traverse_any(&self, r: Query) -> (bool, u32) {
+        let slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
+        let ray4 = Ray4::new(r.origin, r.direction);
         let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
         stack[0].write(0);
         let mut sp = 1;
@@ -267,9 +268,9 @@ impl Bvh {
                 mask &= mask - 1;
                 match leaf(child) {
                     Some((first, count)) => {
-                        for tri in &self.leaf_triangles[first..first + count] {
-                            tests += 1;
-                            if intersect(tri, &r) < f32::INFINITY {
+                        for group in &self.wide.groups[first..first + count] {
+                            tests += 4;
+                            if group.intersect(&ray4, r.tmin, r.tmax).mask != 0 {
                                 return (true, tests);
                             }
                         }
@@ -284,47 +285,63 @@ impl Bvh {
         (false, tests)
     }
 
-    /// The closest hit by testing every triangle: the oracle the BVH is checked against.
+    /// The closest hit by testing every triangle: the oracle the BVH is checked against (with
+    /// the same triangle test, so distances agree to the bit).
     pub fn closest_hit_brute_force(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
-        let r = self.obvhs_ray(ray, t_min, t_max)?;
-        let (mut best, mut best_leaf) = (f32::INFINITY, None);
-        for (leaf, tri) in self.leaf_triangles.iter().enumerate() {
-            let t = intersect(tri, &r);
-            let better = t < best
-                || (t == best
-                    && best_leaf.is_some_and(|b: usize| {
-                        self.leaf_to_triangle[leaf] < self.leaf_to_triangle[b]
-                    }));
-            if t < f32::INFINITY && better {
-                (best, best_leaf) = (t, Some(leaf));
+        let r = self.query(ray, t_min, t_max)?;
+        let ray4 = Ray4::new(ray.origin, ray.direction);
+        let mut best: Option<Found> = None;
+        for (g, group) in self.wide.groups.iter().enumerate() {
+            let h = group.intersect(&ray4, r.tmin, r.tmax);
+            for lane in (0..4).filter(|l| h.mask & (1 << l) != 0) {
+                let t = h.t[lane];
+                let id = self.wide.group_triangles[g][lane];
+                let better = best.as_ref().is_none_or(|b| {
+                    t < b.t || (t == b.t && id < self.wide.group_triangles[b.group][b.lane])
+                });
+                if better {
+                    let barycentrics = Vec2::new(h.b1[lane], h.b2[lane]);
+                    best = Some(Found {
+                        t,
+                        group: g,
+                        lane,
+                        barycentrics,
+                    });
+                }
             }
         }
-        best_leaf.map(|leaf| self.describe_hit(ray, &r, best, leaf))
+        best.map(|f| self.describe_hit(ray, &f))
     }
 
     /// Occlusion by testing every triangle.
     pub fn occluded_brute_force(&self, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
         let ray = Ray::new(origin, direction);
-        self.obvhs_ray(&ray, 0.0, t_max).is_some_and(|r| {
-            self.leaf_triangles
+        let ray4 = Ray4::new(origin, direction);
+        self.query(&ray, 0.0, t_max).is_some_and(|r| {
+            self.wide
+                .groups
                 .iter()
-                .any(|tri| intersect(tri, &r) < f32::INFINITY)
+                .any(|g| g.intersect(&ray4, r.tmin, r.tmax).mask != 0)
         })
     }
 
-    /// obvhs's ray, or `None` when the ray or the interval cannot hit anything.
-    fn obvhs_ray(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ORay> {
+    /// The query, or `None` when the ray or the interval cannot hit anything.
+    fn query(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Query> {
         let interval_ok = t_min >= 0.0 && t_max >= t_min; // false for NaN too
-        (ray.is_valid() && interval_ok && !self.leaf_triangles.is_empty())
-            .then(|| ORay::new(ray.origin.into(), ray.direction.into(), t_min, t_max))
+        (ray.is_valid() && interval_ok && !self.wide.groups.is_empty()).then_some(Query {
+            origin: ray.origin,
+            direction: ray.direction,
+            tmin: t_min,
+            tmax: t_max,
+        })
     }
 
-    /// Fills in the attributes of a hit on leaf-ordered triangle `leaf` at parameter `t`.
-    fn describe_hit(&self, ray: &Ray, r: &ORay, t: f32, leaf: usize) -> Hit {
-        let triangle = self.leaf_to_triangle[leaf];
+    /// Fills in the attributes of a hit found by traversal.
+    fn describe_hit(&self, ray: &Ray, f: &Found) -> Hit {
+        let t = f.t;
+        let b = f.barycentrics;
+        let triangle = self.wide.group_triangles[f.group][f.lane];
         let info = &self.geometry.triangles[triangle as usize];
-        // (b1, b2): RtTriangle's u weights v1 and v is the weight of v2.
-        let b = self.leaf_triangles[leaf].compute_barycentric(r);
         let w = [1.0 - b.x - b.y, b.x, b.y];
         let [p0, p1, p2] = self.geometry.corners(triangle as usize);
         let position = p0 * w[0] + p1 * w[1] + p2 * w[2];
@@ -356,6 +373,23 @@ impl Bvh {
             front_face: geometric_normal.dot(ray.direction) < 0.0,
         }
     }
+}
+
+/// A checked ray and its interval.
+#[derive(Clone, Copy)]
+struct Query {
+    origin: Vec3,
+    direction: Vec3,
+    tmin: f32,
+    tmax: f32,
+}
+
+/// Where traversal found a hit: its distance, group and lane, and barycentrics (b1, b2).
+struct Found {
+    t: f32,
+    group: usize,
+    lane: usize,
+    barycentrics: Vec2,
 }
 
 /// Refuses a tree whose traversal could overflow the fixed stack.
@@ -392,7 +426,7 @@ mod tests {
         let mut g = SceneGeometry::new();
         g.add("s", &mesh, 0);
         let bvh = Bvh::new(g).unwrap();
-        let mut seen = vec![0u32; bvh.leaf_triangles.len()];
+        let mut seen = vec![0u32; bvh.wide.groups.len()];
         let mut stack = vec![0u32];
         let mut depth_nodes = 0;
         while let Some(n) = stack.pop() {
@@ -408,7 +442,14 @@ mod tests {
         }
         assert_eq!(depth_nodes, bvh.wide.nodes.len());
         assert!(seen.iter().all(|&k| k == 1));
-        let mut order = bvh.leaf_to_triangle.clone();
+        let mut order: Vec<u32> = bvh
+            .wide
+            .group_triangles
+            .iter()
+            .flatten()
+            .copied()
+            .filter(|&t| t != u32::MAX)
+            .collect();
         order.sort_unstable();
         assert!(order.iter().enumerate().all(|(i, &t)| i as u32 == t));
     }

@@ -15,6 +15,7 @@ pub mod primitives;
 mod scene;
 mod stats;
 mod transform;
+mod tri4;
 mod triangle;
 mod wide;
 

@@ -9,14 +9,15 @@
 //! triangles overlap their neighbours by a millionth of their size, which closes the cracks
 //! (Embree's watertightness criterion holds) and changes no visible hit. NaN is still rejected.
 
-use obvhs::ray::Ray;
-use obvhs::rt_triangle::RtTriangle;
+#[cfg(test)]
+use obvhs::{ray::Ray, rt_triangle::RtTriangle};
 
 /// How far below zero a barycentric coordinate may be and still count as inside.
 pub(crate) const EDGE_TOLERANCE: f32 = 1e-6;
 
-/// The ray parameter of the hit within [tmin, tmax], or `f32::INFINITY` for a miss.
-#[inline(always)]
+/// The ray parameter of the hit within [tmin, tmax], or `f32::INFINITY` for a miss: the scalar
+/// reference that [`crate::tri4`]'s four-lane kernel is checked against.
+#[cfg(test)]
 pub(crate) fn intersect(tri: &RtTriangle, ray: &Ray) -> f32 {
     let c = tri.v0 - ray.origin;
     let r = ray.direction.cross(c);

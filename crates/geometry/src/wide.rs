@@ -1,43 +1,51 @@
-//! A 4-wide BVH with float bounds in structure-of-arrays layout, so one SIMD slab test
-//! (Kay & Kajiya) checks a ray against four child boxes at once:
+//! An 8-wide BVH with float bounds in structure-of-arrays layout, so one SIMD slab test
+//! (Kay & Kajiya) checks a ray against eight child boxes at once (one AVX instruction per step
+//! where the CPU has AVX, two SSE ones elsewhere, through the `wide` crate):
 //! t_near = max over axes of min((lo − o)·d⁻¹, (hi − o)·d⁻¹), t_far likewise with max/min, and a
 //! child is entered when t_near ≤ t_far·(1 + 2γ₃) (the robust bound of Ize 2013). It is made by
 //! collapsing obvhs's PLOC binary BVH: each node adopts the children of its largest children
-//! until it has four. Closest-hit traversal visits children near to far and skips any whose
+//! until it has eight. Leaves hold their triangles in groups of four ([`crate::tri4`]). Closest-hit traversal visits children near to far and skips any whose
 //! entry lies beyond the closest hit so far; any-hit traversal stops at the first triangle hit.
 
-use glam::{BVec4A, Vec3, Vec4};
+use crate::tri4::Tri4;
+use glam::Vec3;
 use obvhs::bvh2::Bvh2;
+use obvhs::rt_triangle::RtTriangle;
+use wide::f32x8;
 
-/// A child reference: an inner node index, or a leaf's first triangle and count.
+/// A child reference: an inner node index, or a leaf's first triangle group and group count.
 const LEAF: u32 = 1 << 31;
-/// Bits of a leaf reference holding the first triangle (leaf order).
+/// Bits of a leaf reference holding the first group.
 const FIRST_BITS: u32 = 26;
-/// Largest triangle count of one leaf.
+/// Largest number of four-triangle groups in one leaf.
 pub(crate) const MAX_LEAF: u32 = 32;
 /// An empty child slot.
 const EMPTY: u32 = u32::MAX;
+/// Children per node.
+pub(crate) const WIDTH: usize = 8;
 /// Entries of the fixed traversal stack (on the call stack: no allocation per ray).
-pub(crate) const STACK: usize = 128;
+pub(crate) const STACK: usize = 256;
 /// 1 + 2γ₃ with γₙ = nε/(1 − nε): makes the slab test conservative under rounding.
 const ROBUST: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Four child boxes and references.
+/// Eight child boxes and references.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
-pub(crate) struct Node4 {
-    lo: [Vec4; 3],
-    hi: [Vec4; 3],
-    child: [u32; 4],
+#[repr(C, align(32))]
+pub(crate) struct Node8 {
+    lo: [[f32; WIDTH]; 3],
+    hi: [[f32; WIDTH]; 3],
+    child: [u32; WIDTH],
     /// Bit i set when slot i holds a child (an empty slot's box would pass a min/max slab test).
     used: u32,
 }
 
-/// The hierarchy: nodes (root first) and the leaf order of triangles.
+/// The hierarchy: nodes (root first) and the leaves' triangles, packed four to a group.
 pub(crate) struct Wide {
-    pub nodes: Vec<Node4>,
-    /// `order[i]` is the triangle stored at leaf position i.
-    pub order: Vec<u32>,
+    pub nodes: Vec<Node8>,
+    /// Triangle groups in leaf order.
+    pub groups: Vec<Tri4>,
+    /// The scene triangle in each lane of each group (`u32::MAX` for an empty lane).
+    pub group_triangles: Vec<[u32; 4]>,
     /// Depth of the deepest inner node (the root is 0).
     pub depth: u32,
 }
@@ -46,8 +54,8 @@ pub(crate) struct Wide {
 #[derive(Clone, Copy)]
 pub(crate) struct SlabRay {
     /// −o·d⁻¹ per axis, so that (lo − o)·d⁻¹ = lo·d⁻¹ + (−o·d⁻¹) is one fused multiply-add.
-    neg_o_inv: [Vec4; 3],
-    inv: [Vec4; 3],
+    neg_o_inv: [f32x8; 3],
+    inv: [f32x8; 3],
     pub t_min: f32,
     pub t_max: f32,
 }
@@ -67,28 +75,37 @@ impl SlabRay {
         let inv = Vec3::new(inv(direction.x), inv(direction.y), inv(direction.z));
         let noi = -origin * inv;
         SlabRay {
-            neg_o_inv: [Vec4::splat(noi.x), Vec4::splat(noi.y), Vec4::splat(noi.z)],
-            inv: [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)],
+            neg_o_inv: [
+                f32x8::splat(noi.x),
+                f32x8::splat(noi.y),
+                f32x8::splat(noi.z),
+            ],
+            inv: [
+                f32x8::splat(inv.x),
+                f32x8::splat(inv.y),
+                f32x8::splat(inv.z),
+            ],
             t_min,
             t_max,
         }
     }
 }
 
-impl Node4 {
-    /// Which of the four children the ray enters within [t_min, t_max], and their entry distances.
+impl Node8 {
+    /// Which of the eight children the ray enters within [t_min, t_max], and their entry distances.
     #[inline(always)]
-    fn hit(&self, r: &SlabRay) -> (u32, Vec4) {
-        let mut near = Vec4::splat(r.t_min);
-        let mut far = Vec4::splat(r.t_max);
+    fn hit(&self, r: &SlabRay) -> (u32, [f32; WIDTH]) {
+        let mut near = f32x8::splat(r.t_min);
+        let mut far = f32x8::splat(r.t_max);
         for a in 0..3 {
-            let t0 = self.lo[a].mul_add(r.inv[a], r.neg_o_inv[a]);
-            let t1 = self.hi[a].mul_add(r.inv[a], r.neg_o_inv[a]);
-            near = near.max(t0.min(t1));
-            far = far.min(t0.max(t1));
+            let t0 = f32x8::new(self.lo[a]).mul_add(r.inv[a], r.neg_o_inv[a]);
+            let t1 = f32x8::new(self.hi[a]).mul_add(r.inv[a], r.neg_o_inv[a]);
+            // No NaN can arise (see SlabRay::new), so the plain min/max instructions suffice.
+            near = near.fast_max(t0.fast_min(t1));
+            far = far.fast_min(t0.fast_max(t1));
         }
-        let mask: BVec4A = near.cmple(far * ROBUST);
-        (mask.bitmask() & self.used, near)
+        let mask = near.simd_le(far * f32x8::splat(ROBUST));
+        (mask.to_bitmask() & self.used, near.to_array())
     }
 }
 
@@ -103,11 +120,12 @@ pub(crate) fn leaf(child: u32) -> Option<(usize, usize)> {
 }
 
 impl Wide {
-    /// Collapses a binary BVH (built over `n` primitives) into four-wide nodes.
-    pub fn from_bvh2(bvh2: &Bvh2) -> Self {
+    /// Collapses a binary BVH over `tris` into eight-wide nodes with packed leaves.
+    pub fn from_bvh2(bvh2: &Bvh2, tris: &[RtTriangle]) -> Self {
         let mut wide = Wide {
             nodes: Vec::new(),
-            order: bvh2.primitive_indices.clone(),
+            groups: Vec::new(),
+            group_triangles: Vec::new(),
             depth: 0,
         };
         if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
@@ -116,22 +134,22 @@ impl Wide {
         let root = &bvh2.nodes[0];
         if root.is_leaf() {
             // A single leaf: one node with one child.
-            wide.nodes.push(Node4::empty());
-            wide.set_child(0, 0, bvh2, 0);
+            wide.nodes.push(Node8::empty());
+            wide.set_child(0, 0, bvh2, 0, tris);
             return wide;
         }
-        wide.nodes.push(Node4::empty());
+        wide.nodes.push(Node8::empty());
         let mut work = vec![(0usize, 0u32, 0u32)]; // (bvh2 inner node, wide node, depth)
         while let Some((b, w, depth)) = work.pop() {
             wide.depth = wide.depth.max(depth);
             let children = collapse(bvh2, b);
             for (slot, &c) in children.iter().enumerate() {
                 if bvh2.nodes[c].is_leaf() {
-                    wide.set_child(w, slot, bvh2, c);
+                    wide.set_child(w, slot, bvh2, c, tris);
                 } else {
                     let idx = wide.nodes.len() as u32;
-                    wide.nodes.push(Node4::empty());
-                    wide.set_child(w, slot, bvh2, c);
+                    wide.nodes.push(Node8::empty());
+                    wide.set_child(w, slot, bvh2, c, tris);
                     wide.nodes[w as usize].child[slot] = idx;
                     work.push((c, idx, depth + 1));
                 }
@@ -140,9 +158,23 @@ impl Wide {
         wide
     }
 
-    /// Copies child `c`'s box into `slot` of node `w` and, for a leaf, its reference.
-    fn set_child(&mut self, w: u32, slot: usize, bvh2: &Bvh2, c: usize) {
+    /// Copies child `c`'s box into `slot` of node `w`; a leaf's triangles become groups.
+    fn set_child(&mut self, w: u32, slot: usize, bvh2: &Bvh2, c: usize, tris: &[RtTriangle]) {
         let n = &bvh2.nodes[c];
+        let leaf_ref = n.is_leaf().then(|| {
+            let ids = &bvh2.primitive_indices
+                [n.first_index as usize..(n.first_index + n.prim_count) as usize];
+            let first = self.groups.len() as u32;
+            for chunk in ids.chunks(4) {
+                let lanes: Vec<RtTriangle> = chunk.iter().map(|&i| tris[i as usize]).collect();
+                self.groups.push(Tri4::pack(&lanes));
+                let mut g = [u32::MAX; 4];
+                g[..chunk.len()].copy_from_slice(chunk);
+                self.group_triangles.push(g);
+            }
+            let count = self.groups.len() as u32 - first;
+            LEAF | ((count - 1) << FIRST_BITS) | first
+        });
         let node = &mut self.nodes[w as usize];
         node.used |= 1 << slot;
         let (lo, hi) = (n.aabb.min, n.aabb.max);
@@ -150,16 +182,14 @@ impl Wide {
             node.lo[a][slot] = lo[a];
             node.hi[a][slot] = hi[a];
         }
-        if n.is_leaf() {
-            // Leaves are split when larger than MAX_LEAF; obvhs's presets stay far below.
-            let count = n.prim_count.min(MAX_LEAF);
-            node.child[slot] = LEAF | ((count - 1) << FIRST_BITS) | n.first_index;
+        if let Some(r) = leaf_ref {
+            node.child[slot] = r;
         }
     }
 
     /// Which children of `node` the ray enters, nearest first (closest-hit order).
     #[inline(always)]
-    pub fn ordered_hits(&self, node: u32, r: &SlabRay, out: &mut [(f32, u32); 4]) -> usize {
+    pub fn ordered_hits(&self, node: u32, r: &SlabRay, out: &mut [(f32, u32); WIDTH]) -> usize {
         let n = &self.nodes[node as usize];
         let (mut mask, near) = n.hit(r);
         let mut k = 0;
@@ -181,7 +211,7 @@ impl Wide {
 
     /// Which children of `node` the ray enters, in slot order (any-hit needs no order).
     #[inline(always)]
-    pub fn hits(&self, node: u32, r: &SlabRay) -> (u32, &[u32; 4]) {
+    pub fn hits(&self, node: u32, r: &SlabRay) -> (u32, &[u32; WIDTH]) {
         let n = &self.nodes[node as usize];
         (n.hit(r).0, &n.child)
     }
@@ -195,29 +225,29 @@ impl Wide {
     }
 }
 
-impl Node4 {
-    /// The occupied-slot mask and the four child references (for tests).
+impl Node8 {
+    /// The occupied-slot mask and the child references (for tests).
     #[cfg(test)]
-    pub fn child_refs(&self) -> (u32, [u32; 4]) {
+    pub fn child_refs(&self) -> (u32, [u32; WIDTH]) {
         (self.used, self.child)
     }
 
     fn empty() -> Self {
-        Node4 {
-            lo: [Vec4::ZERO; 3],
-            hi: [Vec4::ZERO; 3],
-            child: [EMPTY; 4],
+        Node8 {
+            lo: [[0.0; WIDTH]; 3],
+            hi: [[0.0; WIDTH]; 3],
+            child: [EMPTY; WIDTH],
             used: 0,
         }
     }
 }
 
-/// Up to four bvh2 nodes replacing inner node `b`: its children, with the largest inner ones
+/// Up to eight bvh2 nodes replacing inner node `b`: its children, with the largest inner ones
 /// (by surface area) replaced by their own children while room remains.
 fn collapse(bvh2: &Bvh2, b: usize) -> Vec<usize> {
     let first = bvh2.nodes[b].first_index as usize;
     let mut kids = vec![first, first + 1];
-    while kids.len() < 4 {
+    while kids.len() < WIDTH {
         let best = kids
             .iter()
             .enumerate()

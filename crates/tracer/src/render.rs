@@ -32,8 +32,8 @@ pub struct RenderOptions<'a> {
     pub threads: usize,
     /// False renders without shadow rays (every light fully visible).
     pub shadows: bool,
-    /// Called after each tile with the number of pixels it finished.
-    pub progress: Option<&'a (dyn Fn(u64) + Sync)>,
+    /// Called after each tile with the number of pixels it finished and the rays it traced.
+    pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
 }
 
 /// One rendered tile: its rectangle, its pixels' sums and visibilities, its counters.
@@ -67,7 +67,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
             .map(|t| {
                 let tile = render_tile(scene, options, (t % tx) * TILE, (t / tx) * TILE);
                 if let Some(p) = options.progress {
-                    p((tile.w * tile.h) as u64);
+                    p(
+                        (tile.w * tile.h) as u64,
+                        tile.counts.primary + tile.counts.shadow,
+                    );
                 }
                 tile
             })

@@ -1,0 +1,145 @@
+//! Four triangles tested against one ray at once: the Möller–Trumbore test of
+//! [`crate::triangle`] in structure-of-arrays form (Embree's "triangle4" idea), with
+//! v0, e1 = v0 − v1, e2 = v2 − v0 and ng = e1 × e2 per lane. Unused lanes hold NaN, which fails
+//! every comparison, so they never hit.
+
+use crate::triangle::EDGE_TOLERANCE;
+use glam::{Vec3, Vec4};
+use obvhs::rt_triangle::RtTriangle;
+
+/// Four triangles, lane by lane.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub(crate) struct Tri4 {
+    v0: [Vec4; 3],
+    e1: [Vec4; 3],
+    e2: [Vec4; 3],
+    ng: [Vec4; 3],
+}
+
+/// A ray broadcast to four lanes.
+#[derive(Clone, Copy)]
+pub(crate) struct Ray4 {
+    o: [Vec4; 3],
+    d: [Vec4; 3],
+}
+
+impl Ray4 {
+    /// Broadcasts origin and direction.
+    pub fn new(o: Vec3, d: Vec3) -> Self {
+        Ray4 {
+            o: [Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z)],
+            d: [Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z)],
+        }
+    }
+}
+
+/// The lanes hit within [t_min, t_max] (bit i for lane i), with t, b1 and b2 per lane.
+pub(crate) struct Hit4 {
+    pub mask: u32,
+    pub t: Vec4,
+    pub b1: Vec4,
+    pub b2: Vec4,
+}
+
+impl Tri4 {
+    /// Packs up to four triangles; missing lanes are NaN.
+    pub fn pack(tris: &[RtTriangle]) -> Self {
+        let mut t = Tri4 {
+            v0: [Vec4::NAN; 3],
+            e1: [Vec4::NAN; 3],
+            e2: [Vec4::NAN; 3],
+            ng: [Vec4::NAN; 3],
+        };
+        for (lane, tri) in tris.iter().enumerate().take(4) {
+            for a in 0..3 {
+                t.v0[a][lane] = tri.v0[a];
+                t.e1[a][lane] = tri.e1[a];
+                t.e2[a][lane] = tri.e2[a];
+                t.ng[a][lane] = tri.ng[a];
+            }
+        }
+        t
+    }
+
+    /// The unnormalised geometric normal (v1 − v0) × (v2 − v0) of a lane.
+    pub fn normal(&self, lane: usize) -> Vec3 {
+        -Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane])
+    }
+
+    /// Tests all four lanes.
+    #[inline(always)]
+    pub fn intersect(&self, r: &Ray4, t_min: f32, t_max: f32) -> Hit4 {
+        let dot = |a: &[Vec4; 3], b: &[Vec4; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let c = [
+            self.v0[0] - r.o[0],
+            self.v0[1] - r.o[1],
+            self.v0[2] - r.o[2],
+        ];
+        // r = d × c
+        let rr = [
+            r.d[1] * c[2] - r.d[2] * c[1],
+            r.d[2] * c[0] - r.d[0] * c[2],
+            r.d[0] * c[1] - r.d[1] * c[0],
+        ];
+        let det = dot(&self.ng, &r.d);
+        let inv_det = Vec4::ONE / det;
+        let b1 = dot(&rr, &self.e2) * inv_det;
+        let b2 = dot(&rr, &self.e1) * inv_det;
+        let b0 = Vec4::ONE - b1 - b2;
+        let t = dot(&self.ng, &c) * inv_det;
+        let tol = Vec4::splat(-EDGE_TOLERANCE);
+        let inside = b1.cmpge(tol) & b2.cmpge(tol) & b0.cmpge(tol) & det.cmpne(Vec4::ZERO);
+        let within = t.cmpge(Vec4::splat(t_min)) & t.cmple(Vec4::splat(t_max));
+        Hit4 {
+            mask: (inside & within).bitmask(),
+            t,
+            b1,
+            b2,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::triangle::intersect;
+    use obvhs::ray::Ray;
+
+    #[test]
+    fn four_lanes_equal_four_scalar_tests() {
+        let mut seed = 1u64;
+        let mut f = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+        };
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let tris: Vec<RtTriangle> = (0..3)
+                .map(|_| {
+                    let v = |f: &mut dyn FnMut() -> f32| glam::Vec3A::new(f(), f(), f());
+                    RtTriangle::new(v(&mut f), v(&mut f), v(&mut f))
+                })
+                .collect();
+            let packed = Tri4::pack(&tris);
+            let (o, d) = (
+                Vec3::new(f(), f(), 3.0),
+                Vec3::new(f() * 0.3, f() * 0.3, -1.0),
+            );
+            let h = packed.intersect(&Ray4::new(o, d), 0.0, 10.0);
+            assert_eq!(h.mask & 0b1000, 0, "the empty lane never hits");
+            for (lane, tri) in tris.iter().enumerate() {
+                let t = intersect(tri, &Ray::new(o.into(), d.into(), 0.0, 10.0));
+                let lane_hit = h.mask & (1 << lane) != 0;
+                assert_eq!(lane_hit, t < f32::INFINITY);
+                if lane_hit {
+                    assert!((h.t[lane] - t).abs() <= 1e-6 * t.abs().max(1.0));
+                    hits += 1;
+                }
+            }
+        }
+        assert!(hits > 100, "{hits}");
+    }
+}
