@@ -100,12 +100,20 @@ pub fn light_terms(surface: &SurfacePoint, material: &Material, incident: &Incid
     if n_dot_l <= 0.0 {
         return LightTerms::default();
     }
+    let diffuse = material.kd * incident.intensity * n_dot_l;
+    if material.ks == Vec3::ZERO {
+        // No highlight to weigh: skip the power (the result would be ks·… = 0 anyway).
+        return LightTerms {
+            diffuse,
+            specular: Vec3::ZERO,
+        };
+    }
     let highlight = match material.specular_model {
         SpecularModel::BlinnPhong => n.dot((l + surface.view).normalize_or_zero()),
         SpecularModel::Phong => surface.view.dot(2.0 * n_dot_l * n - l),
     };
     LightTerms {
-        diffuse: material.kd * incident.intensity * n_dot_l,
+        diffuse,
         specular: material.ks * incident.intensity * highlight.max(0.0).powf(material.ns),
     }
 }

@@ -87,21 +87,6 @@ impl Film {
             .map(|i| self.unshadowed(i))
             .collect()
     }
-
-    /// Stores pixel `i` from the sum of `n` samples, its per-light visibility and blocked sums.
-    pub(crate) fn set(&mut self, i: usize, sum: &PixelSum, vis: &[f32], blocked: &[f32], n: u32) {
-        let inv = 1.0 / n as f32;
-        self.ambient[i] = sum.ambient * inv;
-        self.emission[i] = sum.emission * inv;
-        self.diffuse[i] = sum.diffuse * inv;
-        self.specular[i] = sum.specular * inv;
-        self.unshadowed_diffuse[i] = sum.unshadowed_diffuse * inv;
-        self.unshadowed_specular[i] = sum.unshadowed_specular * inv;
-        for (l, (&v, &b)) in vis.iter().zip(blocked).enumerate() {
-            self.visibility[l][i] = v * inv;
-            self.blocked[l][i] = b * inv;
-        }
-    }
 }
 
 /// Rec. 709 luminance of a linear RGB colour.

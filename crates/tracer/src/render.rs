@@ -4,9 +4,9 @@
 //! its visibility: towards a local light, stopping short of it, or against an infinite light's
 //! direction, unbounded. The lighting crate turns that into the parts the film keeps.
 //!
-//! Tiles of 16 × 16 pixels are rendered in parallel with rayon; each tile has its own buffers and
-//! counters, merged in tile order afterwards, so the result is the same bits for any number of
-//! threads and any schedule.
+//! Bands of rows are rendered in parallel with rayon, each straight into its own slice of the
+//! film, with its own counters summed afterwards; a pixel's value depends only on its own samples,
+//! so the result is the same bits for any number of threads and any schedule.
 
 use crate::error::TracerError;
 use crate::film::{Film, PixelSum, luminance};
@@ -14,12 +14,13 @@ use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
 use geometry::{Ray, offset_ray_origin};
+use glam::Vec3;
 use lighting::{Shaded, SurfacePoint, light_terms};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Tile side in pixels.
-const TILE: u32 = 16;
+/// Rows per band: the unit of parallel work.
+const BAND: u32 = 8;
 /// A local light's shadow ray stops this fraction of the distance short of the light.
 const SHADOW_SHORTFALL: f32 = 1e-4;
 
@@ -32,21 +33,16 @@ pub struct RenderOptions<'a> {
     pub threads: usize,
     /// False renders without shadow rays (every light fully visible).
     pub shadows: bool,
-    /// Called after each tile with the number of pixels it finished and the rays it traced.
+    /// Called after each band of rows with the number of pixels it finished and the rays it traced.
     pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
 }
 
-/// One rendered tile: its rectangle, its pixels' sums and visibilities, its counters.
-struct Tile {
-    x0: u32,
-    y0: u32,
-    w: u32,
-    h: u32,
-    sums: Vec<PixelSum>,
-    vis: Vec<f32>,
-    blocked: Vec<f32>,
-    counts: RayCounts,
-}
+/// One band's slices of the film's layers, and of the per-light buffers (pixel-major).
+type Band<'f> = (
+    (&'f mut [Vec3], &'f mut [Vec3], &'f mut [Vec3]),
+    (&'f mut [Vec3], &'f mut [Vec3], &'f mut [Vec3]),
+    (&'f mut [f32], &'f mut [f32]),
+);
 
 /// Renders the scene into a film.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderStats), TracerError> {
@@ -59,44 +55,51 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
             key: "--threads".into(),
             message: e.to_string(),
         })?;
-    let (tx, ty) = (s.width.div_ceil(TILE), s.height.div_ceil(TILE));
+    let lights = scene.lights.len();
+    // Per-light values are gathered pixel-major (stride ≥ 1 keeps chunking valid with no lights).
+    let stride = lights.max(1);
+    let mut film = Film::new(s.width, s.height, lights);
+    let pixels = s.width as usize * s.height as usize;
+    let mut vis = vec![1.0f32; pixels * stride];
+    let mut blocked = vec![0.0f32; pixels * stride];
+    let n = (s.width * BAND) as usize;
     let start = Instant::now();
-    let tiles: Vec<Tile> = pool.install(|| {
-        (0..tx * ty)
+    let counts: Vec<RayCounts> = pool.install(|| {
+        let f = &mut film;
+        (
+            (
+                f.ambient.par_chunks_mut(n),
+                f.emission.par_chunks_mut(n),
+                f.diffuse.par_chunks_mut(n),
+            ),
+            (
+                f.specular.par_chunks_mut(n),
+                f.unshadowed_diffuse.par_chunks_mut(n),
+                f.unshadowed_specular.par_chunks_mut(n),
+            ),
+            (
+                vis.par_chunks_mut(n * stride),
+                blocked.par_chunks_mut(n * stride),
+            ),
+        )
             .into_par_iter()
-            .map(|t| {
-                let tile = render_tile(scene, options, (t % tx) * TILE, (t / tx) * TILE);
+            .enumerate()
+            .map(|(b, band)| {
+                let counts = render_band(scene, options, b as u32 * BAND, band, stride);
                 if let Some(p) = options.progress {
-                    p(
-                        (tile.w * tile.h) as u64,
-                        tile.counts.primary + tile.counts.shadow,
-                    );
+                    p((s.width * BAND) as u64, counts.primary + counts.shadow);
                 }
-                tile
+                counts
             })
             .collect()
     });
     let render_time = start.elapsed();
-    let lights = scene.lights.len();
-    let mut film = Film::new(s.width, s.height, lights);
-    let mut rays = RayCounts::default();
-    for tile in &tiles {
-        for j in 0..tile.h {
-            for i in 0..tile.w {
-                let k = (j * tile.w + i) as usize;
-                let p = ((tile.y0 + j) * s.width + tile.x0 + i) as usize;
-                let range = k * lights..(k + 1) * lights;
-                film.set(
-                    p,
-                    &tile.sums[k],
-                    &tile.vis[range.clone()],
-                    &tile.blocked[range],
-                    s.spp,
-                );
-            }
-        }
-        rays += tile.counts;
+    for l in 0..lights {
+        film.visibility[l] = vis.iter().skip(l).step_by(stride).copied().collect();
+        film.blocked[l] = blocked.iter().skip(l).step_by(stride).copied().collect();
     }
+    let mut rays = RayCounts::default();
+    counts.into_iter().for_each(|c| rays += c);
     let stats = RenderStats {
         rays,
         render_time,
@@ -105,44 +108,44 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     Ok((film, stats))
 }
 
-fn render_tile(scene: &Scene, options: &RenderOptions, x0: u32, y0: u32) -> Tile {
+/// Renders the rows from `y0` into one band of the film.
+fn render_band(
+    scene: &Scene,
+    options: &RenderOptions,
+    y0: u32,
+    band: Band,
+    stride: usize,
+) -> RayCounts {
     let s = options.settings;
-    let (w, h) = (TILE.min(s.width - x0), TILE.min(s.height - y0));
-    let n = scene.lights.len();
-    let mut tile = Tile {
-        x0,
-        y0,
-        w,
-        h,
-        sums: vec![PixelSum::default(); (w * h) as usize],
-        vis: vec![0.0; (w * h) as usize * n],
-        blocked: vec![0.0; (w * h) as usize * n],
-        counts: RayCounts::default(),
-    };
-    for j in 0..h {
-        for i in 0..w {
-            let k = (j * w + i) as usize;
-            let (x, y) = (x0 + i, y0 + j);
-            for sample in 0..s.spp {
-                let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
-                let ray = scene
-                    .camera
-                    .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
-                let vis = &mut tile.vis[k * n..(k + 1) * n];
-                let blocked = &mut tile.blocked[k * n..(k + 1) * n];
-                trace(
-                    scene,
-                    options,
-                    &ray,
-                    &mut tile.sums[k],
-                    vis,
-                    blocked,
-                    &mut tile.counts,
-                );
-            }
+    let ((ambient, emission, diffuse), (specular, ud, us), (vis, blocked)) = band;
+    let lights = scene.lights.len();
+    let inv = 1.0 / s.spp as f32;
+    let mut counts = RayCounts::default();
+    for k in 0..ambient.len() {
+        let (x, y) = (k as u32 % s.width, y0 + k as u32 / s.width);
+        let mut sum = PixelSum::default();
+        let (v, b) = (
+            &mut vis[k * stride..k * stride + lights],
+            &mut blocked[k * stride..k * stride + lights],
+        );
+        v.iter_mut().for_each(|v| *v = 0.0);
+        for sample in 0..s.spp {
+            let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
+            let ray = scene
+                .camera
+                .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
+            trace(scene, options, &ray, &mut sum, v, b, &mut counts);
         }
+        ambient[k] = sum.ambient * inv;
+        emission[k] = sum.emission * inv;
+        diffuse[k] = sum.diffuse * inv;
+        specular[k] = sum.specular * inv;
+        ud[k] = sum.unshadowed_diffuse * inv;
+        us[k] = sum.unshadowed_specular * inv;
+        v.iter_mut().for_each(|v| *v *= inv);
+        b.iter_mut().for_each(|b| *b *= inv);
     }
-    tile
+    counts
 }
 
 /// One camera sample: adds its parts to `sum`, its per-light visibility to `vis`.
