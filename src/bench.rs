@@ -59,6 +59,8 @@ pub enum Workload {
 struct Timing {
     best: Duration,
     median: Duration,
+    /// For builds: obvhs's binary-BVH part of the best build.
+    binary: Duration,
 }
 
 /// Runs `f` once to warm up, then `repeats` times, timing each run.
@@ -69,6 +71,7 @@ fn measure(repeats: usize, mut f: impl FnMut() -> Duration) -> Timing {
     Timing {
         best: runs[0],
         median: runs[runs.len() / 2],
+        binary: Duration::ZERO,
     }
 }
 
@@ -104,7 +107,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     );
     let builds = build_times(&scene, args);
     report.line(json!({"event": "build", "preset": args.bvh_preset.name(), "best_s": builds.best.as_secs_f64(),
-        "median_s": builds.median.as_secs_f64(), "nodes": b.nodes, "depth": b.depth}));
+        "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth}));
     let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
     let np = args.width as usize * args.height as usize;
     let mut primary = vec![PrimaryResult::default(); np];
@@ -216,17 +219,18 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
 /// Builds the BVH again `3` times to time it (the first build came with loading).
 fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     let geometry = scene.bvh.geometry().clone();
-    let mut runs: Vec<Duration> = (0..3)
+    let mut runs: Vec<(Duration, Duration)> = (0..3)
         .map(|_| {
             Bvh::build(geometry.clone(), args.bvh_preset)
-                .map(|b| b.stats().build_time)
+                .map(|b| (b.stats().build_time, b.stats().binary_build_time))
                 .unwrap_or_default()
         })
         .collect();
     runs.sort();
     Timing {
-        best: runs[0],
-        median: runs[1],
+        best: runs[0].0,
+        median: runs[1].0,
+        binary: runs[0].1,
     }
 }
 

@@ -125,10 +125,13 @@ impl Bvh {
             })
             .collect();
         let rt: Vec<RtTriangle> = tris.iter().map(RtTriangle::from).collect();
+        let mut binary_time = Duration::ZERO;
         let wide = if tris.is_empty() {
             Wide::from_bvh2(&obvhs::bvh2::Bvh2::default(), &rt)
         } else {
+            let t = Instant::now();
             let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+            binary_time = t.elapsed();
             if !Wide::leaves_fit(&bvh2) {
                 return Err(BvhError::TooLarge {
                     triangles: tris.len(),
@@ -144,6 +147,7 @@ impl Bvh {
                 nodes: wide.nodes.len(),
                 depth: wide.depth,
                 build_time: start.elapsed(),
+                binary_build_time: binary_time,
                 bvh_bytes: 0,
                 mesh_bytes: geometry.bytes(),
             },

@@ -13,8 +13,10 @@ pub struct BvhStats {
     pub nodes: usize,
     /// Depth of the deepest node (the root is 0).
     pub depth: u32,
-    /// Wall-clock time of the build, including the reorder into leaf order.
+    /// Wall-clock time of the whole build: binary BVH, collapse to 8-wide and leaf packing.
     pub build_time: Duration,
+    /// The part of it obvhs spent building the binary BVH.
+    pub binary_build_time: Duration,
     /// Bytes held by the nodes, the leaf-ordered triangles and the index map.
     pub bvh_bytes: usize,
     /// Bytes held by the scene's vertex and triangle attributes.

@@ -166,8 +166,11 @@ impl Wide {
                 [n.first_index as usize..(n.first_index + n.prim_count) as usize];
             let first = self.groups.len() as u32;
             for chunk in ids.chunks(4) {
-                let lanes: Vec<RtTriangle> = chunk.iter().map(|&i| tris[i as usize]).collect();
-                self.groups.push(Tri4::pack(&lanes));
+                let mut lanes = [RtTriangle::default(); 4];
+                for (lane, &i) in lanes.iter_mut().zip(chunk) {
+                    *lane = tris[i as usize];
+                }
+                self.groups.push(Tri4::pack(&lanes[..chunk.len()]));
                 let mut g = [u32::MAX; 4];
                 g[..chunk.len()].copy_from_slice(chunk);
                 self.group_triangles.push(g);

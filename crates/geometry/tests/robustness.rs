@@ -163,3 +163,40 @@ fn rays_through_a_shared_edge_hit() {
         assert!(bvh.occluded(ray.origin, ray.direction, 10.0));
     }
 }
+
+#[test]
+fn barycentrics_reconstruct_the_hit_point() {
+    // obvhs's Triangle::compute_barycentric is scaled by |e1 × e2|; ours must give weights that
+    // sum to one and put the point back where the ray met the triangle.
+    let bvh = bvh_of(&primitives::icosphere(3.0, 3));
+    let mut rng = Rng(5);
+    for _ in 0..2_000 {
+        let o = rng.dir() * 10.0;
+        let ray = Ray::new(o, rng.dir() * 0.3 - o);
+        let Some(h) = bvh.closest_hit(&ray, 0.0, f32::INFINITY) else {
+            continue;
+        };
+        let [a, b, c] = bvh.geometry().corners(h.triangle as usize);
+        let (b1, b2) = (h.barycentrics.x, h.barycentrics.y);
+        assert!(
+            b1 >= -1e-5 && b2 >= -1e-5 && b1 + b2 <= 1.0 + 1e-5,
+            "{b1} {b2}"
+        );
+        let p = a * (1.0 - b1 - b2) + b * b1 + c * b2;
+        assert!((p - ray.at(h.t)).length() < 1e-4, "{p} vs {}", ray.at(h.t));
+    }
+}
+
+#[test]
+fn hits_closer_than_obvhs_node_epsilon_are_found() {
+    // obvhs's CWBVH node test clamps box entry to t = 1e-4; a surface 1e-6 away must still be hit.
+    let bvh = bvh_of(&primitives::quad(2.0, 2.0));
+    for d in [1e-6f32, 1e-5, 5e-5, 1e-3] {
+        let ray = Ray::new(Vec3::new(0.1, d, 0.2), -Vec3::Y);
+        let h = bvh.closest_hit(&ray, 0.0, f32::INFINITY).expect("hit");
+        assert!((h.t - d).abs() <= d * 1e-3, "{} vs {d}", h.t);
+        assert!(bvh.occluded(ray.origin, ray.direction, 1.0));
+        // And t_min is honoured: starting the interval past the surface misses it.
+        assert!(bvh.closest_hit(&ray, d * 2.0, f32::INFINITY).is_none());
+    }
+}
