@@ -10,7 +10,7 @@ use lighting::{Light, Material, RadialAttenuation};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use tracer::{Camera, PeerSetup, PrimaryResult, RenderOptions, Scene, SceneLight, Settings, Tone};
+use tracer::{Camera, PeerSetup, PrimaryResult, RenderOptions, Scene, SceneLight, Settings};
 
 /// `penumbra bench`.
 #[derive(Args)]
@@ -175,15 +175,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             );
         }
         if want(Workload::Render) {
-            let settings = Settings {
-                width: args.width,
-                height: args.height,
-                spp: 1,
-                seed: 0,
-                background: Vec3::ZERO,
-                exposure: 0.0,
-                tone: Tone::Clamp,
-            };
+            let settings = Settings::frame(args.width, args.height);
             let options = RenderOptions {
                 settings: &settings,
                 threads: n,
@@ -268,15 +260,7 @@ fn mesh_scene(path: &Path, g: SceneGeometry, args: &BenchArgs) -> Result<Scene, 
     Ok(Scene {
         path: path.to_path_buf(),
         camera,
-        settings: Settings {
-            width: args.width,
-            height: args.height,
-            spp: 1,
-            seed: 0,
-            background: Vec3::ZERO,
-            exposure: 0.0,
-            tone: Tone::Clamp,
-        },
+        settings: Settings::frame(args.width, args.height),
         ambient: Vec3::splat(0.1),
         materials: vec![Material::default()],
         material_names: vec!["default".into()],

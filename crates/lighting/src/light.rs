@@ -149,9 +149,7 @@ impl Light {
                 position,
                 attenuation,
             } => {
-                finite3("position", *position)?;
-                *attenuation =
-                    RadialAttenuation::new(attenuation.a0, attenuation.a1, attenuation.a2)?;
+                check_local(*position, attenuation)?;
             }
             LightKind::Directional { direction: d } => *d = direction("direction", *d)?,
             LightKind::Spot {
@@ -161,7 +159,7 @@ impl Light {
                 falloff,
                 attenuation,
             } => {
-                finite3("position", *position)?;
+                check_local(*position, attenuation)?;
                 *axis = direction("axis", *axis)?;
                 let c = finite("cutoff", *cutoff_degrees)?;
                 if !(c > 0.0 && c <= 90.0) {
@@ -191,8 +189,6 @@ impl Light {
                         }
                     }
                 }
-                *attenuation =
-                    RadialAttenuation::new(attenuation.a0, attenuation.a1, attenuation.a2)?;
             }
         }
         Ok(self)
@@ -236,6 +232,12 @@ impl Light {
             }
         }
     }
+}
+
+/// A local light's position must be finite and its attenuation coefficients valid.
+fn check_local(position: Vec3, a: &RadialAttenuation) -> Result<(), LightingError> {
+    finite3("position", position)?;
+    RadialAttenuation::new(a.a0, a.a1, a.a2).map(|_| ())
 }
 
 /// Unit vector from `p` to `light` and the distance, or `None` if they coincide.

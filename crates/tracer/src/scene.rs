@@ -37,6 +37,19 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// A `width` × `height` frame of one sample per pixel, black background, no exposure, clamp.
+    pub fn frame(width: u32, height: u32) -> Self {
+        Settings {
+            width,
+            height,
+            spp: 1,
+            seed: 0,
+            background: Vec3::ZERO,
+            exposure: 0.0,
+            tone: Tone::Clamp,
+        }
+    }
+
     /// Checks the image size and sample count; `prefix` names where they came from.
     pub fn validate(&self, prefix: &str) -> Result<(), TracerError> {
         let bad = |key: &str, message: String| TracerError::Setting {
@@ -459,13 +472,7 @@ fn object_mesh(
     let err = |key: &str, message: String| ctx.error(Some(i), "objects", key, message);
     let (name, mesh, mtl) = match (&d.mesh, &d.shape) {
         (Some(file), None) => {
-            for (present, key) in [
-                (d.size.is_some(), "size"),
-                (d.radius.is_some(), "radius"),
-                (d.height.is_some(), "height"),
-                (d.segments.is_some(), "segments"),
-                (d.subdivisions.is_some(), "subdivisions"),
-            ] {
+            for (present, key) in d.shape_keys() {
                 if present {
                     return Err(err(
                         key,
@@ -558,13 +565,7 @@ fn shape_mesh(d: &ObjectDesc, shape: &str) -> Result<Mesh, KeyError> {
             ));
         }
     };
-    for (present, key) in [
-        (d.size.is_some(), "size"),
-        (d.radius.is_some(), "radius"),
-        (d.height.is_some(), "height"),
-        (d.segments.is_some(), "segments"),
-        (d.subdivisions.is_some(), "subdivisions"),
-    ] {
+    for (present, key) in d.shape_keys() {
         if present && !allowed.contains(&key) {
             return Err((
                 key,

@@ -165,6 +165,19 @@ pub struct ObjectDesc {
     pub shading: Option<String>,
 }
 
+impl ObjectDesc {
+    /// Which of the generated-shape keys are given.
+    pub fn shape_keys(&self) -> [(bool, &'static str); 5] {
+        [
+            (self.size.is_some(), "size"),
+            (self.radius.is_some(), "radius"),
+            (self.height.is_some(), "height"),
+            (self.segments.is_some(), "segments"),
+            (self.subdivisions.is_some(), "subdivisions"),
+        ]
+    }
+}
+
 /// `[[lights]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
