@@ -83,7 +83,14 @@ impl RadialAttenuation {
     }
 }
 
-/// How a spotlight's intensity falls off away from its axis.
+/// How a spotlight's intensity falls off away from its axis, with cos α = V_light·V_obj:
+///
+/// | falloff | inside the cone (α ≤ θ_l) | parameter |
+/// |---|---|---|
+/// | `Textbook` (default) | cos^a_l α | exponent a_l ≥ 0 |
+/// | `Smooth` (glTF) | t², t = clamp((cos α − cos θ_l)/(cos θ_inner − cos θ_l), 0, 1) | inner angle in [0, θ_l) degrees |
+///
+/// Outside the cone both are 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SpotFalloff {
     /// The textbook's (V_light·V_obj)^exponent inside the cutoff cone, 0 outside (the default).

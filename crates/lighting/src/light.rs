@@ -45,7 +45,19 @@ pub enum LightKind {
     },
 }
 
-/// A named light source with a linear RGB colour (channels may exceed 1).
+/// A named light source with a linear RGB colour (channels may exceed 1). What arrives at p is
+/// I_l·f_rad(d)·f_ang, with f_rad = 1/(a0 + a1·d + a2·d²) for local lights (1 at infinity) and
+/// f_ang = (V_light·V_obj)^a_l inside a spot's cone, 0 outside, 1 for other lights.
+///
+/// | parameter | kinds | unit | default (scene file) |
+/// |---|---|---|---|
+/// | `color` I_l | all | linear RGB | (1, 1, 1) |
+/// | `position` | point, spot | scene units | required |
+/// | `direction` (of travel) | directional | non-zero vector | required |
+/// | `axis` V_light | spot | non-zero vector | required |
+/// | `cutoff` θ_l | spot | degrees in (0, 90] | required |
+/// | `exponent` a_l | spot | ≥ 0 | 1 |
+/// | `attenuation` (a0, a1, a2) | point, spot | ≥ 0, not all 0 | (1, 0, 0) |
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     /// Name used for per-light output layers.

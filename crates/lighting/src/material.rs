@@ -30,7 +30,17 @@ pub enum SpecularModel {
     Phong,
 }
 
-/// A surface's reflectances and emission.
+/// A surface's reflectances and emission: I = ka·Ia + ke + Σ_l I_l·(kd·max(N·L, 0) +
+/// ks·max(N·H, 0)^ns), per RGB channel (V·R in place of N·H with [`SpecularModel::Phong`]).
+///
+/// | field | meaning | range | default |
+/// |---|---|---|---|
+/// | `ka` | ambient reflectance | RGB ≥ 0 | = kd |
+/// | `kd` | diffuse reflectance | RGB ≥ 0 | 0.8 grey |
+/// | `ks` | specular reflectance | RGB ≥ 0 | 0 |
+/// | `ke` | emission | RGB ≥ 0 | 0 |
+/// | `ns` | shininess exponent | ≥ 0 | 32 |
+/// | `kr`, `kt`, `ior` | mirror, transmission, index of refraction (stored only) | RGB ≥ 0, > 0 | 0, 0, 1 |
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// Ambient reflectance.
