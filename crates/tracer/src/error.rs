@@ -8,7 +8,7 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum TracerError {
     /// The scene file is malformed or has an invalid value; names the file, line, column and key.
-    #[error("{path}:{line}:{column}: {key}{sep}{message}", sep = if key.is_empty() { "" } else { ": " })]
+    #[error("{}{}", location(path, *line, *column), keyed(key, message))]
     Scene {
         /// The scene file.
         path: PathBuf,
@@ -49,5 +49,23 @@ impl TracerError {
     /// True for errors caused by the input (exit code 2), false for failures of the system (1).
     pub fn is_input_error(&self) -> bool {
         !matches!(self, TracerError::Output { .. })
+    }
+}
+
+/// `file:line:column: ` or, when the line is unknown, `file: `.
+fn location(path: &std::path::Path, line: usize, column: usize) -> String {
+    match (line, column) {
+        (0, _) => format!("{}: ", path.display()),
+        (l, 0) => format!("{}:{l}: ", path.display()),
+        (l, c) => format!("{}:{l}:{c}: ", path.display()),
+    }
+}
+
+/// `key: message`, or the message alone when no key is known.
+fn keyed(key: &str, message: &str) -> String {
+    if key.is_empty() {
+        message.to_string()
+    } else {
+        format!("{key}: {message}")
     }
 }

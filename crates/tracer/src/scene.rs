@@ -259,7 +259,13 @@ impl Ctx<'_> {
     /// A lighting-crate error, located at its field's key.
     fn lighting(&self, table: &str, index: Option<usize>, e: LightingError) -> TracerError {
         let key = e.field.split('.').next().unwrap_or(&e.field).to_string();
-        self.error(index, table, &key, e.to_string())
+        // The key path names the field already; `attenuation.a1` keeps its coefficient.
+        let message = if e.field.contains('.') {
+            e.to_string()
+        } else {
+            e.message
+        };
+        self.error(index, table, &key, message)
     }
 }
 
