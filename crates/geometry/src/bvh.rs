@@ -205,54 +205,92 @@ impl Bvh {
         self.traverse_any(r)
     }
 
-    /// Closest-hit traversal: where the nearest triangle was found.
+    /// Closest-hit traversal: where the nearest triangle was found. Each node's children are
+    /// taken near to far: leaves are tested at once (shrinking t_max for what follows), the
+    /// nearest inner child is entered directly and the others wait on the stack.
     fn traverse_closest(&self, r: Query) -> Option<Found> {
         let mut slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
         let ray4 = Ray4::new(r.origin, r.direction);
-        // Uninitialised: zeroing 1 KiB per ray costs more than the traversal of a small scene.
+        // Uninitialised: zeroing the stack per ray costs more than the traversal of a small scene.
         let mut stack = [MaybeUninit::<(f32, u32)>::uninit(); STACK];
-        stack[0].write((r.tmin, 0));
-        let mut sp = 1;
+        let mut sp = 0;
         let mut best: Option<Found> = None;
         let mut hits = [(0.0f32, 0u32); WIDTH];
-        while sp > 0 {
-            sp -= 1;
-            // SAFETY: slots below `sp` were written before `sp` was raised past them.
-            let (entry, child) = unsafe { stack[sp].assume_init() };
-            if entry > slab.t_max {
-                continue;
+        let mut node = 0u32;
+        loop {
+            let k = self.wide.ordered_hits(node, &slab, &mut hits);
+            // Near to far: test leaves (each hit shrinks t_max) and find the nearest inner child.
+            let mut next = None;
+            for &(entry, child) in &hits[..k] {
+                if entry > slab.t_max {
+                    break; // sorted: the rest are farther still
+                }
+                match leaf(child) {
+                    Some((first, count)) => {
+                        self.closest_in_leaf(first, count, &ray4, &r, &mut slab, &mut best)
+                    }
+                    None if next.is_none() => next = Some(child),
+                    None => {}
+                }
             }
-            if let Some((first, count)) = leaf(child) {
-                for g in first..first + count {
-                    let h = self.wide.groups[g].intersect(&ray4, r.tmin, slab.t_max);
-                    let mut mask = h.mask;
-                    while mask != 0 {
-                        let lane = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let t = h.t[lane];
-                        // The first hit may lie exactly at t_max; later ones must be nearer.
-                        if best.is_none() || t < slab.t_max {
-                            slab.t_max = t;
-                            let barycentrics = Vec2::new(h.b1[lane], h.b2[lane]);
-                            best = Some(Found {
-                                t,
-                                group: g,
-                                lane,
-                                barycentrics,
-                            });
-                        }
+            if let Some(n) = next {
+                // Far to near: the other inner children still in reach wait on the stack.
+                for &(entry, child) in hits[..k].iter().rev() {
+                    if child != n && entry <= slab.t_max && leaf(child).is_none() {
+                        stack[sp].write((entry, child));
+                        sp += 1;
                     }
                 }
+                node = n;
                 continue;
             }
-            // Push far to near so the nearest child is expanded next.
-            let k = self.wide.ordered_hits(child, &slab, &mut hits);
-            for &h in hits[..k].iter().rev() {
-                stack[sp].write(h);
-                sp += 1;
+            // Pop the nearest pending node still in reach.
+            loop {
+                if sp == 0 {
+                    return best;
+                }
+                sp -= 1;
+                // SAFETY: slots below `sp` were written before `sp` was raised past them.
+                let (entry, child) = unsafe { stack[sp].assume_init() };
+                if entry <= slab.t_max {
+                    node = child;
+                    break;
+                }
             }
         }
-        best
+    }
+
+    /// Tests a leaf's triangle groups, keeping the nearest hit.
+    #[inline(always)]
+    fn closest_in_leaf(
+        &self,
+        first: usize,
+        count: usize,
+        ray4: &Ray4,
+        r: &Query,
+        slab: &mut SlabRay,
+        best: &mut Option<Found>,
+    ) {
+        for g in first..first + count {
+            let h = self.wide.groups[g].intersect(ray4, r.tmin, slab.t_max);
+            let mut mask = h.mask;
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let t = h.t[lane];
+                // The first hit may lie exactly at t_max; later ones must be nearer.
+                if best.is_none() || t < slab.t_max {
+                    slab.t_max = t;
+                    let barycentrics = Vec2::new(h.b1[lane], h.b2[lane]);
+                    *best = Some(Found {
+                        t,
+                        group: g,
+                        lane,
+                        barycentrics,
+                    });
+                }
+            }
+        }
     }
 
     /// Any-hit traversal that stops at the first triangle found; also counts triangle tests.
