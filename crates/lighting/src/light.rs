@@ -148,11 +148,6 @@ impl Light {
         }
     }
 
-    /// True for lights at a finite position (point and spot).
-    pub fn is_local(&self) -> bool {
-        !matches!(self.kind, LightKind::Directional { .. })
-    }
-
     /// Checks every parameter and normalises directions.
     pub fn validated(mut self) -> Result<Self, LightingError> {
         colour("color", self.color)?;

@@ -222,6 +222,23 @@ mod tests {
     }
 
     #[test]
+    fn named_constructors_say_what_they_are() {
+        let gold = Material::metal(Vec3::new(1.0, 0.8, 0.3), 200.0);
+        assert_eq!((gold.ks, gold.ns), (Vec3::new(1.0, 0.8, 0.3), 200.0));
+        assert!(gold.kd.max_element() < gold.ks.min_element());
+        let lamp = Material::emissive(Vec3::splat(5.0));
+        assert_eq!(
+            (lamp.ke, lamp.kd, lamp.ks),
+            (Vec3::splat(5.0), Vec3::ZERO, Vec3::ZERO)
+        );
+        let red = Material::plastic(Vec3::X, Vec3::splat(0.5), 16.0).with_phong();
+        assert_eq!(red.specular_model, SpecularModel::Phong);
+        for m in [gold, lamp, red, Material::matte(Vec3::ONE)] {
+            assert!(m.validated().is_ok());
+        }
+    }
+
+    #[test]
     fn invalid_fields_are_named() {
         let e = Material {
             ns: -1.0,
