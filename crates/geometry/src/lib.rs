@@ -3,6 +3,8 @@
 //! this ray hit first ([`Bvh::closest_hit`]), and is anything between here and there
 //! ([`Bvh::occluded`]). This crate knows nothing of light.
 
+#![deny(missing_docs)]
+
 mod bvh;
 mod error;
 mod hit;

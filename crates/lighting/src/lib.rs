@@ -8,6 +8,8 @@
 //! part separately, so shadowed, unshadowed and per-term images are sums of the same numbers.
 //! Visibility v_l is supplied by the caller: this crate never traces a ray.
 
+#![deny(missing_docs)]
+
 mod attenuation;
 mod error;
 mod light;

@@ -4,6 +4,8 @@
 //! shadowed and unshadowed images and every term as a layer of the [`Film`], written as PNG or
 //! multi-layer OpenEXR.
 
+#![deny(missing_docs)]
+
 mod camera;
 mod compare;
 mod error;
