@@ -191,12 +191,13 @@ impl Bvh {
         })
     }
 
-    /// True when some triangle lies on the ray with t in [t_min, t_max]; stops at the first found.
+    /// True when some triangle lies on the ray with t in [0, t_max]; stops at the first found.
     pub fn occluded(&self, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
         self.occluded_counting(origin, direction, t_max).0
     }
 
-    /// [`Bvh::occluded`] that also reports how many triangles it tested (for tests and statistics).
+    /// [`Bvh::occluded`] that also reports how many triangle lanes it tested, four per SIMD group
+    /// (for tests and statistics).
     pub fn occluded_counting(&self, origin: Vec3, direction: Vec3, t_max: f32) -> (bool, u32) {
         let ray = Ray::new(origin, direction);
         let Some(r) = self.query(&ray, 0.0, t_max) else {
@@ -293,7 +294,7 @@ impl Bvh {
         }
     }
 
-    /// Any-hit traversal that stops at the first triangle found; also counts triangle tests.
+    /// Any-hit traversal that stops at the first triangle found; also counts lanes tested.
     fn traverse_any(&self, r: Query) -> (bool, u32) {
         let slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
         let ray4 = Ray4::new(r.origin, r.direction);
@@ -388,20 +389,17 @@ impl Bvh {
         let [p0, p1, p2] = self.geometry.corners(triangle as usize);
         let position = p0 * w[0] + p1 * w[1] + p2 * w[2];
         let geometric_normal = (p1 - p0).cross(p2 - p0).normalize();
-        let lerp3 = |a: &[Vec3]| {
-            let [i0, i1, i2] = info.vertices.map(|v| v as usize);
-            a[i0] * w[0] + a[i1] * w[1] + a[i2] * w[2]
-        };
+        let [i0, i1, i2] = info.vertices.map(|v| v as usize);
         let shading_normal = if info.smooth {
-            lerp3(&self.geometry.normals)
+            let n = &self.geometry.normals;
+            (n[i0] * w[0] + n[i1] * w[1] + n[i2] * w[2])
                 .try_normalize()
                 .unwrap_or(geometric_normal)
         } else {
             geometric_normal
         };
         let uvs = &self.geometry.uvs;
-        let [i0, i1, i2] = info.vertices.map(|v| v as usize);
-        let uv: Vec2 = uvs[i0] * w[0] + uvs[i1] * w[1] + uvs[i2] * w[2];
+        let uv = uvs[i0] * w[0] + uvs[i1] * w[1] + uvs[i2] * w[2];
         Hit {
             t,
             triangle,

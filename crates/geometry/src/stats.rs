@@ -17,7 +17,7 @@ pub struct BvhStats {
     pub build_time: Duration,
     /// The part of it obvhs spent building the binary BVH.
     pub binary_build_time: Duration,
-    /// Bytes held by the nodes, the leaf-ordered triangles and the index map.
+    /// Bytes held by the nodes, the packed leaf triangles and their triangle indices.
     pub bvh_bytes: usize,
     /// Bytes held by the scene's vertex and triangle attributes.
     pub mesh_bytes: usize,

@@ -4,8 +4,9 @@
 //! t_near = max over axes of min((lo − o)·d⁻¹, (hi − o)·d⁻¹), t_far likewise with max/min, and a
 //! child is entered when t_near ≤ t_far·(1 + 2γ₃) (the robust bound of Ize 2013). It is made by
 //! collapsing obvhs's PLOC binary BVH: each node adopts the children of its largest children
-//! until it has eight. Leaves hold their triangles in groups of four ([`crate::tri4`]). Closest-hit traversal visits children near to far and skips any whose
-//! entry lies beyond the closest hit so far; any-hit traversal stops at the first triangle hit.
+//! until it has eight. Leaves hold their triangles in groups of four ([`crate::tri4`]).
+//! Closest-hit traversal visits children near to far and skips any whose entry lies beyond the
+//! closest hit so far; any-hit traversal stops at the first triangle hit.
 
 use crate::tri4::Tri4;
 use glam::Vec3;
@@ -219,11 +220,11 @@ impl Wide {
         (n.hit(r).0, &n.child)
     }
 
-    /// True when a leaf's triangle count fits its reference.
+    /// True when every leaf's number of four-triangle groups, and the total, fit a leaf reference.
     pub fn leaves_fit(bvh2: &Bvh2) -> bool {
         bvh2.nodes
             .iter()
-            .all(|n| !n.is_leaf() || n.prim_count <= MAX_LEAF)
+            .all(|n| !n.is_leaf() || n.prim_count.div_ceil(4) <= MAX_LEAF)
             && bvh2.primitive_indices.len() < (1 << FIRST_BITS)
     }
 }
