@@ -16,12 +16,7 @@ enum Format {
 /// `render`: the scene to PNG or EXR.
 pub fn render(args: &RenderArgs) -> Result<(), Failure> {
     let out = output_path(&args.common.scene, args.output.as_deref(), ".png");
-    let format = match out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
+    let format = match extension(&out).as_deref() {
         Some("png") => Format::Png,
         Some("exr") => Format::Exr,
         _ => {
@@ -55,13 +50,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
 /// `compare`: shadowed | unshadowed | difference, plus per-light shadow statistics.
 pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let out = output_path(&args.common.scene, args.output.as_deref(), "-compare.png");
-    if out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-        != Some("png")
-    {
+    if extension(&out).as_deref() != Some("png") {
         return Err(Failure::input(format!(
             "{}: expected an output file ending in .png",
             out.display()
@@ -88,6 +77,13 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
 
 fn light_names(scene: &Scene) -> Vec<String> {
     scene.lights.iter().map(|l| l.light.name.clone()).collect()
+}
+
+/// The lower-cased extension of a path, which chooses the output format.
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
 }
 
 /// `-o` or the scene's file stem with `suffix`, in the current folder.

@@ -46,8 +46,8 @@ pub(crate) struct PixelSum {
 }
 
 impl Film {
-    /// An all-black film for `lights` lights.
-    pub fn new(width: u32, height: u32, lights: usize) -> Self {
+    /// An all-black film with no per-light layers yet (the render loop adds them).
+    pub(crate) fn new(width: u32, height: u32) -> Self {
         let n = width as usize * height as usize;
         Film {
             width,
@@ -58,8 +58,8 @@ impl Film {
             specular: vec![Vec3::ZERO; n],
             unshadowed_diffuse: vec![Vec3::ZERO; n],
             unshadowed_specular: vec![Vec3::ZERO; n],
-            visibility: vec![vec![1.0; n]; lights],
-            blocked: vec![vec![0.0; n]; lights],
+            visibility: Vec::new(),
+            blocked: Vec::new(),
         }
     }
 

@@ -58,9 +58,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     let lights = scene.lights.len();
     // Per-light values are gathered pixel-major (stride ≥ 1 keeps chunking valid with no lights).
     let stride = lights.max(1);
-    let mut film = Film::new(s.width, s.height, lights);
+    let mut film = Film::new(s.width, s.height);
     let pixels = s.width as usize * s.height as usize;
-    let mut vis = vec![1.0f32; pixels * stride];
+    // Both start at zero and gather sums over each pixel's samples.
+    let mut vis = vec![0.0f32; pixels * stride];
     let mut blocked = vec![0.0f32; pixels * stride];
     let n = (s.width * BAND) as usize;
     let start = Instant::now();
@@ -85,19 +86,20 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
             .into_par_iter()
             .enumerate()
             .map(|(b, band)| {
+                // The last band may hold fewer rows than BAND.
+                let band_pixels = band.0.0.len() as u64;
                 let counts = render_band(scene, options, b as u32 * BAND, band, stride);
                 if let Some(p) = options.progress {
-                    p((s.width * BAND) as u64, counts.primary + counts.shadow);
+                    p(band_pixels, counts.primary + counts.shadow);
                 }
                 counts
             })
             .collect()
     });
     let render_time = start.elapsed();
-    for l in 0..lights {
-        film.visibility[l] = vis.iter().skip(l).step_by(stride).copied().collect();
-        film.blocked[l] = blocked.iter().skip(l).step_by(stride).copied().collect();
-    }
+    let layer = |buf: &[f32], l: usize| buf.iter().skip(l).step_by(stride).copied().collect();
+    film.visibility = (0..lights).map(|l| layer(&vis, l)).collect();
+    film.blocked = (0..lights).map(|l| layer(&blocked, l)).collect();
     let mut rays = RayCounts::default();
     counts.into_iter().for_each(|c| rays += c);
     let stats = RenderStats {
@@ -128,7 +130,6 @@ fn render_band(
             &mut vis[k * stride..k * stride + lights],
             &mut blocked[k * stride..k * stride + lights],
         );
-        v.iter_mut().for_each(|v| *v = 0.0);
         for sample in 0..s.spp {
             let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
             let ray = scene
