@@ -15,7 +15,8 @@ use tracer::{Camera, PeerSetup, PrimaryResult, RenderOptions, Scene, SceneLight,
 /// `penumbra bench`.
 #[derive(Args)]
 pub struct BenchArgs {
-    /// An OBJ mesh (`.obj`, `.obj.gz`) or a scene file (`.toml`).
+    /// An OBJ mesh (`.obj`, `.obj.gz`) or a scene file (`.toml`; its geometry and materials are
+    /// used, with the peer's camera and light).
     pub input: PathBuf,
     /// Which workload to run.
     #[arg(long, value_enum, default_value_t = Workload::All)]
@@ -226,37 +227,53 @@ fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     }
 }
 
-/// Loads a mesh or scene; the bounds are those of every `v` line for a mesh, as the peer takes them.
+/// Loads a mesh or scene. The bounds are those of every `v` line for a mesh, as the peer takes
+/// them; either way the scene gets the peer's camera and light from those bounds, so that the
+/// `render` workload shades exactly the rays the trace workloads time.
 fn load(path: &Path, args: &BenchArgs) -> Result<(Scene, (Vec3, Vec3), Duration), Failure> {
     let start = Instant::now();
+    let no_geometry = || Failure::input(format!("{}: no geometry", path.display()));
     let is_scene = path.extension().is_some_and(|e| e == "toml");
-    let scene = if is_scene {
-        Scene::load(path)?
+    let (scene, bounds) = if is_scene {
+        let mut scene = Scene::load(path)?;
+        let bounds = scene.bvh.geometry().bounds().ok_or_else(no_geometry)?;
+        (scene.camera, scene.lights) = {
+            let (camera, light) = peer_view(bounds, args);
+            (camera, vec![light])
+        };
+        (scene, bounds)
     } else {
         let obj = geometry::load_obj(path).map_err(|e| Failure::input(e.to_string()))?;
+        let bounds = obj_vertex_bounds(path).ok_or_else(no_geometry)?;
         let mut g = SceneGeometry::new();
         g.add("mesh", &obj.mesh, 0);
-        mesh_scene(path, g, args)?
+        (mesh_scene(path, g, peer_view(bounds, args), args)?, bounds)
     };
-    let load = start.elapsed();
-    let bounds = if is_scene {
-        scene.bvh.geometry().bounds()
-    } else {
-        obj_vertex_bounds(path)
-    }
-    .ok_or_else(|| Failure::input(format!("{}: no geometry", path.display())))?;
-    Ok((scene, bounds, load))
+    Ok((scene, bounds, start.elapsed()))
 }
 
-/// A scene around a bare mesh: the peer's camera and light, a grey material, one sample.
-fn mesh_scene(path: &Path, g: SceneGeometry, args: &BenchArgs) -> Result<Scene, Failure> {
-    let (lo, hi) = g
-        .bounds()
-        .ok_or_else(|| Failure::input(format!("{}: no triangles", path.display())))?;
+/// The peer's camera and point light for the bounds `(lo, hi)`.
+fn peer_view((lo, hi): (Vec3, Vec3), args: &BenchArgs) -> (Camera, SceneLight) {
     let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
     let camera = Camera::look_at(setup.eye, (lo + hi) * 0.5, Vec3::Y, 40.0).expect("valid camera");
     let light = Light::point("light", setup.light, Vec3::ONE, RadialAttenuation::NONE)
         .expect("valid light");
+    (
+        camera,
+        SceneLight {
+            light,
+            shadows: true,
+        },
+    )
+}
+
+/// A scene around a bare mesh: the peer's camera and light, a grey material, one sample.
+fn mesh_scene(
+    path: &Path,
+    g: SceneGeometry,
+    (camera, light): (Camera, SceneLight),
+    args: &BenchArgs,
+) -> Result<Scene, Failure> {
     Ok(Scene {
         path: path.to_path_buf(),
         camera,
@@ -264,10 +281,7 @@ fn mesh_scene(path: &Path, g: SceneGeometry, args: &BenchArgs) -> Result<Scene, 
         ambient: Vec3::splat(0.1),
         materials: vec![Material::default()],
         material_names: vec!["default".into()],
-        lights: vec![SceneLight {
-            light,
-            shadows: true,
-        }],
+        lights: vec![light],
         bvh: Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?,
         warnings: Vec::new(),
         load_time: Duration::ZERO,
