@@ -10,8 +10,9 @@
 //! component inverts its slab test (the octant test and the reciprocal disagree on the sign); its
 //! fixed 32-entry stack silently overwrites its last slot; a plain `break` in `traverse!` only
 //! leaves the inner loop; and `Triangle::compute_barycentric` is wrongly scaled (barycentrics here
-//! come from the `RtTriangle` layout). Our slab test uses min/max (sign-agnostic) and the ray's
-//! own interval; our stack is checked against the tree's depth at build time.
+//! come from the `RtTriangle` layout). Our slab test picks planes by the reciprocal's sign (so −0.0
+//! is handled) and uses the ray's own interval; our stack is checked against the tree's depth at
+//! build time.
 
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};

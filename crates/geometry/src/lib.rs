@@ -8,6 +8,7 @@
 mod bvh;
 mod error;
 mod hit;
+mod huge;
 mod mesh;
 mod mtl;
 mod normals;

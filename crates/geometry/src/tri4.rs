@@ -9,7 +9,7 @@ use obvhs::rt_triangle::RtTriangle;
 
 /// Four triangles, lane by lane.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
+#[repr(C, align(64))]
 pub(crate) struct Tri4 {
     v0: [Vec4; 3],
     e1: [Vec4; 3],

@@ -1,13 +1,15 @@
 //! An 8-wide BVH with float bounds in structure-of-arrays layout, so one SIMD slab test
 //! (Kay & Kajiya) checks a ray against eight child boxes at once (one AVX instruction per step
 //! where the CPU has AVX, two SSE ones elsewhere, through the `wide` crate):
-//! t_near = max over axes of min((lo − o)·d⁻¹, (hi − o)·d⁻¹), t_far likewise with max/min, and a
-//! child is entered when t_near ≤ t_far·(1 + 2γ₃) (the robust bound of Ize 2013). It is made by
+//! t_near = max over axes of (near − o)·d⁻¹, t_far = min over axes of (far − o)·d⁻¹, where the
+//! sign of d⁻¹ says which of an axis's two planes is near, and a child is entered when
+//! t_near ≤ t_far·(1 + 2γ₃) (the robust bound of Ize 2013). It is made by
 //! collapsing obvhs's PLOC binary BVH: each node adopts the children of its largest children
 //! until it has eight. Leaves hold their triangles in groups of four ([`crate::tri4`]).
 //! Closest-hit traversal visits children near to far and skips any whose entry lies beyond the
 //! closest hit so far; any-hit traversal stops at the first triangle hit.
 
+use crate::huge::HugeArray;
 use crate::tri4::Tri4;
 use glam::Vec3;
 use obvhs::bvh2::Bvh2;
@@ -31,24 +33,46 @@ const ROBUST: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPS
 
 /// Eight child boxes and references.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub(crate) struct Node8 {
-    lo: [[f32; WIDTH]; 3],
-    hi: [[f32; WIDTH]; 3],
+    /// Slab planes per axis: `planes[2a]` the lower bounds on axis a, `planes[2a + 1]` the upper.
+    planes: [[f32; WIDTH]; 6],
     child: [u32; WIDTH],
-    /// Bit i set when slot i holds a child (an empty slot's box would pass a min/max slab test).
+    /// Bit i set when slot i holds a child (an empty slot's zero box could pass the slab test).
     used: u32,
 }
 
-/// The hierarchy: nodes (root first) and the leaves' triangles, packed four to a group.
+/// The hierarchy: nodes (root first) and the leaves' triangles, packed four to a group, on huge
+/// pages ([`crate::huge`]).
 pub(crate) struct Wide {
-    pub nodes: Vec<Node8>,
+    pub nodes: HugeArray<Node8>,
     /// Triangle groups in leaf order.
-    pub groups: Vec<Tri4>,
+    pub groups: HugeArray<Tri4>,
     /// The scene triangle in each lane of each group (`u32::MAX` for an empty lane).
-    pub group_triangles: Vec<[u32; 4]>,
+    pub group_triangles: HugeArray<[u32; 4]>,
     /// Depth of the deepest inner node (the root is 0).
     pub depth: u32,
+}
+
+/// The hierarchy while the collapse grows it.
+#[derive(Default)]
+struct Parts {
+    nodes: Vec<Node8>,
+    groups: Vec<Tri4>,
+    group_triangles: Vec<[u32; 4]>,
+    depth: u32,
+}
+
+impl Parts {
+    /// Moves the arrays to their final, huge-page home.
+    fn finish(self) -> Wide {
+        Wide {
+            nodes: HugeArray::from_slice(&self.nodes),
+            groups: HugeArray::from_slice(&self.groups),
+            group_triangles: HugeArray::from_slice(&self.group_triangles),
+            depth: self.depth,
+        }
+    }
 }
 
 /// A ray prepared for slab tests.
@@ -57,6 +81,9 @@ pub(crate) struct SlabRay {
     /// −o·d⁻¹ per axis, so that (lo − o)·d⁻¹ = lo·d⁻¹ + (−o·d⁻¹) is one fused multiply-add.
     neg_o_inv: [f32x8; 3],
     inv: [f32x8; 3],
+    /// Per axis, the plane the ray meets first (lower for a positive d⁻¹) and the one it leaves by.
+    near_plane: [usize; 3],
+    far_plane: [usize; 3],
     pub t_min: f32,
     pub t_max: f32,
 }
@@ -64,8 +91,8 @@ pub(crate) struct SlabRay {
 impl SlabRay {
     /// Broadcasts the origin and safe reciprocal direction.
     pub fn new(origin: Vec3, direction: Vec3, t_min: f32, t_max: f32) -> Self {
-        // A zero component gets a huge finite reciprocal: (lo − o)·inv stays a number (±∞ at
-        // worst, never 0·∞), and min/max then make the slab test independent of its sign.
+        // A zero component gets a huge finite reciprocal with the component's sign: (lo − o)·inv
+        // stays a number (±∞ at worst, never 0·∞), and the sign picks the near plane.
         let inv = |d: f32| {
             if d.abs() < 1e-30 {
                 1e30f32.copysign(d)
@@ -75,7 +102,10 @@ impl SlabRay {
         };
         let inv = Vec3::new(inv(direction.x), inv(direction.y), inv(direction.z));
         let noi = -origin * inv;
+        let neg = inv.to_array().map(|i| usize::from(i.is_sign_negative()));
         SlabRay {
+            near_plane: [neg[0], 2 + neg[1], 4 + neg[2]],
+            far_plane: [1 - neg[0], 3 - neg[1], 5 - neg[2]],
             neg_o_inv: [
                 f32x8::splat(noi.x),
                 f32x8::splat(noi.y),
@@ -94,17 +124,17 @@ impl SlabRay {
 
 impl Node8 {
     /// Which of the eight children the ray enters within [t_min, t_max], and their entry distances.
+    /// The ray's direction signs pick each axis's near and far plane, so no min/max per axis.
     #[inline(always)]
     fn hit(&self, r: &SlabRay) -> (u32, [f32; WIDTH]) {
-        let mut near = f32x8::splat(r.t_min);
-        let mut far = f32x8::splat(r.t_max);
-        for a in 0..3 {
-            let t0 = f32x8::new(self.lo[a]).mul_add(r.inv[a], r.neg_o_inv[a]);
-            let t1 = f32x8::new(self.hi[a]).mul_add(r.inv[a], r.neg_o_inv[a]);
-            // No NaN can arise (see SlabRay::new), so the plain min/max instructions suffice.
-            near = near.fast_max(t0.fast_min(t1));
-            far = far.fast_min(t0.fast_max(t1));
-        }
+        let t = |plane: usize, a: usize| {
+            f32x8::new(self.planes[plane]).mul_add(r.inv[a], r.neg_o_inv[a])
+        };
+        let [n0, n1, n2] = [0, 1, 2].map(|a| t(r.near_plane[a], a));
+        let [f0, f1, f2] = [0, 1, 2].map(|a| t(r.far_plane[a], a));
+        // No NaN can arise (see SlabRay::new), so the plain min/max instructions suffice.
+        let near = n0.fast_max(n1).fast_max(n2.fast_max(f32x8::splat(r.t_min)));
+        let far = f0.fast_min(f1).fast_min(f2.fast_min(f32x8::splat(r.t_max)));
         let mask = near.simd_le(far * f32x8::splat(ROBUST));
         (mask.to_bitmask() & self.used, near.to_array())
     }
@@ -123,21 +153,16 @@ pub(crate) fn leaf(child: u32) -> Option<(usize, usize)> {
 impl Wide {
     /// Collapses a binary BVH over `tris` into eight-wide nodes with packed leaves.
     pub fn from_bvh2(bvh2: &Bvh2, tris: &[RtTriangle]) -> Self {
-        let mut wide = Wide {
-            nodes: Vec::new(),
-            groups: Vec::new(),
-            group_triangles: Vec::new(),
-            depth: 0,
-        };
+        let mut wide = Parts::default();
         if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
-            return wide;
+            return wide.finish();
         }
         let root = &bvh2.nodes[0];
         if root.is_leaf() {
             // A single leaf: one node with one child.
             wide.nodes.push(Node8::empty());
             wide.set_child(0, 0, bvh2, 0, tris);
-            return wide;
+            return wide.finish();
         }
         wide.nodes.push(Node8::empty());
         let mut work = vec![(0usize, 0u32, 0u32)]; // (bvh2 inner node, wide node, depth)
@@ -156,9 +181,11 @@ impl Wide {
                 }
             }
         }
-        wide
+        wide.finish()
     }
+}
 
+impl Parts {
     /// Copies child `c`'s box into `slot` of node `w`; a leaf's triangles become groups.
     fn set_child(&mut self, w: u32, slot: usize, bvh2: &Bvh2, c: usize, tris: &[RtTriangle]) {
         let n = &bvh2.nodes[c];
@@ -183,14 +210,16 @@ impl Wide {
         node.used |= 1 << slot;
         let (lo, hi) = (n.aabb.min, n.aabb.max);
         for a in 0..3 {
-            node.lo[a][slot] = lo[a];
-            node.hi[a][slot] = hi[a];
+            node.planes[2 * a][slot] = lo[a];
+            node.planes[2 * a + 1][slot] = hi[a];
         }
         if let Some(r) = leaf_ref {
             node.child[slot] = r;
         }
     }
+}
 
+impl Wide {
     /// Which children of `node` the ray enters, nearest first (closest-hit order).
     #[inline(always)]
     pub fn ordered_hits(&self, node: u32, r: &SlabRay, out: &mut [(f32, u32); WIDTH]) -> usize {
@@ -238,8 +267,7 @@ impl Node8 {
 
     fn empty() -> Self {
         Node8 {
-            lo: [[0.0; WIDTH]; 3],
-            hi: [[0.0; WIDTH]; 3],
+            planes: [[0.0; WIDTH]; 6],
             child: [EMPTY; WIDTH],
             used: 0,
         }

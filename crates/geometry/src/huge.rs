@@ -1,0 +1,113 @@
+//! Read-only arrays backed by 2 MiB transparent huge pages where Linux offers them (Embree does
+//! the same). A ray's walk through a BVH of several megabytes touches a new 4 KiB page at almost
+//! every node, and each such page costs a TLB miss (two-level page walks under a hypervisor);
+//! one huge page covers 512 of them. Large arrays are aligned to 2 MiB and advised with
+//! `madvise(MADV_HUGEPAGE)` before they are first written; small ones are plain allocations.
+
+use std::alloc::{Layout, alloc, dealloc, handle_alloc_error};
+use std::ops::Deref;
+use std::ptr::NonNull;
+
+/// Size and alignment of a transparent huge page.
+const HUGE_PAGE: usize = 2 << 20;
+/// Arrays at least this large go on huge pages.
+const HUGE_MIN_BYTES: usize = 1 << 20;
+
+/// A fixed-length array of plain values, on huge pages when it is large.
+pub(crate) struct HugeArray<T: Copy> {
+    ptr: NonNull<T>,
+    len: usize,
+    layout: Layout,
+}
+
+// SAFETY: the array owns its values exclusively, like a `Box<[T]>`.
+unsafe impl<T: Copy + Send> Send for HugeArray<T> {}
+// SAFETY: shared access only reads, like `&[T]`.
+unsafe impl<T: Copy + Sync> Sync for HugeArray<T> {}
+
+impl<T: Copy> HugeArray<T> {
+    /// Copies `values` into a new array.
+    pub fn from_slice(values: &[T]) -> Self {
+        let bytes = size_of_val(values);
+        if bytes == 0 {
+            return HugeArray {
+                ptr: NonNull::dangling(),
+                len: values.len(),
+                layout: Layout::new::<()>(),
+            };
+        }
+        let layout = if bytes >= HUGE_MIN_BYTES {
+            Layout::from_size_align(bytes.next_multiple_of(HUGE_PAGE), HUGE_PAGE)
+        } else {
+            Layout::from_size_align(bytes, align_of::<T>())
+        }
+        .expect("an array that exists in memory has a valid layout");
+        // SAFETY: the layout has a non-zero size.
+        let raw = unsafe { alloc(layout) };
+        let Some(ptr) = NonNull::new(raw.cast::<T>()) else {
+            handle_alloc_error(layout)
+        };
+        if layout.align() == HUGE_PAGE {
+            advise_huge(raw, layout.size());
+        }
+        // SAFETY: the allocation holds `values.len()` values of T, suitably aligned, and cannot
+        // overlap the borrowed source.
+        unsafe { std::ptr::copy_nonoverlapping(values.as_ptr(), ptr.as_ptr(), values.len()) };
+        HugeArray {
+            ptr,
+            len: values.len(),
+            layout,
+        }
+    }
+}
+
+/// Asks the kernel to back the (not yet touched) range with huge pages; a refusal only costs
+/// speed, so its result is ignored.
+#[cfg(target_os = "linux")]
+fn advise_huge(ptr: *mut u8, bytes: usize) {
+    // SAFETY: the range is one live allocation, aligned to a page.
+    unsafe { libc::madvise(ptr.cast(), bytes, libc::MADV_HUGEPAGE) };
+}
+
+#[cfg(not(target_os = "linux"))]
+fn advise_huge(_ptr: *mut u8, _bytes: usize) {}
+
+impl<T: Copy> Deref for HugeArray<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        // SAFETY: `ptr` holds `len` initialised values (or is dangling with len 0 or size 0).
+        unsafe { std::slice::from_raw_parts(self.ptr.as_ptr(), self.len) }
+    }
+}
+
+impl<T: Copy> Drop for HugeArray<T> {
+    fn drop(&mut self) {
+        if self.layout.size() != 0 {
+            // SAFETY: allocated in `from_slice` with this layout.
+            unsafe { dealloc(self.ptr.as_ptr().cast(), self.layout) };
+        }
+    }
+}
+
+impl<T: Copy> Default for HugeArray<T> {
+    fn default() -> Self {
+        Self::from_slice(&[])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_and_large_arrays_hold_what_was_copied() {
+        for n in [0usize, 1, 1000, 3 << 18] {
+            let v: Vec<u64> = (0..n as u64).map(|i| i * 2_654_435_761).collect();
+            let a = HugeArray::from_slice(&v);
+            assert_eq!(&a[..], &v[..]);
+            if size_of_val(&v[..]) >= HUGE_MIN_BYTES {
+                assert_eq!(a.as_ptr() as usize % HUGE_PAGE, 0);
+            }
+        }
+    }
+}
