@@ -161,6 +161,16 @@ impl Bvh {
         Ok(bvh)
     }
 
+    /// The eight-wide hierarchy.
+    pub(crate) fn wide(&self) -> &Wide {
+        &self.wide
+    }
+
+    /// True when the ray is valid and the interval can hold a hit (see [`Bvh::closest_hit`]).
+    pub(crate) fn accepts(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        self.query(ray, t_min, t_max).is_some()
+    }
+
     /// The triangles and their attributes.
     pub fn geometry(&self) -> &SceneGeometry {
         &self.geometry

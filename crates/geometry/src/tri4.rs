@@ -67,6 +67,19 @@ impl Tri4 {
         -Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane])
     }
 
+    /// One lane's v0, e1, e2 and ng, axis by axis (NaN for an empty lane).
+    #[inline(always)]
+    pub fn lane(&self, lane: usize) -> [f32; 12] {
+        let mut out = [0.0; 12];
+        for a in 0..3 {
+            out[a] = self.v0[a][lane];
+            out[3 + a] = self.e1[a][lane];
+            out[6 + a] = self.e2[a][lane];
+            out[9 + a] = self.ng[a][lane];
+        }
+        out
+    }
+
     /// Tests all four lanes.
     #[inline(always)]
     pub fn intersect(&self, r: &Ray4, t_min: f32, t_max: f32) -> Hit4 {

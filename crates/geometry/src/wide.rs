@@ -93,14 +93,7 @@ impl SlabRay {
     pub fn new(origin: Vec3, direction: Vec3, t_min: f32, t_max: f32) -> Self {
         // A zero component gets a huge finite reciprocal with the component's sign: (lo − o)·inv
         // stays a number (±∞ at worst, never 0·∞), and the sign picks the near plane.
-        let inv = |d: f32| {
-            if d.abs() < 1e-30 {
-                1e30f32.copysign(d)
-            } else {
-                1.0 / d
-            }
-        };
-        let inv = Vec3::new(inv(direction.x), inv(direction.y), inv(direction.z));
+        let inv = Vec3::from_array(direction.to_array().map(safe_recip));
         let noi = -origin * inv;
         let neg = inv.to_array().map(|i| usize::from(i.is_sign_negative()));
         SlabRay {
@@ -137,6 +130,17 @@ impl Node8 {
         let far = f0.fast_min(f1).fast_min(f2.fast_min(f32x8::splat(r.t_max)));
         let mask = near.simd_le(far * f32x8::splat(ROBUST));
         (mask.to_bitmask() & self.used, near.to_array())
+    }
+}
+
+/// 1/d, or ±1e30 with d's sign when |d| < 1e-30: a slab distance (lo − o)·d⁻¹ then stays a
+/// number (±∞ at worst, never 0·∞), and the sign still says which plane is near.
+#[inline(always)]
+pub(crate) fn safe_recip(d: f32) -> f32 {
+    if d.abs() < 1e-30 {
+        1e30f32.copysign(d)
+    } else {
+        1.0 / d
     }
 }
 
@@ -259,6 +263,24 @@ impl Wide {
 }
 
 impl Node8 {
+    /// The occupied slots, bit i for slot i.
+    #[inline(always)]
+    pub fn used(&self) -> u32 {
+        self.used
+    }
+
+    /// The reference in `slot`.
+    #[inline(always)]
+    pub fn child_ref(&self, slot: usize) -> u32 {
+        self.child[slot]
+    }
+
+    /// The lower and upper bound of `slot`'s box on axis `a`.
+    #[inline(always)]
+    pub fn slab(&self, a: usize, slot: usize) -> [f32; 2] {
+        [self.planes[2 * a][slot], self.planes[2 * a + 1][slot]]
+    }
+
     /// The occupied-slot mask and the child references (for tests).
     #[cfg(test)]
     pub fn child_refs(&self) -> (u32, [u32; WIDTH]) {

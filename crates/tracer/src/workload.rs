@@ -11,12 +11,14 @@
 //! - **random**: W·H rays with origins uniform in the bounding box enlarged by 5 % + 1e-3 per side
 //!   and directions uniform on the sphere, from SplitMix64 seeded with 1234.
 
-use geometry::{Bvh, Ray};
+use geometry::{Bvh, PACKET, Ray};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
 /// The peer's seed for random rays.
 pub const PEER_SEED: u64 = 1234;
+/// Side of the square pixel tile traced as one packet.
+const TILE: usize = 4;
 /// How far short of the light a shadow ray stops, as a fraction of its length.
 const SHADOW_TFAR: f32 = 1.0 - 1e-4;
 
@@ -87,25 +89,39 @@ impl PeerSetup {
         d * (1.0 / d.length())
     }
 
-    /// Traces every primary ray into `out` (row-major), on the current rayon pool.
+    /// Traces every primary ray into `out` (row-major), on the current rayon pool, as packets
+    /// of 4×4 pixels.
     pub fn trace_primary(&self, bvh: &Bvh, out: &mut [PrimaryResult]) {
-        out.par_chunks_mut(self.width as usize)
+        let w = self.width as usize;
+        out.par_chunks_mut(w * TILE)
             .enumerate()
-            .for_each(|(y, row)| {
-                for (x, slot) in row.iter_mut().enumerate() {
-                    let ray = Ray::new(self.eye, self.primary_direction(x as u32, y as u32));
-                    *slot = match bvh.intersect(&ray, 0.0, f32::INFINITY) {
-                        Some(h) => PrimaryResult {
-                            t: h.t,
-                            triangle: h.triangle,
-                            normal: h.normal,
-                        },
-                        None => PrimaryResult {
-                            t: f32::INFINITY,
-                            triangle: u32::MAX,
-                            normal: Vec3::ZERO,
-                        },
-                    };
+            .for_each(|(band, rows)| {
+                let y0 = band * TILE;
+                let h = rows.len() / w;
+                let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); PACKET];
+                let mut hits = [None; PACKET];
+                for x0 in (0..w).step_by(TILE) {
+                    let tw = TILE.min(w - x0);
+                    let n = tw * h;
+                    for (k, ray) in rays[..n].iter_mut().enumerate() {
+                        let (x, y) = (x0 + k % tw, y0 + k / tw);
+                        *ray = Ray::new(self.eye, self.primary_direction(x as u32, y as u32));
+                    }
+                    bvh.intersect_packet(&rays[..n], 0.0, f32::INFINITY, &mut hits[..n]);
+                    for (k, hit) in hits[..n].iter().enumerate() {
+                        rows[(k / tw) * w + x0 + k % tw] = match hit {
+                            Some(h) => PrimaryResult {
+                                t: h.t,
+                                triangle: h.triangle,
+                                normal: h.normal,
+                            },
+                            None => PrimaryResult {
+                                t: f32::INFINITY,
+                                triangle: u32::MAX,
+                                normal: Vec3::ZERO,
+                            },
+                        };
+                    }
                 }
             });
     }
@@ -170,8 +186,9 @@ pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
         .par_chunks_mut(1024)
         .zip(rays.par_chunks(1024))
         .for_each(|(out, rays)| {
-            for (o, r) in out.iter_mut().zip(rays) {
-                *o = bvh.occluded(r.origin, r.direction, SHADOW_TFAR);
+            // Consecutive shadow rays come from neighbouring pixels and meet at the light.
+            for (o, r) in out.chunks_mut(PACKET).zip(rays.chunks(PACKET)) {
+                bvh.occluded_packet(r, SHADOW_TFAR, o);
             }
         });
 }

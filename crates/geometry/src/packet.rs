@@ -1,0 +1,336 @@
+//! Ray packets: up to [`PACKET`] coherent rays (a 4×4 tile of camera rays, or shadow rays
+//! towards one light) traced through the eight-wide BVH together, one ray per SIMD lane
+//! (Wald et al. 2001; Embree's `rtcIntersect16`). Each node is fetched once for the whole packet
+//! and each child box is slab-tested against all sixteen rays at once; a triangle is tested
+//! against all rays at once with the same Möller–Trumbore arithmetic, in the same order, as the
+//! single-ray test, so every lane gets exactly the single-ray answer. A pending node keeps each
+//! lane's entry distance, so lanes that found a nearer hit meanwhile skip it.
+
+use crate::bvh::Bvh;
+use crate::hit::{Ray, RayHit};
+use crate::triangle::EDGE_TOLERANCE;
+use crate::wide::{Node8, STACK, WIDTH, leaf};
+use glam::Vec2;
+use std::mem::MaybeUninit;
+use wide::f32x16;
+
+/// Rays in a packet.
+pub const PACKET: usize = 16;
+/// 1 + 2γ₃, as in the single-ray slab test.
+const ROBUST: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// Sixteen rays in structure-of-arrays form with their intervals.
+struct Packet {
+    o: [f32x16; 3],
+    d: [f32x16; 3],
+    inv: [f32x16; 3],
+    neg_o_inv: [f32x16; 3],
+    t_min: f32x16,
+    /// Per lane: the interval's end, shrunk to the nearest hit so far (−∞ for an unused lane).
+    t_max: f32x16,
+    /// Lanes holding a valid ray.
+    valid: u32,
+}
+
+impl Packet {
+    /// Packs `rays` (at most [`PACKET`]); invalid rays and missing lanes never hit anything.
+    fn new(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: f32) -> Self {
+        assert!(rays.len() <= PACKET, "at most {PACKET} rays in a packet");
+        // Rows: origin, direction, reciprocal, −o·d⁻¹ (three each), t_min, t_max. A lane starts
+        // unused: direction (1, 1, 1) and the empty interval [∞, −∞].
+        let mut lanes = [[0.0f32; PACKET]; 14];
+        lanes[3..9].iter_mut().for_each(|row| *row = [1.0; PACKET]);
+        lanes[12] = [f32::INFINITY; PACKET];
+        lanes[13] = [f32::NEG_INFINITY; PACKET];
+        let mut valid = 0;
+        for (i, ray) in rays.iter().enumerate() {
+            if !bvh.accepts(ray, t_min, t_max) {
+                continue;
+            }
+            valid |= 1 << i;
+            let (o, d) = (ray.origin, ray.direction);
+            let inv = d.to_array().map(crate::wide::safe_recip);
+            for a in 0..3 {
+                lanes[a][i] = o[a];
+                lanes[3 + a][i] = d[a];
+                lanes[6 + a][i] = inv[a];
+                lanes[9 + a][i] = -o[a] * inv[a];
+            }
+            lanes[12][i] = t_min;
+            lanes[13][i] = t_max;
+        }
+        let v = |k: usize| f32x16::new(lanes[k]);
+        Packet {
+            o: [v(0), v(1), v(2)],
+            d: [v(3), v(4), v(5)],
+            inv: [v(6), v(7), v(8)],
+            neg_o_inv: [v(9), v(10), v(11)],
+            t_min: v(12),
+            t_max: v(13),
+            valid,
+        }
+    }
+
+    /// Each lane's entry distance into child `slot` of `node`, and the lanes that enter it
+    /// within their interval. Directions differ in sign across a packet, so min/max per axis.
+    #[inline(always)]
+    fn enter(&self, node: &Node8, slot: usize) -> (u32, f32x16) {
+        let mut near = self.t_min;
+        let mut far = self.t_max;
+        for a in 0..3 {
+            let [lo, hi] = node.slab(a, slot);
+            let t0 = f32x16::splat(lo).mul_add(self.inv[a], self.neg_o_inv[a]);
+            let t1 = f32x16::splat(hi).mul_add(self.inv[a], self.neg_o_inv[a]);
+            near = near.fast_max(t0.fast_min(t1));
+            far = far.fast_min(t0.fast_max(t1));
+        }
+        (near.simd_le(far * f32x16::splat(ROBUST)).to_bitmask(), near)
+    }
+}
+
+/// Per lane: the nearest hit's barycentrics and where it was found (group · 4 + lane).
+struct Nearest {
+    b1: f32x16,
+    b2: f32x16,
+    /// Lanes without a hit yet (all bits set).
+    fresh: f32x16,
+    slot: [u32; PACKET],
+}
+
+/// A lane mask with every lane set.
+const ALL: f32x16 = f32x16::splat(f32::from_bits(u32::MAX));
+
+/// One triangle broadcast to all lanes, tested against every ray of the packet: the arithmetic
+/// of [`crate::tri4::Tri4::intersect`], operation for operation. Returns the lanes hit within
+/// [t_min, t_max] (as a lane mask) and t, b1, b2.
+#[inline(always)]
+fn intersect_lanes(tri: &[f32; 12], p: &Packet) -> (f32x16, f32x16, f32x16, f32x16) {
+    let s = |k: usize| f32x16::splat(tri[k]);
+    let (v0, e1, e2, ng) = (
+        [s(0), s(1), s(2)],
+        [s(3), s(4), s(5)],
+        [s(6), s(7), s(8)],
+        [s(9), s(10), s(11)],
+    );
+    let dot = |a: &[f32x16; 3], b: &[f32x16; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let c = [v0[0] - p.o[0], v0[1] - p.o[1], v0[2] - p.o[2]];
+    let d = &p.d;
+    let rr = [
+        d[1] * c[2] - d[2] * c[1],
+        d[2] * c[0] - d[0] * c[2],
+        d[0] * c[1] - d[1] * c[0],
+    ];
+    let det = dot(&ng, d);
+    let inv_det = f32x16::ONE / det;
+    let b1 = dot(&rr, &e2) * inv_det;
+    let b2 = dot(&rr, &e1) * inv_det;
+    let b0 = f32x16::ONE - b1 - b2;
+    let t = dot(&ng, &c) * inv_det;
+    let tol = f32x16::splat(-EDGE_TOLERANCE);
+    let inside = b1.simd_ge(tol) & b2.simd_ge(tol) & b0.simd_ge(tol) & det.simd_ne(f32x16::ZERO);
+    let within = t.simd_ge(p.t_min) & t.simd_le(p.t_max);
+    (inside & within, t, b1, b2)
+}
+
+impl Bvh {
+    /// The closest hit of each ray (at most [`PACKET`]) with t in [t_min, t_max], into `out`
+    /// (`None` for a miss or an invalid ray): for every lane exactly what [`Bvh::intersect`]
+    /// returns, up to the choice between triangles hit at the same distance.
+    pub fn intersect_packet(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: f32,
+        out: &mut [Option<RayHit>],
+    ) {
+        assert_eq!(rays.len(), out.len(), "one result per ray");
+        let mut p = Packet::new(self, rays, t_min, t_max);
+        let mut best = Nearest {
+            b1: f32x16::ZERO,
+            b2: f32x16::ZERO,
+            fresh: ALL,
+            slot: [0; PACKET],
+        };
+        if p.valid != 0 {
+            self.packet_closest(&mut p, &mut best);
+        }
+        let t = p.t_max.to_array();
+        let (b1, b2) = (best.b1.to_array(), best.b2.to_array());
+        let wide = self.wide();
+        let found = !best.fresh.to_bitmask();
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (found & (1 << i) != 0).then(|| {
+                let (g, lane) = (best.slot[i] as usize / 4, best.slot[i] as usize % 4);
+                RayHit {
+                    t: t[i],
+                    triangle: wide.group_triangles[g][lane],
+                    barycentrics: Vec2::new(b1[i], b2[i]),
+                    normal: wide.groups[g].normal(lane),
+                }
+            });
+        }
+    }
+
+    /// Whether each ray (at most [`PACKET`]) meets a triangle with t in [0, t_max], into `out`:
+    /// for every lane exactly what [`Bvh::occluded`] returns.
+    pub fn occluded_packet(&self, rays: &[Ray], t_max: f32, out: &mut [bool]) {
+        assert_eq!(rays.len(), out.len(), "one result per ray");
+        let p = Packet::new(self, rays, 0.0, t_max);
+        let occluded = if p.valid != 0 { self.packet_any(p) } else { 0 };
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = occluded & (1 << i) != 0;
+        }
+    }
+
+    /// Closest-hit packet traversal: children are visited in the order of their entry distance
+    /// for the first lane that enters them, the others wait on the stack with every lane's entry.
+    fn packet_closest(&self, p: &mut Packet, best: &mut Nearest) {
+        let wide = self.wide();
+        let mut stack_node = [MaybeUninit::<u32>::uninit(); STACK];
+        let mut stack_near = [MaybeUninit::<f32x16>::uninit(); STACK];
+        let mut sp = 0;
+        let mut node = 0u32;
+        let mut near = p.t_min;
+        loop {
+            // `node` is entered by some lane; expand it until a leaf or a dead end.
+            loop {
+                if let Some((first, count)) = leaf(node) {
+                    let live = near.simd_le(p.t_max).to_bitmask();
+                    if live != 0 {
+                        self.packet_leaf_closest(first, count, p, best);
+                    }
+                    break;
+                }
+                let n = &wide.nodes[node as usize];
+                let mut hits = [(0.0f32, 0u32, f32x16::ZERO); WIDTH];
+                let mut k = 0;
+                let mut used = n.used();
+                while used != 0 {
+                    let slot = used.trailing_zeros() as usize;
+                    used &= used - 1;
+                    let (mask, entry) = p.enter(n, slot);
+                    if mask != 0 {
+                        let key = entry.as_array()[mask.trailing_zeros() as usize];
+                        let item = (key, n.child_ref(slot), entry);
+                        let mut j = k;
+                        while j > 0 && hits[j - 1].0 > key {
+                            hits[j] = hits[j - 1];
+                            j -= 1;
+                        }
+                        hits[j] = item;
+                        k += 1;
+                    }
+                }
+                if k == 0 {
+                    break;
+                }
+                for &(_, child, entry) in hits[1..k].iter().rev() {
+                    stack_node[sp].write(child);
+                    stack_near[sp].write(entry);
+                    sp += 1;
+                }
+                (_, node, near) = hits[0];
+            }
+            // Pop the next node that some lane can still reach before its nearest hit.
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                // SAFETY: slots below `sp` were written before `sp` was raised past them.
+                let (n, e) =
+                    unsafe { (stack_node[sp].assume_init(), stack_near[sp].assume_init()) };
+                if e.simd_le(p.t_max).to_bitmask() & p.valid != 0 {
+                    (node, near) = (n, e);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Tests a leaf's triangles against the packet, keeping each lane's nearest hit.
+    #[inline(always)]
+    fn packet_leaf_closest(&self, first: usize, count: usize, p: &mut Packet, best: &mut Nearest) {
+        let wide = self.wide();
+        for g in first..first + count {
+            for lane in 0..4 {
+                if wide.group_triangles[g][lane] == u32::MAX {
+                    break; // empty lanes come last
+                }
+                let (mask, t, b1, b2) = intersect_lanes(&wide.groups[g].lane(lane), p);
+                // The first hit may lie exactly at t_max; later ones must be nearer.
+                let take = mask & (best.fresh | t.simd_lt(p.t_max));
+                let accept = take.to_bitmask();
+                if accept == 0 {
+                    continue;
+                }
+                p.t_max = take.bitselect(t, p.t_max);
+                best.b1 = take.bitselect(b1, best.b1);
+                best.b2 = take.bitselect(b2, best.b2);
+                best.fresh = take.bitselect(f32x16::ZERO, best.fresh);
+                let mut m = accept;
+                while m != 0 {
+                    best.slot[m.trailing_zeros() as usize] = (g * 4 + lane) as u32;
+                    m &= m - 1;
+                }
+            }
+        }
+    }
+
+    /// Any-hit packet traversal: a lane stops at its first hit, the packet when every lane has.
+    fn packet_any(&self, mut p: Packet) -> u32 {
+        let wide = self.wide();
+        let mut stack_node = [MaybeUninit::<u32>::uninit(); STACK];
+        let mut stack_near = [MaybeUninit::<f32x16>::uninit(); STACK];
+        stack_node[0].write(0);
+        stack_near[0].write(p.t_min);
+        let mut sp = 1;
+        let mut occluded = 0u32;
+        let mut open = ALL;
+        while sp > 0 {
+            sp -= 1;
+            // SAFETY: slots below `sp` were written before `sp` was raised past them.
+            let (node, near) =
+                unsafe { (stack_node[sp].assume_init(), stack_near[sp].assume_init()) };
+            let live = near.simd_le(p.t_max).to_bitmask() & p.valid & !occluded;
+            if live == 0 {
+                continue;
+            }
+            if let Some((first, count)) = leaf(node) {
+                for g in first..first + count {
+                    for lane in 0..4 {
+                        if wide.group_triangles[g][lane] == u32::MAX {
+                            break;
+                        }
+                        let (mask, ..) = intersect_lanes(&wide.groups[g].lane(lane), &p);
+                        let new = mask & open;
+                        let bits = new.to_bitmask();
+                        if bits != 0 {
+                            occluded |= bits;
+                            if occluded & p.valid == p.valid {
+                                return p.valid;
+                            }
+                            // Finished lanes get an empty interval.
+                            p.t_max = new.bitselect(f32x16::NEG_INFINITY, p.t_max);
+                            open = new.bitselect(f32x16::ZERO, open);
+                        }
+                    }
+                }
+                continue;
+            }
+            let n = &wide.nodes[node as usize];
+            let mut used = n.used();
+            while used != 0 {
+                let slot = used.trailing_zeros() as usize;
+                used &= used - 1;
+                let (mask, entry) = p.enter(n, slot);
+                if mask != 0 {
+                    stack_node[sp].write(n.child_ref(slot));
+                    stack_near[sp].write(entry);
+                    sp += 1;
+                }
+            }
+        }
+        occluded & p.valid
+    }
+}

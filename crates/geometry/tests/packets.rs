@@ -1,0 +1,101 @@
+//! Packet traversal returns, lane for lane, what single-ray traversal returns: coherent camera
+//! tiles, shadow rays towards a light, incoherent rays, partial packets and invalid lanes.
+
+mod common;
+
+use common::{Rng, bvh_of, bvh_of_obj};
+use geometry::{Bvh, PACKET, Ray, primitives};
+use glam::Vec3;
+
+/// Traces `rays` in packets and one by one and asserts the same answers.
+fn check(bvh: &Bvh, rays: &[Ray], t_max: f32) -> (usize, usize) {
+    let (mut hits, mut occluded) = (0, 0);
+    for chunk in rays.chunks(PACKET) {
+        let mut closest = vec![None; chunk.len()];
+        bvh.intersect_packet(chunk, 0.0, t_max, &mut closest);
+        let mut occ = vec![false; chunk.len()];
+        bvh.occluded_packet(chunk, t_max, &mut occ);
+        for ((ray, packet), &o) in chunk.iter().zip(&closest).zip(&occ) {
+            let single = bvh.intersect(ray, 0.0, t_max);
+            match (packet, single) {
+                (Some(p), Some(s)) => {
+                    assert_eq!(p.t.to_bits(), s.t.to_bits(), "{ray:?}");
+                    // Two triangles hit at exactly the same t may be chosen either way.
+                    if p.triangle != s.triangle {
+                        let other = bvh.closest_hit_brute_force(ray, p.t, p.t).expect("a tie");
+                        assert_eq!(other.t, p.t);
+                    } else {
+                        assert_eq!(p.barycentrics, s.barycentrics);
+                        assert_eq!(p.normal, s.normal);
+                    }
+                    hits += 1;
+                }
+                (p, s) => assert_eq!(p.is_some(), s.is_some(), "{ray:?}"),
+            }
+            assert_eq!(o, bvh.occluded(ray.origin, ray.direction, t_max), "{ray:?}");
+            occluded += usize::from(o);
+        }
+    }
+    (hits, occluded)
+}
+
+/// Camera rays through a grid of pixels, in 4×4 tiles.
+fn camera_tiles(lo: Vec3, hi: Vec3, n: usize) -> Vec<Ray> {
+    let c = (lo + hi) * 0.5;
+    let eye = c + Vec3::new(0.0, 0.2, 1.2) * (hi - lo).length();
+    let f = (c - eye).normalize();
+    let r = f.cross(Vec3::Y).normalize() * 0.4;
+    let u = r.cross(f).normalize() * 0.4;
+    let mut rays = Vec::new();
+    for ty in (0..n).step_by(4) {
+        for tx in (0..n).step_by(4) {
+            for k in 0..16 {
+                let (x, y) = (tx + k % 4, ty + k / 4);
+                let sx = 2.0 * (x as f32 + 0.5) / n as f32 - 1.0;
+                let sy = 1.0 - 2.0 * (y as f32 + 0.5) / n as f32;
+                rays.push(Ray::new(eye, (f + sx * r + sy * u).normalize()));
+            }
+        }
+    }
+    rays
+}
+
+#[test]
+fn camera_and_shadow_packets_agree_with_single_rays_on_the_bunny() {
+    let bvh = bvh_of_obj("bunny/stanford-bunny.obj.gz");
+    let (lo, hi) = bvh.geometry().bounds().unwrap();
+    let camera = camera_tiles(lo, hi, 96);
+    let (hits, _) = check(&bvh, &camera, f32::INFINITY);
+    assert!(hits > 2000, "{hits} camera hits");
+    // Shadow rays from each hit towards a light, unnormalised, t in [0, 1 − 1e-4].
+    let light = (lo + hi) * 0.5 + Vec3::new(0.5, 1.0, 0.8) * (hi - lo).length();
+    let shadow: Vec<Ray> = camera
+        .iter()
+        .filter_map(|r| {
+            let h = bvh.intersect(r, 0.0, f32::INFINITY)?;
+            let n = h.normal.normalize() * -h.normal.dot(r.direction).signum();
+            let o = r.at(h.t) + n * 1e-4 * (hi - lo).length();
+            Some(Ray::new(o, light - o))
+        })
+        .collect();
+    let (_, occluded) = check(&bvh, &shadow, 1.0 - 1e-4);
+    assert!(occluded > 100 && occluded < shadow.len(), "{occluded}");
+}
+
+#[test]
+fn incoherent_partial_and_invalid_packets_agree_with_single_rays() {
+    let bvh = bvh_of(&primitives::icosphere(1.0, 3));
+    let mut rng = Rng(5);
+    let mut rays: Vec<Ray> = (0..2000)
+        .map(|_| Ray::new(rng.dir() * 2.0 * rng.f32(), rng.dir()))
+        .collect();
+    // Invalid lanes hit nothing and disturb no other lane; the last packet is partial.
+    rays[3].direction = Vec3::ZERO;
+    rays[17].origin.x = f32::NAN;
+    rays[40].direction = Vec3::new(0.0, -0.0, -1.0);
+    rays.truncate(1990);
+    let (hits, occluded) = check(&bvh, &rays, f32::INFINITY);
+    assert!(hits > 500 && occluded == hits, "{hits} {occluded}");
+    let (short, _) = check(&bvh, &rays, 0.5);
+    assert!(short < hits, "{short}");
+}
