@@ -194,12 +194,17 @@ impl Bvh {
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<RayHit> {
         let r = self.query(ray, t_min, t_max)?;
         let f = self.traverse_closest(r)?;
-        Some(RayHit {
+        Some(self.ray_hit(&f))
+    }
+
+    /// The kernel's answer for a hit found by traversal.
+    pub(crate) fn ray_hit(&self, f: &Found) -> RayHit {
+        RayHit {
             t: f.t,
             triangle: self.wide.group_triangles[f.group][f.lane],
             barycentrics: f.barycentrics,
             normal: self.wide.groups[f.group].normal(f.lane),
-        })
+        }
     }
 
     /// True when some triangle lies on the ray with t in [0, t_max]; stops at the first found.
@@ -391,7 +396,7 @@ impl Bvh {
     }
 
     /// Fills in the attributes of a hit found by traversal.
-    fn describe_hit(&self, ray: &Ray, f: &Found) -> Hit {
+    pub(crate) fn describe_hit(&self, ray: &Ray, f: &Found) -> Hit {
         let t = f.t;
         let b = f.barycentrics;
         let triangle = self.wide.group_triangles[f.group][f.lane];
@@ -436,11 +441,11 @@ struct Query {
 }
 
 /// Where traversal found a hit: its distance, group and lane, and barycentrics (b1, b2).
-struct Found {
-    t: f32,
-    group: usize,
-    lane: usize,
-    barycentrics: Vec2,
+pub(crate) struct Found {
+    pub t: f32,
+    pub group: usize,
+    pub lane: usize,
+    pub barycentrics: Vec2,
 }
 
 /// Refuses a tree whose traversal could overflow the fixed stack.

@@ -6,8 +6,8 @@
 //! single-ray test, so every lane gets exactly the single-ray answer. A pending node keeps each
 //! lane's entry distance, so lanes that found a nearer hit meanwhile skip it.
 
-use crate::bvh::Bvh;
-use crate::hit::{Ray, RayHit};
+use crate::bvh::{Bvh, Found};
+use crate::hit::{Hit, Ray, RayHit};
 use crate::triangle::EDGE_TOLERANCE;
 use crate::wide::{Node8, STACK, WIDTH, leaf};
 use glam::Vec2;
@@ -33,8 +33,9 @@ struct Packet {
 }
 
 impl Packet {
-    /// Packs `rays` (at most [`PACKET`]); invalid rays and missing lanes never hit anything.
-    fn new(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: f32) -> Self {
+    /// Packs `rays` (at most [`PACKET`]) with t in [t_min, t_max(i)]; invalid rays and missing
+    /// lanes never hit anything.
+    fn new(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: impl Fn(usize) -> f32) -> Self {
         assert!(rays.len() <= PACKET, "at most {PACKET} rays in a packet");
         // Rows: origin, direction, reciprocal, −o·d⁻¹ (three each), t_min, t_max. A lane starts
         // unused: direction (1, 1, 1) and the empty interval [∞, −∞].
@@ -44,6 +45,7 @@ impl Packet {
         lanes[13] = [f32::NEG_INFINITY; PACKET];
         let mut valid = 0;
         for (i, ray) in rays.iter().enumerate() {
+            let t_max = t_max(i);
             if !bvh.accepts(ray, t_min, t_max) {
                 continue;
             }
@@ -144,7 +146,49 @@ impl Bvh {
         out: &mut [Option<RayHit>],
     ) {
         assert_eq!(rays.len(), out.len(), "one result per ray");
-        let mut p = Packet::new(self, rays, t_min, t_max);
+        self.packet_found(rays, t_min, t_max, |i, f| {
+            out[i] = f.map(|f| self.ray_hit(&f))
+        });
+    }
+
+    /// [`Bvh::closest_hit`] for each ray of a packet, into `out`, with the same answers as
+    /// [`Bvh::intersect_packet`] and the hit's attributes filled in.
+    pub fn closest_hit_packet(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: f32,
+        out: &mut [Option<Hit>],
+    ) {
+        assert_eq!(rays.len(), out.len(), "one result per ray");
+        self.packet_found(rays, t_min, t_max, |i, f| {
+            out[i] = f.map(|f| self.describe_hit(&rays[i], &f))
+        });
+    }
+
+    /// Whether each ray (at most [`PACKET`]) meets a triangle with t in [0, t_max[i]], into
+    /// `out`: for every lane exactly what [`Bvh::occluded`] returns.
+    pub fn occluded_packet(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
+        assert!(
+            rays.len() == out.len() && rays.len() == t_max.len(),
+            "one t_max and result per ray"
+        );
+        let p = Packet::new(self, rays, 0.0, |i| t_max[i]);
+        let occluded = if p.valid != 0 { self.packet_any(p) } else { 0 };
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = occluded & (1 << i) != 0;
+        }
+    }
+
+    /// Traces a closest-hit packet and hands each lane's result to `each`.
+    fn packet_found(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: f32,
+        mut each: impl FnMut(usize, Option<Found>),
+    ) {
+        let mut p = Packet::new(self, rays, t_min, |_| t_max);
         let mut best = Nearest {
             b1: f32x16::ZERO,
             b2: f32x16::ZERO,
@@ -156,29 +200,15 @@ impl Bvh {
         }
         let t = p.t_max.to_array();
         let (b1, b2) = (best.b1.to_array(), best.b2.to_array());
-        let wide = self.wide();
         let found = !best.fresh.to_bitmask();
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = (found & (1 << i) != 0).then(|| {
-                let (g, lane) = (best.slot[i] as usize / 4, best.slot[i] as usize % 4);
-                RayHit {
-                    t: t[i],
-                    triangle: wide.group_triangles[g][lane],
-                    barycentrics: Vec2::new(b1[i], b2[i]),
-                    normal: wide.groups[g].normal(lane),
-                }
+        for i in 0..rays.len() {
+            let f = (found & (1 << i) != 0).then(|| Found {
+                t: t[i],
+                group: best.slot[i] as usize / 4,
+                lane: best.slot[i] as usize % 4,
+                barycentrics: Vec2::new(b1[i], b2[i]),
             });
-        }
-    }
-
-    /// Whether each ray (at most [`PACKET`]) meets a triangle with t in [0, t_max], into `out`:
-    /// for every lane exactly what [`Bvh::occluded`] returns.
-    pub fn occluded_packet(&self, rays: &[Ray], t_max: f32, out: &mut [bool]) {
-        assert_eq!(rays.len(), out.len(), "one result per ray");
-        let p = Packet::new(self, rays, 0.0, t_max);
-        let occluded = if p.valid != 0 { self.packet_any(p) } else { 0 };
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = occluded & (1 << i) != 0;
+            each(i, f);
         }
     }
 

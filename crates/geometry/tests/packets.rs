@@ -14,7 +14,15 @@ fn check(bvh: &Bvh, rays: &[Ray], t_max: f32) -> (usize, usize) {
         let mut closest = vec![None; chunk.len()];
         bvh.intersect_packet(chunk, 0.0, t_max, &mut closest);
         let mut occ = vec![false; chunk.len()];
-        bvh.occluded_packet(chunk, t_max, &mut occ);
+        bvh.occluded_packet(chunk, &vec![t_max; chunk.len()], &mut occ);
+        let mut full = vec![None; chunk.len()];
+        bvh.closest_hit_packet(chunk, 0.0, t_max, &mut full);
+        for (ray, (f, c)) in chunk.iter().zip(full.iter().zip(&closest)) {
+            assert_eq!(f.map(|f| f.t), c.map(|c| c.t));
+            if let Some(f) = f {
+                assert_eq!(*f, bvh.closest_hit(ray, f.t, f.t).unwrap(), "{ray:?}");
+            }
+        }
         for ((ray, packet), &o) in chunk.iter().zip(&closest).zip(&occ) {
             let single = bvh.intersect(ray, 0.0, t_max);
             match (packet, single) {

@@ -45,6 +45,18 @@ pub(crate) struct PixelSum {
     pub unshadowed_specular: Vec3,
 }
 
+impl PixelSum {
+    /// Adds one sample's parts.
+    pub fn add(&mut self, s: &lighting::Shaded) {
+        self.ambient += s.ambient;
+        self.emission += s.emission;
+        self.diffuse += s.diffuse;
+        self.specular += s.specular;
+        self.unshadowed_diffuse += s.unshadowed_diffuse;
+        self.unshadowed_specular += s.unshadowed_specular;
+    }
+}
+
 impl Film {
     /// An all-black film with no per-light layers yet (the render loop adds them).
     pub(crate) fn new(width: u32, height: u32) -> Self {

@@ -11,6 +11,8 @@ mod compare;
 mod error;
 mod film;
 mod output;
+#[cfg(test)]
+mod reference;
 mod render;
 mod sampler;
 mod scene;

@@ -13,16 +13,18 @@ use crate::film::{Film, PixelSum, luminance};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use geometry::{Ray, offset_ray_origin};
+use geometry::{Hit, PACKET, Ray, offset_ray_origin};
 use glam::Vec3;
-use lighting::{Shaded, SurfacePoint, light_terms};
+use lighting::{LightTerms, Shaded, SurfacePoint, light_terms};
 use rayon::prelude::*;
 use std::time::Instant;
 
 /// Rows per band: the unit of parallel work.
 const BAND: u32 = 8;
+/// Side of the square pixel tile traced as packets.
+const TILE: usize = 4;
 /// A local light's shadow ray stops this fraction of the distance short of the light.
-const SHADOW_SHORTFALL: f32 = 1e-4;
+pub(crate) const SHADOW_SHORTFALL: f32 = 1e-4;
 
 /// How to render, beyond the scene's own settings.
 #[derive(Clone, Copy)]
@@ -110,7 +112,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     Ok((film, stats))
 }
 
-/// Renders the rows from `y0` into one band of the film.
+/// Renders the rows from `y0` into one band of the film, in tiles of 4×4 pixels: each sample
+/// index of a tile is one packet of camera rays, and each light's shadow rays from it one packet.
 fn render_band(
     scene: &Scene,
     options: &RenderOptions,
@@ -120,88 +123,191 @@ fn render_band(
 ) -> RayCounts {
     let s = options.settings;
     let ((ambient, emission, diffuse), (specular, ud, us), (vis, blocked)) = band;
-    let lights = scene.lights.len();
+    let w = s.width as usize;
+    let rows = ambient.len() / w;
     let inv = 1.0 / s.spp as f32;
     let mut counts = RayCounts::default();
-    for k in 0..ambient.len() {
-        let (x, y) = (k as u32 % s.width, y0 + k as u32 / s.width);
-        let mut sum = PixelSum::default();
-        let (v, b) = (
-            &mut vis[k * stride..k * stride + lights],
-            &mut blocked[k * stride..k * stride + lights],
-        );
-        for sample in 0..s.spp {
-            let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
-            let ray = scene
-                .camera
-                .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
-            trace(scene, options, &ray, &mut sum, v, b, &mut counts);
+    let mut tile = Tile::new();
+    for ty in (0..rows).step_by(TILE) {
+        for tx in (0..w).step_by(TILE) {
+            let (tw, th) = (TILE.min(w - tx), TILE.min(rows - ty));
+            // Band-relative pixel index of each lane.
+            let mut pixels = [0usize; PACKET];
+            for (k, p) in pixels[..tw * th].iter_mut().enumerate() {
+                *p = (ty + k / tw) * w + tx + k % tw;
+            }
+            let pixels = &pixels[..tw * th];
+            tile.sums[..pixels.len()].fill(PixelSum::default());
+            for sample in 0..s.spp {
+                for (ray, &p) in tile.rays.iter_mut().zip(pixels) {
+                    let (x, y) = ((p % w) as u32, y0 + (p / w) as u32);
+                    let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
+                    *ray = scene
+                        .camera
+                        .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
+                }
+                trace_packet(
+                    scene,
+                    options,
+                    &mut tile,
+                    pixels,
+                    stride,
+                    vis,
+                    blocked,
+                    &mut counts,
+                );
+            }
+            for (sum, &p) in tile.sums.iter().zip(pixels) {
+                ambient[p] = sum.ambient * inv;
+                emission[p] = sum.emission * inv;
+                diffuse[p] = sum.diffuse * inv;
+                specular[p] = sum.specular * inv;
+                ud[p] = sum.unshadowed_diffuse * inv;
+                us[p] = sum.unshadowed_specular * inv;
+                let l = scene.lights.len();
+                vis[p * stride..p * stride + l]
+                    .iter_mut()
+                    .for_each(|v| *v *= inv);
+                blocked[p * stride..p * stride + l]
+                    .iter_mut()
+                    .for_each(|b| *b *= inv);
+            }
         }
-        ambient[k] = sum.ambient * inv;
-        emission[k] = sum.emission * inv;
-        diffuse[k] = sum.diffuse * inv;
-        specular[k] = sum.specular * inv;
-        ud[k] = sum.unshadowed_diffuse * inv;
-        us[k] = sum.unshadowed_specular * inv;
-        v.iter_mut().for_each(|v| *v *= inv);
-        b.iter_mut().for_each(|b| *b *= inv);
     }
     counts
 }
 
-/// One camera sample: adds its parts to `sum`, its per-light visibility to `vis`.
-fn trace(
+/// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
+struct Tile {
+    rays: [Ray; PACKET],
+    hits: [Option<Hit>; PACKET],
+    sums: [PixelSum; PACKET],
+    shaded: [Shaded; PACKET],
+    terms: [Option<LightTerms>; PACKET],
+    shadow_rays: Vec<Ray>,
+    shadow_t: Vec<f32>,
+    shadow_lane: Vec<usize>,
+    occluded: Vec<bool>,
+}
+
+impl Tile {
+    fn new() -> Self {
+        Tile {
+            rays: [Ray::new(Vec3::ZERO, Vec3::ZERO); PACKET],
+            hits: [None; PACKET],
+            sums: [PixelSum::default(); PACKET],
+            shaded: [Shaded::default(); PACKET],
+            terms: [None; PACKET],
+            shadow_rays: Vec::with_capacity(PACKET),
+            shadow_t: Vec::with_capacity(PACKET),
+            shadow_lane: Vec::with_capacity(PACKET),
+            occluded: Vec::with_capacity(PACKET),
+        }
+    }
+}
+
+/// One sample of every pixel of a tile: adds each lane's parts to its sum, and its per-light
+/// visibility to `vis` at the lane's pixel.
+#[allow(clippy::too_many_arguments)]
+fn trace_packet(
     scene: &Scene,
     options: &RenderOptions,
-    ray: &Ray,
-    sum: &mut PixelSum,
+    tile: &mut Tile,
+    pixels: &[usize],
+    stride: usize,
     vis: &mut [f32],
     blocked: &mut [f32],
     counts: &mut RayCounts,
 ) {
-    counts.primary += 1;
-    let Some(hit) = scene.bvh.closest_hit(ray, 0.0, f32::INFINITY) else {
-        sum.emission += options.settings.background;
-        vis.iter_mut().for_each(|v| *v += 1.0);
-        return;
-    };
-    counts.primary_hits += 1;
-    let material = &scene.materials[hit.material as usize];
-    let surface = SurfacePoint {
-        position: hit.position,
-        normal: hit.shading_normal,
-        view: -ray.direction,
-    };
-    let mut shaded = Shaded {
-        ambient: lighting::ambient_term(material, scene.ambient),
-        emission: material.ke,
-        ..Shaded::default()
-    };
+    let n = pixels.len();
+    counts.primary += n as u64;
+    scene
+        .bvh
+        .closest_hit_packet(&tile.rays[..n], 0.0, f32::INFINITY, &mut tile.hits[..n]);
+    for (k, &p) in pixels.iter().enumerate() {
+        tile.shaded[k] = match &tile.hits[k] {
+            None => {
+                tile.sums[k].emission += options.settings.background;
+                let l = scene.lights.len();
+                vis[p * stride..p * stride + l]
+                    .iter_mut()
+                    .for_each(|v| *v += 1.0);
+                Shaded::default()
+            }
+            Some(hit) => {
+                counts.primary_hits += 1;
+                let material = &scene.materials[hit.material as usize];
+                Shaded {
+                    ambient: lighting::ambient_term(material, scene.ambient),
+                    emission: material.ke,
+                    ..Shaded::default()
+                }
+            }
+        };
+    }
     for (l, sl) in scene.lights.iter().enumerate() {
-        let mut v = 1.0;
-        if let Some(incident) = sl.light.illuminate(hit.position) {
+        tile.shadow_rays.clear();
+        tile.shadow_t.clear();
+        tile.shadow_lane.clear();
+        for k in 0..n {
+            tile.terms[k] = None;
+            let Some(hit) = &tile.hits[k] else { continue };
+            let Some(incident) = sl.light.illuminate(hit.position) else {
+                vis[pixels[k] * stride + l] += 1.0;
+                continue;
+            };
+            let material = &scene.materials[hit.material as usize];
+            let surface = SurfacePoint {
+                position: hit.position,
+                normal: hit.shading_normal,
+                view: -tile.rays[k].direction,
+            };
             let terms = light_terms(&surface, material, &incident);
             let contributes = (terms.diffuse + terms.specular).max_element() > 0.0;
             if options.shadows && sl.shadows && contributes {
-                counts.shadow += 1;
                 let origin = offset_ray_origin(hit.position, hit.geometric_normal, incident.l);
                 let t_max = sl.light.position().map_or(f32::INFINITY, |p| {
                     (p - origin).length() * (1.0 - SHADOW_SHORTFALL)
                 });
-                if scene.bvh.occluded(origin, incident.l, t_max) {
-                    v = 0.0;
-                    counts.shadow_blocked += 1;
-                    blocked[l] += luminance(terms.diffuse + terms.specular);
-                }
+                tile.shadow_rays.push(Ray::new(origin, incident.l));
+                tile.shadow_t.push(t_max);
+                tile.shadow_lane.push(k);
             }
-            shaded.add_light(&terms, v);
+            tile.terms[k] = Some(terms);
         }
-        vis[l] += v;
+        let m = tile.shadow_rays.len();
+        counts.shadow += m as u64;
+        tile.occluded.clear();
+        tile.occluded.resize(m, false);
+        if m > 0 {
+            scene
+                .bvh
+                .occluded_packet(&tile.shadow_rays, &tile.shadow_t, &mut tile.occluded);
+        }
+        let mut shadowed = 0u32;
+        for (&k, &o) in tile.shadow_lane.iter().zip(&tile.occluded) {
+            shadowed |= u32::from(o) << k;
+        }
+        for (k, &p) in pixels.iter().enumerate() {
+            let Some(terms) = &tile.terms[k] else {
+                continue;
+            };
+            let idx = p * stride + l;
+            let v = if shadowed & (1 << k) != 0 {
+                counts.shadow_blocked += 1;
+                blocked[idx] += luminance(terms.diffuse + terms.specular);
+                0.0
+            } else {
+                1.0
+            };
+            tile.shaded[k].add_light(terms, v);
+            vis[idx] += v;
+        }
     }
-    sum.ambient += shaded.ambient;
-    sum.emission += shaded.emission;
-    sum.diffuse += shaded.diffuse;
-    sum.specular += shaded.specular;
-    sum.unshadowed_diffuse += shaded.unshadowed_diffuse;
-    sum.unshadowed_specular += shaded.unshadowed_specular;
+    for k in 0..n {
+        if tile.hits[k].is_none() {
+            continue;
+        }
+        tile.sums[k].add(&tile.shaded[k]);
+    }
 }

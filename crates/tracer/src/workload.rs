@@ -187,8 +187,9 @@ pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
         .zip(rays.par_chunks(1024))
         .for_each(|(out, rays)| {
             // Consecutive shadow rays come from neighbouring pixels and meet at the light.
+            let t_max = [SHADOW_TFAR; PACKET];
             for (o, r) in out.chunks_mut(PACKET).zip(rays.chunks(PACKET)) {
-                bvh.occluded_packet(r, SHADOW_TFAR, o);
+                bvh.occluded_packet(r, &t_max[..r.len()], o);
             }
         });
 }
