@@ -61,11 +61,29 @@ impl<T: Copy> HugeArray<T> {
     }
 }
 
+/// `n` copies of `value` in a vector whose untouched buffer is first advised for huge pages when
+/// it is large (a render's film layers: one page fault per 2 MiB instead of per 4 KiB). The
+/// buffer's start is not 2 MiB-aligned, so only its aligned interior can get huge pages.
+pub fn huge_vec<T: Copy>(n: usize, value: T) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    let bytes = n * size_of::<T>();
+    if bytes >= HUGE_MIN_BYTES {
+        let start = (v.as_mut_ptr() as *mut u8 as usize).next_multiple_of(4096);
+        let end = v.as_mut_ptr() as *mut u8 as usize + bytes;
+        if end > start {
+            advise_huge(start as *mut u8, end - start);
+        }
+    }
+    v.resize(n, value);
+    v
+}
+
 /// Asks the kernel to back the (not yet touched) range with huge pages; a refusal only costs
 /// speed, so its result is ignored.
 #[cfg(target_os = "linux")]
 fn advise_huge(ptr: *mut u8, bytes: usize) {
-    // SAFETY: the range is one live allocation, aligned to a page.
+    // SAFETY: the range lies in one live allocation and starts on a page boundary; advice does
+    // not change its contents.
     unsafe { libc::madvise(ptr.cast(), bytes, libc::MADV_HUGEPAGE) };
 }
 
@@ -98,6 +116,15 @@ impl<T: Copy> Default for HugeArray<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn huge_vectors_hold_their_value() {
+        for n in [0usize, 5, 1 << 20] {
+            let v = huge_vec(n, 7u32);
+            assert_eq!(v.len(), n);
+            assert!(v.iter().all(|&x| x == 7));
+        }
+    }
 
     #[test]
     fn small_and_large_arrays_hold_what_was_copied() {

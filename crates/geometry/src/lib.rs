@@ -26,6 +26,7 @@ mod wide;
 pub use bvh::{BuildPreset, Bvh, MAX_TRAVERSAL_DEPTH};
 pub use error::{BvhError, ObjError};
 pub use hit::{Hit, Ray, RayHit};
+pub use huge::huge_vec;
 pub use mesh::{Group, Mesh};
 pub use mtl::MtlMaterial;
 pub use normals::angle_weighted_normals;

@@ -221,6 +221,9 @@ impl Bvh {
         let mut sp = 0;
         let mut node = 0u32;
         let mut near = p.t_min;
+        // A node's entered children: each lane's entry distance by slot, and (key, slot) sorted.
+        let mut entries = [f32x16::ZERO; WIDTH];
+        let mut order = [(0.0f32, 0usize); WIDTH];
         loop {
             // `node` is entered by some lane; expand it until a leaf or a dead end.
             loop {
@@ -232,7 +235,6 @@ impl Bvh {
                     break;
                 }
                 let n = &wide.nodes[node as usize];
-                let mut hits = [(0.0f32, 0u32, f32x16::ZERO); WIDTH];
                 let mut k = 0;
                 let mut used = n.used();
                 while used != 0 {
@@ -240,26 +242,28 @@ impl Bvh {
                     used &= used - 1;
                     let (mask, entry) = p.enter(n, slot);
                     if mask != 0 {
+                        entries[slot] = entry;
                         let key = entry.as_array()[mask.trailing_zeros() as usize];
-                        let item = (key, n.child_ref(slot), entry);
+                        // Insertion into the short sorted list of (key, slot).
                         let mut j = k;
-                        while j > 0 && hits[j - 1].0 > key {
-                            hits[j] = hits[j - 1];
+                        while j > 0 && order[j - 1].0 > key {
+                            order[j] = order[j - 1];
                             j -= 1;
                         }
-                        hits[j] = item;
+                        order[j] = (key, slot);
                         k += 1;
                     }
                 }
                 if k == 0 {
                     break;
                 }
-                for &(_, child, entry) in hits[1..k].iter().rev() {
-                    stack_node[sp].write(child);
-                    stack_near[sp].write(entry);
+                for &(_, slot) in order[1..k].iter().rev() {
+                    stack_node[sp].write(n.child_ref(slot));
+                    stack_near[sp].write(entries[slot]);
                     sp += 1;
                 }
-                (_, node, near) = hits[0];
+                let slot = order[0].1;
+                (node, near) = (n.child_ref(slot), entries[slot]);
             }
             // Pop the next node that some lane can still reach before its nearest hit.
             loop {

@@ -7,6 +7,7 @@
 //! so every layer adds up exactly to the pictures. The background colour, where a primary ray
 //! misses, counts as emission: light that arrives unlit and unshadowed.
 
+use geometry::huge_vec;
 use glam::Vec3;
 
 /// The layers of one rendered frame.
@@ -64,12 +65,12 @@ impl Film {
         Film {
             width,
             height,
-            ambient: vec![Vec3::ZERO; n],
-            emission: vec![Vec3::ZERO; n],
-            diffuse: vec![Vec3::ZERO; n],
-            specular: vec![Vec3::ZERO; n],
-            unshadowed_diffuse: vec![Vec3::ZERO; n],
-            unshadowed_specular: vec![Vec3::ZERO; n],
+            ambient: huge_vec(n, Vec3::ZERO),
+            emission: huge_vec(n, Vec3::ZERO),
+            diffuse: huge_vec(n, Vec3::ZERO),
+            specular: huge_vec(n, Vec3::ZERO),
+            unshadowed_diffuse: huge_vec(n, Vec3::ZERO),
+            unshadowed_specular: huge_vec(n, Vec3::ZERO),
             visibility: Vec::new(),
             blocked: Vec::new(),
         }

@@ -13,7 +13,7 @@ use crate::film::{Film, PixelSum, luminance};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use geometry::{Hit, PACKET, Ray, offset_ray_origin};
+use geometry::{Hit, PACKET, Ray, huge_vec, offset_ray_origin};
 use glam::Vec3;
 use lighting::{LightTerms, Shaded, SurfacePoint, light_terms};
 use rayon::prelude::*;
@@ -63,8 +63,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     let mut film = Film::new(s.width, s.height);
     let pixels = s.width as usize * s.height as usize;
     // Both start at zero and gather sums over each pixel's samples.
-    let mut vis = vec![0.0f32; pixels * stride];
-    let mut blocked = vec![0.0f32; pixels * stride];
+    let mut vis = huge_vec(pixels * stride, 0.0f32);
+    let mut blocked = huge_vec(pixels * stride, 0.0f32);
     let n = (s.width * BAND) as usize;
     let start = Instant::now();
     let counts: Vec<RayCounts> = pool.install(|| {
@@ -100,8 +100,13 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     });
     let render_time = start.elapsed();
     let layer = |buf: &[f32], l: usize| buf.iter().skip(l).step_by(stride).copied().collect();
-    film.visibility = (0..lights).map(|l| layer(&vis, l)).collect();
-    film.blocked = (0..lights).map(|l| layer(&blocked, l)).collect();
+    if lights == 1 {
+        // One light: the pixel-major buffers already are its layers.
+        (film.visibility, film.blocked) = (vec![vis], vec![blocked]);
+    } else {
+        film.visibility = (0..lights).map(|l| layer(&vis, l)).collect();
+        film.blocked = (0..lights).map(|l| layer(&blocked, l)).collect();
+    }
     let mut rays = RayCounts::default();
     counts.into_iter().for_each(|c| rays += c);
     let stats = RenderStats {
