@@ -23,8 +23,8 @@ use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf};
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
-use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
+use rayon::prelude::*;
 use std::mem::MaybeUninit;
 use std::str::FromStr;
 use std::time::{Duration, Instant};
@@ -120,15 +120,15 @@ impl Bvh {
     pub fn build(geometry: SceneGeometry, preset: BuildPreset) -> Result<Self, BvhError> {
         let start = Instant::now();
         let tris: Vec<Triangle> = (0..geometry.triangles.len())
+            .into_par_iter()
             .map(|i| {
                 let [v0, v1, v2] = geometry.corners(i).map(Vec3A::from);
                 Triangle { v0, v1, v2 }
             })
             .collect();
-        let rt: Vec<RtTriangle> = tris.iter().map(RtTriangle::from).collect();
         let mut binary_time = Duration::ZERO;
         let wide = if tris.is_empty() {
-            Wide::from_bvh2(&obvhs::bvh2::Bvh2::default(), &rt)
+            crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), &tris)
         } else {
             let t = Instant::now();
             let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
@@ -138,7 +138,7 @@ impl Bvh {
                     triangles: tris.len(),
                 });
             }
-            Wide::from_bvh2(&bvh2, &rt)
+            crate::collapse::collapse(&bvh2, &tris)
         };
         check_depth(wide.depth)?;
         let mut bvh = Bvh {
@@ -477,22 +477,46 @@ mod tests {
     }
 
     #[test]
-    fn every_triangle_sits_in_exactly_one_leaf() {
-        let mesh = crate::primitives::icosphere(1.0, 5);
-        let mut g = SceneGeometry::new();
-        g.add("s", &mesh, 0);
-        let bvh = Bvh::new(g).unwrap();
+    fn every_triangle_sits_in_exactly_one_leaf_inside_its_boxes() {
+        for preset in BuildPreset::ALL {
+            let mesh = crate::primitives::icosphere(1.0, 5);
+            let mut g = SceneGeometry::new();
+            g.add("s", &mesh, 0);
+            check_leaves(&Bvh::build(g, preset).unwrap());
+        }
+    }
+
+    /// Every triangle sits in exactly one leaf, and inside the box of each slot above it.
+    fn check_leaves(bvh: &Bvh) {
         let mut seen = vec![0u32; bvh.wide.groups.len()];
-        let mut stack = vec![0u32];
+        // (node, the boxes of the slots above it)
+        let mut stack = vec![(0u32, Vec::<(Vec3, Vec3)>::new())];
         let mut depth_nodes = 0;
-        while let Some(n) = stack.pop() {
+        while let Some((n, boxes)) = stack.pop() {
             depth_nodes += 1;
-            let (used, children) = bvh.wide.nodes[n as usize].child_refs();
+            let node = &bvh.wide.nodes[n as usize];
+            let (used, children) = node.child_refs();
             for (slot, &c) in children.iter().enumerate() {
+                if used & (1 << slot) == 0 {
+                    continue;
+                }
+                let [x, y, z] = [0, 1, 2].map(|a| node.slab(a, slot));
+                let mut inner = boxes.clone();
+                inner.push((Vec3::new(x[0], y[0], z[0]), Vec3::new(x[1], y[1], z[1])));
                 match crate::wide::leaf(c) {
-                    _ if used & (1 << slot) == 0 => {}
-                    Some((first, count)) => (first..first + count).for_each(|i| seen[i] += 1),
-                    None => stack.push(c),
+                    Some((first, count)) => {
+                        seen[first..first + count].iter_mut().for_each(|s| *s += 1);
+                        let tris = bvh.wide.group_triangles[first..first + count].iter();
+                        for &t in tris.flatten().filter(|&&t| t != u32::MAX) {
+                            for p in bvh.geometry.corners(t as usize) {
+                                let inside = |(lo, hi): &(Vec3, Vec3)| {
+                                    p.cmpge(*lo).all() && p.cmple(*hi).all()
+                                };
+                                assert!(inner.iter().all(inside));
+                            }
+                        }
+                    }
+                    None => stack.push((c, inner)),
                 }
             }
         }

@@ -4,7 +4,9 @@
 //! one huge page covers 512 of them. Large arrays are aligned to 2 MiB and advised with
 //! `madvise(MADV_HUGEPAGE)` before they are first written; small ones are plain allocations.
 
+use rayon::prelude::*;
 use std::alloc::{Layout, alloc, dealloc, handle_alloc_error};
+use std::mem::MaybeUninit;
 use std::ops::Deref;
 use std::ptr::NonNull;
 
@@ -14,25 +16,31 @@ const HUGE_PAGE: usize = 2 << 20;
 const HUGE_MIN_BYTES: usize = 1 << 20;
 
 /// A fixed-length array of plain values, on huge pages when it is large.
-pub(crate) struct HugeArray<T: Copy> {
+pub(crate) struct HugeArray<T: Copy + Send + Sync> {
     ptr: NonNull<T>,
     len: usize,
     layout: Layout,
 }
 
 // SAFETY: the array owns its values exclusively, like a `Box<[T]>`.
-unsafe impl<T: Copy + Send> Send for HugeArray<T> {}
+unsafe impl<T: Copy + Send + Sync> Send for HugeArray<T> {}
 // SAFETY: shared access only reads, like `&[T]`.
-unsafe impl<T: Copy + Sync> Sync for HugeArray<T> {}
+unsafe impl<T: Copy + Send + Sync> Sync for HugeArray<T> {}
 
-impl<T: Copy> HugeArray<T> {
+impl<T: Copy + Send + Sync> HugeArray<T> {
     /// Copies `values` into a new array.
     pub fn from_slice(values: &[T]) -> Self {
-        let bytes = size_of_val(values);
+        Self::concat(&[values])
+    }
+
+    /// Copies the slices, one after another, into a new array.
+    pub fn concat(parts: &[&[T]]) -> Self {
+        let len: usize = parts.iter().map(|p| p.len()).sum();
+        let bytes = len * size_of::<T>();
         if bytes == 0 {
             return HugeArray {
                 ptr: NonNull::dangling(),
-                len: values.len(),
+                len,
                 layout: Layout::new::<()>(),
             };
         }
@@ -50,14 +58,22 @@ impl<T: Copy> HugeArray<T> {
         if layout.align() == HUGE_PAGE {
             advise_huge(raw, layout.size());
         }
-        // SAFETY: the allocation holds `values.len()` values of T, suitably aligned, and cannot
-        // overlap the borrowed source.
-        unsafe { std::ptr::copy_nonoverlapping(values.as_ptr(), ptr.as_ptr(), values.len()) };
-        HugeArray {
-            ptr,
-            len: values.len(),
-            layout,
+        // SAFETY: the allocation holds `len` values of T, suitably aligned, not yet initialised.
+        let mut rest =
+            unsafe { std::slice::from_raw_parts_mut(ptr.as_ptr().cast::<MaybeUninit<T>>(), len) };
+        let mut pairs = Vec::with_capacity(parts.len());
+        for &p in parts {
+            let (here, tail) = rest.split_at_mut(p.len());
+            pairs.push((here, p));
+            rest = tail;
         }
+        // In parallel: the first touch of fresh pages (the kernel clearing them) is most of it.
+        pairs.into_par_iter().for_each(|(dst, src)| {
+            for (d, s) in dst.iter_mut().zip(src) {
+                d.write(*s);
+            }
+        });
+        HugeArray { ptr, len, layout }
     }
 }
 
@@ -90,7 +106,7 @@ fn advise_huge(ptr: *mut u8, bytes: usize) {
 #[cfg(not(target_os = "linux"))]
 fn advise_huge(_ptr: *mut u8, _bytes: usize) {}
 
-impl<T: Copy> Deref for HugeArray<T> {
+impl<T: Copy + Send + Sync> Deref for HugeArray<T> {
     type Target = [T];
     fn deref(&self) -> &[T] {
         // SAFETY: `ptr` holds `len` initialised values (or is dangling with len 0 or size 0).
@@ -98,7 +114,7 @@ impl<T: Copy> Deref for HugeArray<T> {
     }
 }
 
-impl<T: Copy> Drop for HugeArray<T> {
+impl<T: Copy + Send + Sync> Drop for HugeArray<T> {
     fn drop(&mut self) {
         if self.layout.size() != 0 {
             // SAFETY: allocated in `from_slice` with this layout.
@@ -107,7 +123,7 @@ impl<T: Copy> Drop for HugeArray<T> {
     }
 }
 
-impl<T: Copy> Default for HugeArray<T> {
+impl<T: Copy + Send + Sync> Default for HugeArray<T> {
     fn default() -> Self {
         Self::from_slice(&[])
     }
@@ -132,6 +148,8 @@ mod tests {
             let v: Vec<u64> = (0..n as u64).map(|i| i * 2_654_435_761).collect();
             let a = HugeArray::from_slice(&v);
             assert_eq!(&a[..], &v[..]);
+            let (x, y) = v.split_at(n / 3);
+            assert_eq!(&HugeArray::concat(&[x, y, &[]])[..], &v[..]);
             if size_of_val(&v[..]) >= HUGE_MIN_BYTES {
                 assert_eq!(a.as_ptr() as usize % HUGE_PAGE, 0);
             }

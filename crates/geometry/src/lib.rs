@@ -6,6 +6,7 @@
 #![deny(missing_docs)]
 
 mod bvh;
+mod collapse;
 mod error;
 mod hit;
 mod huge;

@@ -13,7 +13,6 @@ use crate::huge::HugeArray;
 use crate::tri4::Tri4;
 use glam::Vec3;
 use obvhs::bvh2::Bvh2;
-use obvhs::rt_triangle::RtTriangle;
 use wide::f32x8;
 
 /// A child reference: an inner node index, or a leaf's first triangle group and group count.
@@ -52,27 +51,6 @@ pub(crate) struct Wide {
     pub group_triangles: HugeArray<[u32; 4]>,
     /// Depth of the deepest inner node (the root is 0).
     pub depth: u32,
-}
-
-/// The hierarchy while the collapse grows it.
-#[derive(Default)]
-struct Parts {
-    nodes: Vec<Node8>,
-    groups: Vec<Tri4>,
-    group_triangles: Vec<[u32; 4]>,
-    depth: u32,
-}
-
-impl Parts {
-    /// Moves the arrays to their final, huge-page home.
-    fn finish(self) -> Wide {
-        Wide {
-            nodes: HugeArray::from_slice(&self.nodes),
-            groups: HugeArray::from_slice(&self.groups),
-            group_triangles: HugeArray::from_slice(&self.group_triangles),
-            depth: self.depth,
-        }
-    }
 }
 
 /// A ray prepared for slab tests.
@@ -144,6 +122,11 @@ pub(crate) fn safe_recip(d: f32) -> f32 {
     }
 }
 
+/// The reference to a leaf of `count` groups from `first`.
+pub(crate) fn leaf_ref(first: u32, count: u32) -> u32 {
+    LEAF | ((count - 1) << FIRST_BITS) | first
+}
+
 /// The reference as (first, count) if it is a leaf.
 #[inline(always)]
 pub(crate) fn leaf(child: u32) -> Option<(usize, usize)> {
@@ -152,75 +135,6 @@ pub(crate) fn leaf(child: u32) -> Option<(usize, usize)> {
         let count = ((child >> FIRST_BITS) & (MAX_LEAF - 1)) as usize + 1;
         (first, count)
     })
-}
-
-impl Wide {
-    /// Collapses a binary BVH over `tris` into eight-wide nodes with packed leaves.
-    pub fn from_bvh2(bvh2: &Bvh2, tris: &[RtTriangle]) -> Self {
-        let mut wide = Parts::default();
-        if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
-            return wide.finish();
-        }
-        let root = &bvh2.nodes[0];
-        if root.is_leaf() {
-            // A single leaf: one node with one child.
-            wide.nodes.push(Node8::empty());
-            wide.set_child(0, 0, bvh2, 0, tris);
-            return wide.finish();
-        }
-        wide.nodes.push(Node8::empty());
-        let mut work = vec![(0usize, 0u32, 0u32)]; // (bvh2 inner node, wide node, depth)
-        while let Some((b, w, depth)) = work.pop() {
-            wide.depth = wide.depth.max(depth);
-            let children = collapse(bvh2, b);
-            for (slot, &c) in children.iter().enumerate() {
-                if bvh2.nodes[c].is_leaf() {
-                    wide.set_child(w, slot, bvh2, c, tris);
-                } else {
-                    let idx = wide.nodes.len() as u32;
-                    wide.nodes.push(Node8::empty());
-                    wide.set_child(w, slot, bvh2, c, tris);
-                    wide.nodes[w as usize].child[slot] = idx;
-                    work.push((c, idx, depth + 1));
-                }
-            }
-        }
-        wide.finish()
-    }
-}
-
-impl Parts {
-    /// Copies child `c`'s box into `slot` of node `w`; a leaf's triangles become groups.
-    fn set_child(&mut self, w: u32, slot: usize, bvh2: &Bvh2, c: usize, tris: &[RtTriangle]) {
-        let n = &bvh2.nodes[c];
-        let leaf_ref = n.is_leaf().then(|| {
-            let ids = &bvh2.primitive_indices
-                [n.first_index as usize..(n.first_index + n.prim_count) as usize];
-            let first = self.groups.len() as u32;
-            for chunk in ids.chunks(4) {
-                let mut lanes = [RtTriangle::default(); 4];
-                for (lane, &i) in lanes.iter_mut().zip(chunk) {
-                    *lane = tris[i as usize];
-                }
-                self.groups.push(Tri4::pack(&lanes[..chunk.len()]));
-                let mut g = [u32::MAX; 4];
-                g[..chunk.len()].copy_from_slice(chunk);
-                self.group_triangles.push(g);
-            }
-            let count = self.groups.len() as u32 - first;
-            LEAF | ((count - 1) << FIRST_BITS) | first
-        });
-        let node = &mut self.nodes[w as usize];
-        node.used |= 1 << slot;
-        let (lo, hi) = (n.aabb.min, n.aabb.max);
-        for a in 0..3 {
-            node.planes[2 * a][slot] = lo[a];
-            node.planes[2 * a + 1][slot] = hi[a];
-        }
-        if let Some(r) = leaf_ref {
-            node.child[slot] = r;
-        }
-    }
 }
 
 impl Wide {
@@ -253,7 +167,8 @@ impl Wide {
         (n.hit(r).0, &n.child)
     }
 
-    /// True when every leaf's number of four-triangle groups, and the total, fit a leaf reference.
+    /// True when every leaf's number of four-triangle groups, and the total, fit a leaf reference
+    /// (leaves are the binary tree's, or subtrees of at most four triangles).
     pub fn leaves_fit(bvh2: &Bvh2) -> bool {
         bvh2.nodes
             .iter()
@@ -263,6 +178,33 @@ impl Wide {
 }
 
 impl Node8 {
+    /// Fills `slot` with a child's box and reference.
+    pub fn set(&mut self, slot: usize, lo: glam::Vec3A, hi: glam::Vec3A, child: u32) {
+        self.used |= 1 << slot;
+        for a in 0..3 {
+            self.planes[2 * a][slot] = lo[a];
+            self.planes[2 * a + 1][slot] = hi[a];
+        }
+        self.child[slot] = child;
+    }
+
+    /// Replaces the reference in `slot`.
+    pub fn set_ref(&mut self, slot: usize, child: u32) {
+        self.child[slot] = child;
+    }
+
+    /// Moves the node's references by `nodes` inner nodes and `groups` triangle groups (a
+    /// subtree placed after others).
+    pub fn shift_refs(&mut self, nodes: u32, groups: u32) {
+        let mut used = self.used;
+        while used != 0 {
+            let slot = used.trailing_zeros() as usize;
+            used &= used - 1;
+            let c = &mut self.child[slot];
+            *c += if *c & LEAF != 0 { groups } else { nodes };
+        }
+    }
+
     /// The occupied slots, bit i for slot i.
     #[inline(always)]
     pub fn used(&self) -> u32 {
@@ -287,35 +229,12 @@ impl Node8 {
         (self.used, self.child)
     }
 
-    fn empty() -> Self {
+    /// A node with no children.
+    pub fn empty() -> Self {
         Node8 {
             planes: [[0.0; WIDTH]; 6],
             child: [EMPTY; WIDTH],
             used: 0,
         }
     }
-}
-
-/// Up to eight bvh2 nodes replacing inner node `b`: its children, with the largest inner ones
-/// (by surface area) replaced by their own children while room remains.
-fn collapse(bvh2: &Bvh2, b: usize) -> Vec<usize> {
-    let first = bvh2.nodes[b].first_index as usize;
-    let mut kids = vec![first, first + 1];
-    while kids.len() < WIDTH {
-        let best = kids
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| !bvh2.nodes[**c].is_leaf())
-            .max_by(|a, b| area(bvh2, *a.1).total_cmp(&area(bvh2, *b.1)));
-        let Some((i, &c)) = best else { break };
-        let f = bvh2.nodes[c].first_index as usize;
-        kids.swap_remove(i);
-        kids.extend([f, f + 1]);
-    }
-    kids
-}
-
-fn area(bvh2: &Bvh2, n: usize) -> f32 {
-    let d = bvh2.nodes[n].aabb.max - bvh2.nodes[n].aabb.min;
-    d.x * d.y + d.y * d.z + d.z * d.x
 }

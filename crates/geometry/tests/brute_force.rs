@@ -3,8 +3,8 @@
 
 mod common;
 
-use common::{Rng, bvh_of, bvh_of_obj};
-use geometry::{Bvh, Mesh, Ray, Vec3};
+use common::{Rng, bvh_of, bvh_of_obj, bvh_of_obj_with};
+use geometry::{BuildPreset, Bvh, Mesh, Ray, Vec3};
 use proptest::prelude::*;
 
 /// Asserts both queries agree with brute force for one ray.
@@ -62,7 +62,10 @@ proptest! {
 
 /// Random rays through a mesh's bounding box plus rays aimed at points on its triangles.
 fn check_mesh(rel: &str, rays: usize) {
-    let bvh = bvh_of_obj(rel);
+    check_bvh(&bvh_of_obj(rel), rays);
+}
+
+fn check_bvh(bvh: &Bvh, rays: usize) {
     let (lo, hi) = bvh.geometry().bounds().unwrap();
     let (centre, extent) = ((lo + hi) * 0.5, hi - lo);
     let mut rng = Rng(7);
@@ -81,7 +84,15 @@ fn check_mesh(rel: &str, rays: usize) {
         } else {
             rng.f32() * 2.0
         };
-        check_ray(&bvh, &Ray::new(origin, direction), t_max);
+        check_ray(bvh, &Ray::new(origin, direction), t_max);
+    }
+}
+
+#[test]
+fn every_build_preset_agrees_with_brute_force() {
+    // From one triangle per binary leaf (packed four to a leaf by the collapse) to pre-splits.
+    for preset in BuildPreset::ALL {
+        check_bvh(&bvh_of_obj_with("bunny/stanford-bunny.obj.gz", preset), 400);
     }
 }
 

@@ -1,7 +1,7 @@
 //! Shared helpers for the geometry tests: the shared data folder and a seeded ray generator.
 #![allow(dead_code)]
 
-use geometry::{Bvh, Mesh, SceneGeometry, load_obj};
+use geometry::{BuildPreset, Bvh, Mesh, SceneGeometry, load_obj};
 use std::path::PathBuf;
 
 /// `../shared/data` seen from the repository root.
@@ -20,7 +20,14 @@ pub fn bvh_of(mesh: &Mesh) -> Bvh {
 
 /// A BVH over an OBJ from the shared data.
 pub fn bvh_of_obj(rel: &str) -> Bvh {
-    bvh_of(&load_obj(data(rel)).expect("load").mesh)
+    bvh_of_obj_with(rel, BuildPreset::Medium)
+}
+
+/// A BVH over an OBJ from the shared data, built with `preset`.
+pub fn bvh_of_obj_with(rel: &str, preset: BuildPreset) -> Bvh {
+    let mut g = SceneGeometry::new();
+    g.add("mesh", &load_obj(data(rel)).expect("load").mesh, 0);
+    Bvh::build(g, preset).expect("build")
 }
 
 /// A small deterministic generator (SplitMix64) so tests need no RNG crate.
