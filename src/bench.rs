@@ -108,7 +108,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     );
     let builds = build_times(&scene, args);
     report.line(json!({"event": "build", "preset": args.bvh_preset.name(), "best_s": builds.best.as_secs_f64(),
-        "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth}));
+        "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth, "sah_cost": b.sah_cost}));
     let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
     let np = args.width as usize * args.height as usize;
     let mut primary = vec![PrimaryResult::default(); np];

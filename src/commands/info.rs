@@ -46,9 +46,10 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
         None => println!("bounds      (empty)"),
     }
     println!(
-        "bvh         {} nodes, depth {}, built in {:.3} s; {} bytes BVH + {} bytes mesh ({:.1} bytes/triangle)",
+        "bvh         {} nodes, depth {}, SAH cost {:.2}, built in {:.3} s; {} bytes BVH + {} bytes mesh ({:.1} bytes/triangle)",
         b.nodes,
         b.depth,
+        b.sah_cost,
         b.build_time.as_secs_f64(),
         b.bvh_bytes,
         b.mesh_bytes,

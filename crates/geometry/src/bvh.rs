@@ -36,13 +36,13 @@ pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - WIDTH as u32) / (WIDTH as u
 /// obvhs's build presets, from fastest build to fastest traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BuildPreset {
-    /// One primitive per leaf, no optimisation.
+    /// PLOC with the nearest neighbour only, no reinsertion: the fastest build.
     Fastest,
-    /// Little reinsertion.
+    /// As fastest, plus a little reinsertion.
     VeryFast,
     /// PLOC search radius 6.
     Fast,
-    /// PLOC search radius 14; about Embree's build time (the default).
+    /// PLOC search radius 14 (the default: the best tree short of pre-splits).
     #[default]
     Medium,
     /// Spatial pre-splits and wide search.
@@ -74,8 +74,18 @@ impl BuildPreset {
         }
     }
 
-    /// obvhs's parameters for this preset.
+    /// obvhs's parameters for this preset, with one triangle per binary leaf: the collapse packs
+    /// leaves itself ([`crate::collapse`]), and packs them better than obvhs's leaf collapse (a
+    /// lower SAH cost for every preset, in less time).
     fn params(self) -> BvhBuildParams {
+        BvhBuildParams {
+            max_prims_per_leaf: 1,
+            ..self.obvhs_params()
+        }
+    }
+
+    /// obvhs's own preset.
+    fn obvhs_params(self) -> BvhBuildParams {
         match self {
             Self::Fastest => BvhBuildParams::fastest_build(),
             Self::VeryFast => BvhBuildParams::very_fast_build(),
@@ -149,6 +159,7 @@ impl Bvh {
                 depth: wide.depth,
                 build_time: start.elapsed(),
                 binary_build_time: binary_time,
+                sah_cost: wide.sah_cost(),
                 bvh_bytes: 0,
                 mesh_bytes: geometry.bytes(),
             },
@@ -474,6 +485,28 @@ mod tests {
                 limit
             })
         );
+    }
+
+    #[test]
+    fn sah_cost_of_one_leaf_is_the_root_plus_one_group() {
+        // Four triangles in two far-apart squares pack into one leaf whose box is the root's:
+        // cost = 1 (root) + 1 group × area/area = 2.
+        let corners = |x: f32| [0.0, 1.0, 1.0, 0.0].map(|dx| x + dx);
+        let positions: Vec<Vec3> = [0.0, 9.0]
+            .into_iter()
+            .flat_map(|x| {
+                let (xs, zs) = (corners(x), [0.0, 0.0, 1.0, 1.0]);
+                (0..4).map(move |i| Vec3::new(xs[i], 0.0, zs[i]))
+            })
+            .collect();
+        let tris = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
+        let mut g = SceneGeometry::new();
+        g.add("q", &crate::Mesh::new("q", positions, tris), 0);
+        let bvh = Bvh::new(g).unwrap();
+        assert_eq!(bvh.stats().sah_cost, 2.0);
+        let mut g = SceneGeometry::new();
+        g.add("s", &crate::primitives::icosphere(1.0, 4), 0);
+        assert!(Bvh::new(g).unwrap().stats().sah_cost > 2.0);
     }
 
     #[test]

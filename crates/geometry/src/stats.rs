@@ -9,7 +9,7 @@ pub struct BvhStats {
     pub triangles: usize,
     /// Degenerate (zero-area or non-finite) triangles dropped before the build.
     pub degenerate_dropped: usize,
-    /// CWBVH nodes.
+    /// Eight-wide nodes.
     pub nodes: usize,
     /// Depth of the deepest node (the root is 0).
     pub depth: u32,
@@ -17,6 +17,10 @@ pub struct BvhStats {
     pub build_time: Duration,
     /// The part of it obvhs spent building the binary BVH.
     pub binary_build_time: Duration,
+    /// Expected cost of a ray that crosses the scene's box, under the surface area heuristic:
+    /// Σ over nodes and leaves of P(enter) × (1 per node, 1 per four-triangle group), with
+    /// P(enter) = box area / root box area. A build-quality figure that does not depend on timing.
+    pub sah_cost: f32,
     /// Bytes held by the nodes, the packed leaf triangles and their triangle indices.
     pub bvh_bytes: usize,
     /// Bytes held by the scene's vertex and triangle attributes.

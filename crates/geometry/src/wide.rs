@@ -167,6 +167,40 @@ impl Wide {
         (n.hit(r).0, &n.child)
     }
 
+    /// The surface area heuristic cost of the tree (see [`crate::BvhStats::sah_cost`]).
+    pub fn sah_cost(&self) -> f32 {
+        let Some(root) = self.nodes.first() else {
+            return 0.0;
+        };
+        let area = |n: &Node8, slot: usize| {
+            let d = [0, 1, 2].map(|a| n.planes[2 * a + 1][slot] - n.planes[2 * a][slot]);
+            d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+        };
+        let slots = |n: &Node8| {
+            let used = n.used;
+            (0..WIDTH).filter(move |s| used & (1 << s) != 0)
+        };
+        let root_area = {
+            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+            for s in slots(root) {
+                for a in 0..3 {
+                    lo[a] = lo[a].min(root.planes[2 * a][s]);
+                    hi[a] = hi[a].max(root.planes[2 * a + 1][s]);
+                }
+            }
+            let d = [0, 1, 2].map(|a| hi[a] - lo[a]);
+            d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+        };
+        let mut cost = 1.0f64; // the root is always visited
+        for n in self.nodes.iter() {
+            for s in slots(n) {
+                let groups = leaf(n.child[s]).map_or(1, |(_, count)| count);
+                cost += f64::from(area(n, s) / root_area.max(f32::MIN_POSITIVE)) * groups as f64;
+            }
+        }
+        cost as f32
+    }
+
     /// True when every leaf's number of four-triangle groups, and the total, fit a leaf reference
     /// (leaves are the binary tree's, or subtrees of at most four triangles).
     pub fn leaves_fit(bvh2: &Bvh2) -> bool {
