@@ -247,6 +247,10 @@ impl Bvh {
         let mut node = 0u32;
         loop {
             let k = self.wide.ordered_hits(node, &slab, &mut hits);
+            // Start fetching every child entered, while the nearest ones are worked on.
+            for &(_, child) in &hits[..k] {
+                self.wide.prefetch(child);
+            }
             // Near to far: test leaves (each hit shrinks t_max) and find the nearest inner child.
             let mut next = None;
             for &(entry, child) in &hits[..k] {

@@ -160,6 +160,23 @@ impl Wide {
         k
     }
 
+    /// Asks the cache for a child's node, or its leaf's first triangle group.
+    #[inline(always)]
+    pub fn prefetch(&self, child: u32) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let (ptr, lines) = match leaf(child) {
+                Some((first, _)) => (self.groups.as_ptr().wrapping_add(first).cast::<i8>(), 3),
+                None => (self.nodes.as_ptr().wrapping_add(child as usize).cast::<i8>(), 4),
+            };
+            for l in 0..lines {
+                // SAFETY: prefetching is a hint; it never faults, whatever the address.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(64 * l)) };
+            }
+        }
+    }
+
     /// Which children of `node` the ray enters, in slot order (any-hit needs no order).
     #[inline(always)]
     pub fn hits(&self, node: u32, r: &SlabRay) -> (u32, &[u32; WIDTH]) {
