@@ -51,13 +51,15 @@ fn build(c: &mut Criterion) {
     for (name, path) in MESHES {
         let g = geometry(path);
         group.throughput(Throughput::Elements(g.triangles.len() as u64));
-        group.bench_function(BenchmarkId::new("medium", name), |b| {
-            b.iter_batched(
-                || g.clone(),
-                |g| Bvh::build(g, BuildPreset::Medium).unwrap(),
-                criterion::BatchSize::LargeInput,
-            )
-        });
+        for preset in [BuildPreset::Fastest, BuildPreset::Medium] {
+            group.bench_function(BenchmarkId::new(preset.name(), name), |b| {
+                b.iter_batched(
+                    || g.clone(),
+                    |g| Bvh::build(g, preset).unwrap(),
+                    criterion::BatchSize::LargeInput,
+                )
+            });
+        }
     }
     group.finish();
 }

@@ -52,7 +52,9 @@ pub enum Workload {
     Random,
     /// A whole shaded frame with a shadow ray per hit.
     Render,
-    /// All of the above.
+    /// The BVH build alone (every run measures it).
+    Build,
+    /// Every ray workload.
     All,
 }
 
@@ -139,7 +141,11 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 );
             }
         }
-        let shadow_rays = setup.shadow_rays(&primary);
+        let shadow_rays = if want(Workload::Shadow) || want(Workload::Render) {
+            setup.shadow_rays(&primary)
+        } else {
+            Vec::new()
+        };
         if want(Workload::Shadow) || want(Workload::Render) {
             let mut occluded = vec![false; shadow_rays.len()];
             let t = measure(args.repeats, || {

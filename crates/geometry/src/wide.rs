@@ -168,7 +168,13 @@ impl Wide {
             use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
             let (ptr, lines) = match leaf(child) {
                 Some((first, _)) => (self.groups.as_ptr().wrapping_add(first).cast::<i8>(), 3),
-                None => (self.nodes.as_ptr().wrapping_add(child as usize).cast::<i8>(), 4),
+                None => (
+                    self.nodes
+                        .as_ptr()
+                        .wrapping_add(child as usize)
+                        .cast::<i8>(),
+                    4,
+                ),
             };
             for l in 0..lines {
                 // SAFETY: prefetching is a hint; it never faults, whatever the address.
