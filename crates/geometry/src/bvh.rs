@@ -327,10 +327,15 @@ impl Bvh {
 
     /// Any-hit traversal that stops at the first triangle found; also counts lanes tested.
     fn traverse_any(&self, r: Query) -> (bool, u32) {
+        self.traverse_any_from(0, r)
+    }
+
+    /// [`Bvh::traverse_any`] of the subtree under inner node `node`.
+    pub(crate) fn traverse_any_from(&self, node: u32, r: Query) -> (bool, u32) {
         let slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
         let ray4 = Ray4::new(r.origin, r.direction);
         let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
-        stack[0].write(0);
+        stack[0].write(node);
         let mut sp = 1;
         let mut tests = 0;
         while sp > 0 {
@@ -448,11 +453,11 @@ impl Bvh {
 
 /// A checked ray and its interval.
 #[derive(Clone, Copy)]
-struct Query {
-    origin: Vec3,
-    direction: Vec3,
-    tmin: f32,
-    tmax: f32,
+pub(crate) struct Query {
+    pub origin: Vec3,
+    pub direction: Vec3,
+    pub tmin: f32,
+    pub tmax: f32,
 }
 
 /// Where traversal found a hit: its distance, group and lane, and barycentrics (b1, b2).

@@ -6,11 +6,11 @@
 //! single-ray test, so every lane gets exactly the single-ray answer. A pending node keeps each
 //! lane's entry distance, so lanes that found a nearer hit meanwhile skip it.
 
-use crate::bvh::{Bvh, Found};
+use crate::bvh::{Bvh, Found, Query};
 use crate::hit::{Hit, Ray, RayHit};
 use crate::triangle::EDGE_TOLERANCE;
 use crate::wide::{Node8, STACK, WIDTH, leaf};
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use std::mem::MaybeUninit;
 use wide::f32x16;
 
@@ -73,6 +73,17 @@ impl Packet {
         }
     }
 
+    /// Lane `i` as a single-ray query with its current interval.
+    fn query(&self, i: usize) -> Query {
+        let lane = |v: &f32x16| v.as_array()[i];
+        Query {
+            origin: Vec3::new(lane(&self.o[0]), lane(&self.o[1]), lane(&self.o[2])),
+            direction: Vec3::new(lane(&self.d[0]), lane(&self.d[1]), lane(&self.d[2])),
+            tmin: lane(&self.t_min),
+            tmax: lane(&self.t_max),
+        }
+    }
+
     /// Each lane's entry distance into child `slot` of `node`, and the lanes that enter it
     /// within their interval. Directions differ in sign across a packet, so min/max per axis.
     #[inline(always)]
@@ -88,6 +99,18 @@ impl Packet {
         }
         (near.simd_le(far * f32x16::splat(ROBUST)).to_bitmask(), near)
     }
+}
+
+/// Occlusion lanes traced on alone once no more than this many remain in a subtree (Embree's
+/// hybrid traversal does the same). Closest-hit packets gained nothing from it, so they don't.
+const SINGLE_RAY_LANES: u32 = 3;
+
+/// A lane bit mask as a SIMD selection mask.
+#[inline]
+fn lane_mask(bits: u32) -> f32x16 {
+    f32x16::new(std::array::from_fn(|i| {
+        f32::from_bits(if bits & (1 << i) != 0 { u32::MAX } else { 0 })
+    }))
 }
 
 /// Per lane: the nearest hit's barycentrics and where it was found (group · 4 + lane).
@@ -328,6 +351,24 @@ impl Bvh {
                 unsafe { (stack_node[sp].assume_init(), stack_near[sp].assume_init()) };
             let live = near.simd_le(p.t_max).to_bitmask() & p.valid & !occluded;
             if live == 0 {
+                continue;
+            }
+            if live.count_ones() <= SINGLE_RAY_LANES && leaf(node).is_none() {
+                // Too few lanes left for SIMD over rays: each finishes the subtree alone.
+                let mut m = live;
+                while m != 0 {
+                    let lane = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if self.traverse_any_from(node, p.query(lane)).0 {
+                        occluded |= 1 << lane;
+                    }
+                }
+                if occluded & p.valid == p.valid {
+                    return p.valid;
+                }
+                let done = lane_mask(occluded);
+                p.t_max = done.bitselect(f32x16::NEG_INFINITY, p.t_max);
+                open = done.bitselect(f32x16::ZERO, open);
                 continue;
             }
             if let Some((first, count)) = leaf(node) {
