@@ -126,17 +126,24 @@ impl PeerSetup {
             });
     }
 
-    /// The shadow ray of each primary hit (origin, unnormalised direction), as the peer builds it.
+    /// The shadow ray of each primary hit (origin, unnormalised direction), as the peer builds it,
+    /// listed tile by tile (4×4 pixels, rows of tiles top to bottom) so that consecutive rays
+    /// start close together, as the peer's packets do.
     pub fn shadow_rays(&self, primary: &[PrimaryResult]) -> Vec<Ray> {
-        let w = self.width as usize;
-        primary
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.triangle != u32::MAX)
-            .map(|(i, p)| {
-                let d = self
-                    .primary_direction((i % w) as u32, (i / w) as u32)
-                    .as_dvec3();
+        let (w, h) = (self.width as usize, self.height as usize);
+        let tiles = (0..h).step_by(TILE).flat_map(move |ty| {
+            (0..w).step_by(TILE).flat_map(move |tx| {
+                (ty..(ty + TILE).min(h))
+                    .flat_map(move |y| (tx..(tx + TILE).min(w)).map(move |x| (x, y)))
+            })
+        });
+        tiles
+            .filter_map(|(x, y)| {
+                let p = &primary[y * w + x];
+                if p.triangle == u32::MAX {
+                    return None;
+                }
+                let d = self.primary_direction(x as u32, y as u32).as_dvec3();
                 let hit = self.eye.as_dvec3() + p.t as f64 * d;
                 let mut n = p.normal.as_dvec3() / p.normal.as_dvec3().length().max(1e-30);
                 if n.dot(d) > 0.0 {
@@ -144,7 +151,7 @@ impl PeerSetup {
                 }
                 let o = hit + self.shadow_eps * n;
                 let of = o.as_vec3();
-                Ray::new(of, self.light - of)
+                Some(Ray::new(of, self.light - of))
             })
             .collect()
     }
@@ -238,5 +245,36 @@ mod tests {
                     && r.origin.cmple(Vec3::splat(1.052)).all()
             );
         }
+    }
+
+    #[test]
+    fn one_shadow_ray_per_primary_hit_from_its_own_hit_point_in_tile_order() {
+        // A 10 × 7 image (partial tiles at both edges) with every other pixel a hit.
+        let s = PeerSetup::from_bounds(Vec3::ZERO, Vec3::ONE, 10, 7);
+        let primary: Vec<PrimaryResult> = (0..70)
+            .map(|i| PrimaryResult {
+                t: if i % 2 == 0 { 2.0 } else { f32::INFINITY },
+                triangle: if i % 2 == 0 { i } else { u32::MAX },
+                normal: Vec3::Y,
+            })
+            .collect();
+        let rays = s.shadow_rays(&primary);
+        assert_eq!(rays.len(), 35);
+        // Tile order: the first tile's hits are pixels 0, 2, 10, 12, 20, 22, 30, 32.
+        let expect: Vec<usize> = (0..7)
+            .step_by(4)
+            .flat_map(|ty| (0..10).step_by(4).map(move |tx| (tx, ty)))
+            .flat_map(|(tx, ty)| {
+                (ty..(ty + 4).min(7))
+                    .flat_map(move |y| (tx..(tx + 4).min(10)).map(move |x| y * 10 + x))
+            })
+            .filter(|i| i % 2 == 0)
+            .collect();
+        for (ray, &i) in rays.iter().zip(&expect) {
+            let hit = s.eye + 2.0 * s.primary_direction((i % 10) as u32, (i / 10) as u32);
+            assert!((ray.origin - hit).length() <= 2e-4 * 3f32.sqrt() + 1e-6);
+            assert!((ray.origin + ray.direction - s.light).length() < 1e-5);
+        }
+        assert_eq!(&expect[..4], &[0, 2, 10, 12]);
     }
 }
