@@ -37,12 +37,12 @@ impl Packet {
     /// lanes never hit anything.
     fn new(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: impl Fn(usize) -> f32) -> Self {
         assert!(rays.len() <= PACKET, "at most {PACKET} rays in a packet");
-        // Rows: origin, direction, reciprocal, −o·d⁻¹ (three each), t_min, t_max. A lane starts
-        // unused: direction (1, 1, 1) and the empty interval [∞, −∞].
-        let mut lanes = [[0.0f32; PACKET]; 14];
-        lanes[3..9].iter_mut().for_each(|row| *row = [1.0; PACKET]);
-        lanes[12] = [f32::INFINITY; PACKET];
-        lanes[13] = [f32::NEG_INFINITY; PACKET];
+        // Rows: origin, direction (three each), t_min, t_max. A lane starts unused: direction
+        // (1, 1, 1) and the empty interval [∞, −∞].
+        let mut lanes = [[0.0f32; PACKET]; 8];
+        lanes[3..6].iter_mut().for_each(|row| *row = [1.0; PACKET]);
+        lanes[6] = [f32::INFINITY; PACKET];
+        lanes[7] = [f32::NEG_INFINITY; PACKET];
         let mut valid = 0;
         for (i, ray) in rays.iter().enumerate() {
             let t_max = t_max(i);
@@ -50,25 +50,28 @@ impl Packet {
                 continue;
             }
             valid |= 1 << i;
-            let (o, d) = (ray.origin, ray.direction);
-            let inv = d.to_array().map(crate::wide::safe_recip);
             for a in 0..3 {
-                lanes[a][i] = o[a];
-                lanes[3 + a][i] = d[a];
-                lanes[6 + a][i] = inv[a];
-                lanes[9 + a][i] = -o[a] * inv[a];
+                lanes[a][i] = ray.origin[a];
+                lanes[3 + a][i] = ray.direction[a];
             }
-            lanes[12][i] = t_min;
-            lanes[13][i] = t_max;
+            lanes[6][i] = t_min;
+            lanes[7][i] = t_max;
         }
         let v = |k: usize| f32x16::new(lanes[k]);
+        let (o, d) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)]);
+        // crate::wide::safe_recip, sixteen at a time.
+        let inv = d.map(|d| {
+            let tiny = d.abs().simd_lt(f32x16::splat(1e-30));
+            let signed_huge = f32x16::splat(1e30) | (d & f32x16::splat(-0.0));
+            tiny.bitselect(signed_huge, f32x16::ONE / d)
+        });
         Packet {
-            o: [v(0), v(1), v(2)],
-            d: [v(3), v(4), v(5)],
-            inv: [v(6), v(7), v(8)],
-            neg_o_inv: [v(9), v(10), v(11)],
-            t_min: v(12),
-            t_max: v(13),
+            neg_o_inv: [0, 1, 2].map(|a| -o[a] * inv[a]),
+            o,
+            d,
+            inv,
+            t_min: v(6),
+            t_max: v(7),
             valid,
         }
     }

@@ -138,8 +138,9 @@ fn render_band(
             let (tw, th) = (TILE.min(w - tx), TILE.min(rows - ty));
             // Band-relative pixel index of each lane.
             let mut pixels = [0usize; PACKET];
-            for (k, p) in pixels[..tw * th].iter_mut().enumerate() {
-                *p = (ty + k / tw) * w + tx + k % tw;
+            let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| y * w + x));
+            for (p, i) in pixels.iter_mut().zip(lanes) {
+                *p = i;
             }
             let pixels = &pixels[..tw * th];
             tile.sums[..pixels.len()].fill(PixelSum::default());
