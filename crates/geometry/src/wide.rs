@@ -11,6 +11,7 @@
 
 use crate::huge::HugeArray;
 use crate::tri4::Tri4;
+use crate::triangle::EDGE_TOLERANCE;
 use glam::Vec3;
 use obvhs::bvh2::Bvh2;
 use wide::f32x8;
@@ -27,6 +28,11 @@ const EMPTY: u32 = u32::MAX;
 pub(crate) const WIDTH: usize = 8;
 /// Entries of the fixed traversal stack (on the call stack: no allocation per ray).
 pub(crate) const STACK: usize = 256;
+/// How far a box reaches past its triangles, as a fraction of its diagonal. The triangle test
+/// accepts barycentrics down to −[`EDGE_TOLERANCE`], that is points up to 2·EDGE_TOLERANCE of the
+/// longest edge outside the triangle (at a corner); a box that stopped at the vertices would hide
+/// those hits from the traversal while the brute-force loop still finds them.
+const BOX_PAD: f32 = 4.0 * EDGE_TOLERANCE;
 /// 1 + 2γ₃ with γₙ = nε/(1 − nε): makes the slab test conservative under rounding.
 const ROBUST: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
@@ -235,8 +241,10 @@ impl Wide {
 }
 
 impl Node8 {
-    /// Fills `slot` with a child's box and reference.
+    /// Fills `slot` with a child's box, grown by [`BOX_PAD`] of its diagonal, and reference.
     pub fn set(&mut self, slot: usize, lo: glam::Vec3A, hi: glam::Vec3A, child: u32) {
+        let pad = glam::Vec3A::splat((hi - lo).length() * BOX_PAD);
+        let (lo, hi) = (lo - pad, hi + pad);
         self.used |= 1 << slot;
         for a in 0..3 {
             self.planes[2 * a][slot] = lo[a];

@@ -200,3 +200,37 @@ fn hits_closer_than_obvhs_node_epsilon_are_found() {
         assert!(bvh.closest_hit(&ray, d * 2.0, f32::INFINITY).is_none());
     }
 }
+
+#[test]
+fn hits_the_edge_tolerance_accepts_are_inside_the_boxes_too() {
+    // The triangle test accepts points up to a millionth (in barycentrics) outside an edge; where
+    // that edge lies on a box face, the box must reach that far too, or the BVH misses a hit the
+    // brute-force loop finds. The Cornell box's corners met this at 1 sample in 262,144.
+    let mesh = Mesh::new(
+        "t",
+        vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(100.0, 0.0, 0.0),
+            Vec3::new(0.0, 100.0, 0.0),
+        ],
+        vec![[0, 1, 2]],
+    );
+    let bvh = bvh_of(&mesh);
+    for outside in [1e-6f32, 2e-5, 5e-5, 9e-5] {
+        for o in [
+            Vec3::new(50.0, -outside, 1.0),
+            Vec3::new(-outside, 50.0, 1.0),
+        ] {
+            let ray = Ray::new(o, -Vec3::Z);
+            let brute = bvh.closest_hit_brute_force(&ray, 0.0, 10.0).map(|h| h.t);
+            assert_eq!(bvh.closest_hit(&ray, 0.0, 10.0).map(|h| h.t), brute, "{o}");
+            assert_eq!(bvh.occluded(o, -Vec3::Z, 10.0), brute.is_some(), "{o}");
+            let mut packet = [None];
+            bvh.intersect_packet(&[ray], 0.0, 10.0, &mut packet);
+            assert_eq!(packet[0].map(|h| h.t), brute, "{o}");
+        }
+    }
+    // The tolerance really reaches past the edge (so the loop above tests something).
+    let near_edge = Ray::new(Vec3::new(50.0, -2e-5, 1.0), -Vec3::Z);
+    assert!(bvh.closest_hit_brute_force(&near_edge, 0.0, 10.0).is_some());
+}
