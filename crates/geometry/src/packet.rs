@@ -161,9 +161,9 @@ fn intersect_lanes(tri: &[f32; 12], p: &Packet) -> (f32x16, f32x16, f32x16, f32x
 }
 
 impl Bvh {
-    /// The closest hit of each ray (at most [`PACKET`]) with t in [t_min, t_max], into `out`
-    /// (`None` for a miss or an invalid ray): for every lane exactly what [`Bvh::intersect`]
-    /// returns, up to the choice between triangles hit at the same distance.
+    /// The closest hit of each ray with t in [t_min, t_max], into `out` (`None` for a miss or an
+    /// invalid ray), traced [`PACKET`] rays at a time: for every ray exactly what
+    /// [`Bvh::intersect`] returns, up to the choice between triangles hit at the same distance.
     pub fn intersect_packet(
         &self,
         rays: &[Ray],
@@ -192,22 +192,39 @@ impl Bvh {
         });
     }
 
-    /// Whether each ray (at most [`PACKET`]) meets a triangle with t in [0, t_max[i]], into
-    /// `out`: for every lane exactly what [`Bvh::occluded`] returns.
+    /// Whether each ray meets a triangle with t in [0, t_max[i]], into `out`, traced [`PACKET`]
+    /// rays at a time: for every ray exactly what [`Bvh::occluded`] returns.
     pub fn occluded_packet(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
         assert!(
             rays.len() == out.len() && rays.len() == t_max.len(),
             "one t_max and result per ray"
         );
-        let p = Packet::new(self, rays, 0.0, |i| t_max[i]);
-        let occluded = if p.valid != 0 { self.packet_any(p) } else { 0 };
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = occluded & (1 << i) != 0;
+        let chunks = rays.chunks(PACKET).zip(t_max.chunks(PACKET));
+        for ((rays, t_max), out) in chunks.zip(out.chunks_mut(PACKET)) {
+            let p = Packet::new(self, rays, 0.0, |i| t_max[i]);
+            let occluded = if p.valid != 0 { self.packet_any(p) } else { 0 };
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = occluded & (1 << i) != 0;
+            }
         }
     }
 
-    /// Traces a closest-hit packet and hands each lane's result to `each`.
+    /// Traces closest-hit packets of up to [`PACKET`] rays and hands each ray's result, by its
+    /// index in `rays`, to `each`.
     fn packet_found(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: f32,
+        mut each: impl FnMut(usize, Option<Found>),
+    ) {
+        for (c, chunk) in rays.chunks(PACKET).enumerate() {
+            self.one_packet_found(chunk, t_min, t_max, |i, f| each(c * PACKET + i, f));
+        }
+    }
+
+    /// [`Bvh::packet_found`] for at most [`PACKET`] rays.
+    fn one_packet_found(
         &self,
         rays: &[Ray],
         t_min: f32,

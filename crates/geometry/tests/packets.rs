@@ -106,4 +106,18 @@ fn incoherent_partial_and_invalid_packets_agree_with_single_rays() {
     assert!(hits > 500 && occluded == hits, "{hits} {occluded}");
     let (short, _) = check(&bvh, &rays, 0.5);
     assert!(short < hits, "{short}");
+    // Any number of rays at once: traced sixteen at a time, answered in order.
+    let mut all = vec![None; rays.len()];
+    bvh.intersect_packet(&rays, 0.0, f32::INFINITY, &mut all);
+    for (ray, a) in rays.iter().zip(&all) {
+        assert_eq!(
+            a.map(|h| h.t),
+            bvh.intersect(ray, 0.0, f32::INFINITY).map(|h| h.t)
+        );
+    }
+    let mut occ = vec![false; rays.len()];
+    bvh.occluded_packet(&rays, &vec![0.5; rays.len()], &mut occ);
+    for (ray, &o) in rays.iter().zip(&occ) {
+        assert_eq!(o, bvh.occluded(ray.origin, ray.direction, 0.5));
+    }
 }
