@@ -16,102 +16,21 @@
 
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
+use crate::preset::BuildPreset;
 use crate::scene::SceneGeometry;
 use crate::stats::BvhStats;
 use crate::tri4::{Ray4, Tri4};
 use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf};
 use glam::{Vec2, Vec3, Vec3A};
-use obvhs::BvhBuildParams;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 use std::mem::MaybeUninit;
-use std::str::FromStr;
 use std::time::{Duration, Instant};
 
 /// Depth at which the fixed traversal stack could overflow: traversal keeps at most seven pending
 /// children per level, plus the eight of the node being expanded.
 pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - WIDTH as u32) / (WIDTH as u32 - 1);
-
-/// obvhs's build presets, from fastest build to fastest traversal.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum BuildPreset {
-    /// PLOC with the nearest neighbour only, no reinsertion: the fastest build.
-    Fastest,
-    /// As fastest, plus a little reinsertion.
-    VeryFast,
-    /// PLOC search radius 6.
-    Fast,
-    /// PLOC search radius 14 (the default: the best tree short of pre-splits).
-    #[default]
-    Medium,
-    /// Spatial pre-splits and wide search.
-    Slow,
-    /// Full reinsertion.
-    VerySlow,
-}
-
-impl BuildPreset {
-    /// Every preset, in order.
-    pub const ALL: [BuildPreset; 6] = [
-        Self::Fastest,
-        Self::VeryFast,
-        Self::Fast,
-        Self::Medium,
-        Self::Slow,
-        Self::VerySlow,
-    ];
-
-    /// The preset's name as written on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Fastest => "fastest",
-            Self::VeryFast => "very-fast",
-            Self::Fast => "fast",
-            Self::Medium => "medium",
-            Self::Slow => "slow",
-            Self::VerySlow => "very-slow",
-        }
-    }
-
-    /// obvhs's parameters for this preset, with one triangle per binary leaf: the collapse packs
-    /// leaves itself ([`crate::collapse`]), and packs them better than obvhs's leaf collapse (a
-    /// lower SAH cost for every preset, in less time).
-    fn params(self) -> BvhBuildParams {
-        BvhBuildParams {
-            max_prims_per_leaf: 1,
-            ..self.obvhs_params()
-        }
-    }
-
-    /// obvhs's own preset.
-    fn obvhs_params(self) -> BvhBuildParams {
-        match self {
-            Self::Fastest => BvhBuildParams::fastest_build(),
-            Self::VeryFast => BvhBuildParams::very_fast_build(),
-            Self::Fast => BvhBuildParams::fast_build(),
-            Self::Medium => BvhBuildParams::medium_build(),
-            Self::Slow => BvhBuildParams::slow_build(),
-            Self::VerySlow => BvhBuildParams::very_slow_build(),
-        }
-    }
-}
-
-impl FromStr for BuildPreset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|p| p.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<_> = Self::ALL.iter().map(|p| p.name()).collect();
-                format!(
-                    "unknown BVH preset `{s}`: expected one of {}",
-                    names.join(", ")
-                )
-            })
-    }
-}
 
 /// A scene's triangles with the hierarchy over them.
 pub struct Bvh {

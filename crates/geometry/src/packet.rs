@@ -192,7 +192,7 @@ impl Bvh {
         });
     }
 
-    /// Whether each ray meets a triangle with t in [0, t_max[i]], into `out`, traced [`PACKET`]
+    /// Whether each ray meets a triangle with t in [0, `t_max[i]`], into `out`, traced [`PACKET`]
     /// rays at a time: for every ray exactly what [`Bvh::occluded`] returns.
     pub fn occluded_packet(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
         assert!(

@@ -1,0 +1,86 @@
+//! obvhs's build presets, from the fastest build to the best tree, and the parameters each
+//! passes to obvhs's PLOC builder: always one triangle per binary leaf, since the collapse to
+//! eight wide packs the leaves itself ([`crate::collapse`]).
+
+use obvhs::BvhBuildParams;
+use std::str::FromStr;
+
+/// obvhs's build presets, from fastest build to fastest traversal.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BuildPreset {
+    /// PLOC with the nearest neighbour only, no reinsertion: the fastest build.
+    Fastest,
+    /// As fastest, plus a little reinsertion.
+    VeryFast,
+    /// PLOC search radius 6.
+    Fast,
+    /// PLOC search radius 14 (the default: the best tree short of pre-splits).
+    #[default]
+    Medium,
+    /// Spatial pre-splits and wide search.
+    Slow,
+    /// Full reinsertion.
+    VerySlow,
+}
+
+impl BuildPreset {
+    /// Every preset, in order.
+    pub const ALL: [BuildPreset; 6] = [
+        Self::Fastest,
+        Self::VeryFast,
+        Self::Fast,
+        Self::Medium,
+        Self::Slow,
+        Self::VerySlow,
+    ];
+
+    /// The preset's name as written on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fastest => "fastest",
+            Self::VeryFast => "very-fast",
+            Self::Fast => "fast",
+            Self::Medium => "medium",
+            Self::Slow => "slow",
+            Self::VerySlow => "very-slow",
+        }
+    }
+
+    /// obvhs's parameters for this preset, with one triangle per binary leaf: the collapse packs
+    /// leaves itself ([`crate::collapse`]), and packs them better than obvhs's leaf collapse (a
+    /// lower SAH cost for every preset, in less time).
+    pub(crate) fn params(self) -> BvhBuildParams {
+        BvhBuildParams {
+            max_prims_per_leaf: 1,
+            ..self.obvhs_params()
+        }
+    }
+
+    /// obvhs's own preset.
+    fn obvhs_params(self) -> BvhBuildParams {
+        match self {
+            Self::Fastest => BvhBuildParams::fastest_build(),
+            Self::VeryFast => BvhBuildParams::very_fast_build(),
+            Self::Fast => BvhBuildParams::fast_build(),
+            Self::Medium => BvhBuildParams::medium_build(),
+            Self::Slow => BvhBuildParams::slow_build(),
+            Self::VerySlow => BvhBuildParams::very_slow_build(),
+        }
+    }
+}
+
+impl FromStr for BuildPreset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|p| p.name()).collect();
+                format!(
+                    "unknown BVH preset `{s}`: expected one of {}",
+                    names.join(", ")
+                )
+            })
+    }
+}
