@@ -9,15 +9,13 @@
 use crate::bvh::{Bvh, Found, Query};
 use crate::hit::{Hit, Ray, RayHit};
 use crate::triangle::EDGE_TOLERANCE;
-use crate::wide::{Node8, STACK, WIDTH, leaf};
+use crate::wide::{Node8, ROBUST, STACK, WIDTH, leaf};
 use glam::{Vec2, Vec3};
 use std::mem::MaybeUninit;
 use wide::f32x16;
 
 /// Rays in a packet.
 pub const PACKET: usize = 16;
-/// 1 + 2γ₃, as in the single-ray slab test.
-const ROBUST: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// Sixteen rays in structure-of-arrays form with their intervals.
 struct Packet {
@@ -362,8 +360,8 @@ impl Bvh {
         stack_node[0].write(0);
         stack_near[0].write(p.t_min);
         let mut sp = 1;
+        // A finished lane's interval is emptied (t_max = −∞), so nothing it meets counts again.
         let mut occluded = 0u32;
-        let mut open = ALL;
         while sp > 0 {
             sp -= 1;
             // SAFETY: slots below `sp` were written before `sp` was raised past them.
@@ -386,9 +384,7 @@ impl Bvh {
                 if occluded & p.valid == p.valid {
                     return p.valid;
                 }
-                let done = lane_mask(occluded);
-                p.t_max = done.bitselect(f32x16::NEG_INFINITY, p.t_max);
-                open = done.bitselect(f32x16::ZERO, open);
+                p.t_max = lane_mask(occluded).bitselect(f32x16::NEG_INFINITY, p.t_max);
                 continue;
             }
             if let Some((first, count)) = leaf(node) {
@@ -397,17 +393,15 @@ impl Bvh {
                         if wide.group_triangles[g][lane] == u32::MAX {
                             break;
                         }
+                        // Only open lanes can hit: the others' intervals are empty.
                         let (mask, ..) = intersect_lanes(&wide.groups[g].lane(lane), &p);
-                        let new = mask & open;
-                        let bits = new.to_bitmask();
+                        let bits = mask.to_bitmask();
                         if bits != 0 {
                             occluded |= bits;
                             if occluded & p.valid == p.valid {
                                 return p.valid;
                             }
-                            // Finished lanes get an empty interval.
-                            p.t_max = new.bitselect(f32x16::NEG_INFINITY, p.t_max);
-                            open = new.bitselect(f32x16::ZERO, open);
+                            p.t_max = mask.bitselect(f32x16::NEG_INFINITY, p.t_max);
                         }
                     }
                 }

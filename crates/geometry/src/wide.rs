@@ -34,7 +34,8 @@ pub(crate) const STACK: usize = 256;
 /// those hits from the traversal while the brute-force loop still finds them.
 const BOX_PAD: f32 = 4.0 * EDGE_TOLERANCE;
 /// 1 + 2γ₃ with γₙ = nε/(1 − nε): makes the slab test conservative under rounding.
-const ROBUST: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
+pub(crate) const ROBUST: f32 =
+    1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// Eight child boxes and references.
 #[derive(Clone, Copy, Debug)]

@@ -28,11 +28,14 @@ fn check(bvh: &Bvh, rays: &[Ray], t_max: f32) -> (usize, usize) {
             match (packet, single) {
                 (Some(p), Some(s)) => {
                     assert_eq!(p.t.to_bits(), s.t.to_bits(), "{ray:?}");
+                    // The packet's triangle, at its barycentrics, is where the ray is at t.
+                    let [a, b, c] = bvh.geometry().corners(p.triangle as usize);
+                    let (b1, b2) = (p.barycentrics.x, p.barycentrics.y);
+                    let at = a * (1.0 - b1 - b2) + b * b1 + c * b2;
+                    let scale = 1.0 + ray.at(p.t).length();
+                    assert!((at - ray.at(p.t)).length() <= 1e-4 * scale, "{ray:?}");
                     // Two triangles hit at exactly the same t may be chosen either way.
-                    if p.triangle != s.triangle {
-                        let other = bvh.closest_hit_brute_force(ray, p.t, p.t).expect("a tie");
-                        assert_eq!(other.t, p.t);
-                    } else {
+                    if p.triangle == s.triangle {
                         assert_eq!(p.barycentrics, s.barycentrics);
                         assert_eq!(p.normal, s.normal);
                     }
