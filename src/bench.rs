@@ -69,12 +69,18 @@ struct Timing {
 /// Runs `f` once to warm up, then `repeats` times, timing each run.
 fn measure(repeats: usize, mut f: impl FnMut() -> Duration) -> Timing {
     f();
-    let mut runs: Vec<Duration> = (0..repeats.max(1)).map(|_| f()).collect();
-    runs.sort();
-    Timing {
-        best: runs[0],
-        median: runs[runs.len() / 2],
-        binary: Duration::ZERO,
+    Timing::of((0..repeats.max(1)).map(|_| f()).collect())
+}
+
+impl Timing {
+    /// The best and median of some runs (at least one).
+    fn of(mut runs: Vec<Duration>) -> Self {
+        runs.sort();
+        Timing {
+            best: runs[0],
+            median: runs[runs.len() / 2],
+            binary: Duration::ZERO,
+        }
     }
 }
 
@@ -114,7 +120,6 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
     let np = args.width as usize * args.height as usize;
     let mut primary = vec![PrimaryResult::default(); np];
-    let mut trace_seconds = [0.0f64; 2];
     for &n in &threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -130,7 +135,6 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)))
             });
             let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
-            trace_seconds[0] = t.best.as_secs_f64();
             if want(Workload::Primary) {
                 report.rays(
                     "primary",
@@ -154,7 +158,6 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 })
             });
             let occ = occluded.iter().filter(|&&o| o).count();
-            trace_seconds[1] = t.best.as_secs_f64();
             if want(Workload::Shadow) {
                 report.rays(
                     "shadow",
@@ -189,21 +192,34 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 shadows: true,
                 progress: None,
             };
+            // The frame and the trace-only kernels it is compared with run in turn, round after
+            // round, so that a slow spell of the machine weighs on both sides of the ratio.
+            let mut occluded = vec![false; shadow_rays.len()];
             let mut rays = 0;
-            let t = measure(args.repeats, || {
+            let mut rounds = Vec::new();
+            for round in 0..=args.repeats.max(1) {
+                let p = pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)));
+                let s = pool.install(|| {
+                    timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
+                });
                 let (_, stats) = tracer::render(&scene, &options).expect("valid settings");
                 rays = stats.rays.primary + stats.rays.shadow;
-                stats.render_time
-            });
-            let trace_only =
-                (np + shadow_rays.len()) as f64 / (trace_seconds[0] + trace_seconds[1]);
+                if round > 0 {
+                    rounds.push((stats.render_time, p + s));
+                }
+            }
+            let trace_rays = (np + shadow_rays.len()) as f64;
+            let best_trace = rounds.iter().map(|r| r.1).min().unwrap_or_default();
+            let t = Timing::of(rounds.iter().map(|r| r.0).collect());
+            let trace_only = trace_rays / best_trace.as_secs_f64();
             let render = rays as f64 / t.best.as_secs_f64();
             report.rays(
                 "render",
                 n,
                 rays as usize,
                 &t,
-                json!({"vs_trace_only": render / trace_only}),
+                json!({"vs_trace_only": render / trace_only,
+                "trace_only_mrays": trace_only / 1e6}),
             );
         }
     }
