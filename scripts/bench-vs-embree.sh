@@ -19,9 +19,9 @@ for m in "${meshes[@]}"; do
   # Interleaved: peer, penumbra, for each mesh; 1 thread pinned to core 0, then 2 threads.
   taskset -c 0 target/peers/embree_native "$shared/data/$m" --threads 1 --packets 16 --repeats "$repeats" > "$out/$name.embree1.jsonl"
   taskset -c 0 target/release/penumbra bench "$shared/data/$m" --threads 1 --repeats "$repeats" --json > "$out/$name.penumbra1.jsonl"
-  target/peers/embree_native "$shared/data/$m" --threads 2 --packets 16 --repeats "$repeats" > "$out/$name.embree2.jsonl"
+  target/peers/embree_native "$shared/data/$m" --threads 2 --packets 16 --repeats "$repeats" --build-repeats "$repeats" > "$out/$name.embree2.jsonl"
   target/release/penumbra bench "$shared/data/$m" --threads 2 --repeats "$repeats" --json > "$out/$name.penumbra2.jsonl"
-  target/release/penumbra bench "$shared/data/$m" --workload build --bvh-preset fastest --json > "$out/$name.fastest.jsonl"
+  target/release/penumbra bench "$shared/data/$m" --workload build --bvh-preset fastest --repeats "$repeats" --json > "$out/$name.fastest.jsonl"
 done
 python3 - "$out" "${meshes[@]}" <<'PY'
 import json, sys, os
@@ -56,8 +56,8 @@ for m in meshes:
         print(f"| {name} | {t} | render (shaded frame) | – | – | {render['mrays_best']:.2f} | "
               f"{render['vs_trace_only']:.2f}× of trace-only | |")
 print()
-print("| mesh | Embree build (s, all threads) | penumbra build, medium (s) | of which obvhs binary BVH | SAH cost | penumbra build, fastest (s) | SAH cost | penumbra bytes/triangle | Embree peak RSS (MiB) | penumbra peak RSS (MiB) |")
-print("|---|---|---|---|---|---|---|---|---|---|")
+print("| mesh | Embree build (s, all threads) | penumbra build, medium (s) | of which obvhs binary BVH | SAH cost | penumbra build, fastest (s) | SAH cost | fastest / Embree | penumbra bytes/triangle | Embree peak RSS (MiB) | penumbra peak RSS (MiB) |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 for m in meshes:
     name = os.path.basename(m).replace(".obj.gz", "")
     e = load(f"{out}/{name}.embree2.jsonl")
@@ -68,6 +68,6 @@ for m in meshes:
     pm = next(r for r in p if r["event"] == "memory")
     pf = next(r for r in load(f"{out}/{name}.fastest.jsonl") if r["event"] == "build")
     print(f"| {name} | {eb['best_commit_s']:.3f} | {pb['best_s']:.3f} | {pb['binary_bvh_s']:.3f} | {pb['sah_cost']:.2f} | "
-          f"{pf['best_s']:.3f} | {pf['sah_cost']:.2f} | "
+          f"{pf['best_s']:.3f} | {pf['sah_cost']:.2f} | {pf['best_s'] / eb['best_commit_s']:.2f}× | "
           f"{pm['bytes_per_triangle']:.0f} | {em['peak_rss_kb'] / 1024:.0f} | {pm['peak_rss_kb'] / 1024:.0f} |")
 PY

@@ -66,10 +66,14 @@ struct Timing {
     binary: Duration,
 }
 
-/// Runs `f` once to warm up, then `repeats` times, timing each run.
+/// Runs `f` once to warm up, then `repeats` times, timing each run (the warm-up alone when
+/// `repeats` is 0).
 fn measure(repeats: usize, mut f: impl FnMut() -> Duration) -> Timing {
-    f();
-    Timing::of((0..repeats.max(1)).map(|_| f()).collect())
+    let warm_up = f();
+    if repeats == 0 {
+        return Timing::of(vec![warm_up]);
+    }
+    Timing::of((0..repeats).map(|_| f()).collect())
 }
 
 impl Timing {
@@ -96,6 +100,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         return Err(Failure::input(
             "--width and --height: expected 1 to 16384 pixels",
         ));
+    }
+    if args.repeats == 0 {
+        return Err(Failure::input("--repeats: expected at least 1 timed run"));
     }
     let threads = if args.threads.is_empty() {
         let all = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -130,10 +137,13 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             })?;
         let want = |w: Workload| args.workload == w || args.workload == Workload::All;
         // Primary rays also produce the shadow rays, so they run whenever shadows are wanted.
+        // The render workload times its own rounds of these kernels: one run here gives its rays.
+        let repeats = |w| if want(w) { args.repeats } else { 0 };
         if want(Workload::Primary) || want(Workload::Shadow) || want(Workload::Render) {
-            let t = measure(args.repeats, || {
-                pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)))
-            });
+            let t = measure(
+                repeats(Workload::Primary).max(repeats(Workload::Shadow)),
+                || pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary))),
+            );
             let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
             if want(Workload::Primary) {
                 report.rays(
@@ -150,7 +160,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         } else {
             Vec::new()
         };
-        if want(Workload::Shadow) || want(Workload::Render) {
+        if want(Workload::Shadow) {
             let mut occluded = vec![false; shadow_rays.len()];
             let t = measure(args.repeats, || {
                 pool.install(|| {
@@ -158,16 +168,14 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 })
             });
             let occ = occluded.iter().filter(|&&o| o).count();
-            if want(Workload::Shadow) {
-                report.rays(
-                    "shadow",
-                    n,
-                    shadow_rays.len(),
-                    &t,
-                    json!({"occluded": occ,
-                    "occluded_fraction": occ as f64 / shadow_rays.len().max(1) as f64}),
-                );
-            }
+            report.rays(
+                "shadow",
+                n,
+                shadow_rays.len(),
+                &t,
+                json!({"occluded": occ,
+                "occluded_fraction": occ as f64 / shadow_rays.len().max(1) as f64}),
+            );
         }
         if want(Workload::Random) {
             let rays = setup.random_rays(tracer::PEER_SEED);
@@ -231,10 +239,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Builds the BVH again `3` times to time it (the first build came with loading).
+/// Builds the BVH again `--repeats` times (at least 3) to time it (the first build came with loading).
 fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     let geometry = scene.bvh.geometry().clone();
-    let mut runs: Vec<(Duration, Duration)> = (0..3)
+    let mut runs: Vec<(Duration, Duration)> = (0..args.repeats.max(3))
         .map(|_| {
             Bvh::build(geometry.clone(), args.bvh_preset)
                 .map(|b| (b.stats().build_time, b.stats().binary_build_time))
@@ -244,7 +252,7 @@ fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     runs.sort();
     Timing {
         best: runs[0].0,
-        median: runs[1].0,
+        median: runs[runs.len() / 2].0,
         binary: runs[0].1,
     }
 }

@@ -233,4 +233,14 @@ fn absurd_settings_and_usage_errors_exit_2() {
         penumbra(&["info", "/nonexistent.toml"]).status.code(),
         Some(2)
     );
+    for (flag, value) in [("--width", "0"), ("--repeats", "0")] {
+        let o = penumbra(&["bench", &cornell(), flag, value]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "bench {flag} {value}: {}",
+            stderr(&o)
+        );
+        assert!(stderr(&o).contains(flag), "{}", stderr(&o));
+    }
 }
