@@ -205,7 +205,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             let mut occluded = vec![false; shadow_rays.len()];
             let mut rays = 0;
             let mut rounds = Vec::new();
-            for round in 0..=args.repeats.max(1) {
+            for round in 0..=args.repeats {
                 let p = pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)));
                 let s = pool.install(|| {
                     timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
@@ -239,7 +239,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Builds the BVH again `--repeats` times (at least 3) to time it (the first build came with loading).
+/// Builds the BVH again `--repeats` times, at least 3, to time it (the first came with loading).
 fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     let geometry = scene.bvh.geometry().clone();
     let mut runs: Vec<(Duration, Duration)> = (0..args.repeats.max(3))
