@@ -1,8 +1,10 @@
-//! The program's allocator: the system's, except that a large block (≥ 4 MiB: a BVH build's
-//! triangle, node and sort buffers, a film layer) is mapped straight from the kernel on a 2 MiB
-//! boundary and advised for transparent huge pages (`madvise(MADV_HUGEPAGE)`), as Embree maps its
-//! own buffers. Its first touch then faults once per 2 MiB instead of once per 4 KiB page, and a
-//! walk through it misses the TLB far less. Freed, it goes straight back to the kernel. Large
+//! The program's allocator: the system's, except that a large block (≥ 32 MiB: a big mesh's BVH
+//! build buffers for triangles, boxes, sort keys and nodes) is mapped straight from the kernel on
+//! a 2 MiB boundary and advised for transparent huge pages (`madvise(MADV_HUGEPAGE)`), as Embree
+//! maps its own buffers. Its first touch then faults once per 2 MiB instead of once per 4 KiB
+//! page, and a walk through it misses the TLB far less. Freed, it goes straight back to the
+//! kernel, as glibc's allocator returns every block above its largest mmap threshold (32 MiB);
+//! smaller blocks stay with glibc, which reuses freed memory without new page faults. Large
 //! blocks grow in place or move with `mremap`, without copying. Elsewhere than Linux, the system
 //! allocator alone.
 
@@ -15,7 +17,7 @@ mod linux {
     use std::ptr;
 
     /// Blocks at least this large are mapped on huge pages.
-    const LARGE: usize = 4 << 20;
+    const LARGE: usize = 32 << 20;
     /// Size and alignment of a transparent huge page.
     const HUGE_PAGE: usize = 2 << 20;
 
@@ -160,7 +162,15 @@ mod tests {
     fn large_blocks_are_aligned_zeroed_and_keep_their_contents_through_realloc() {
         let a = HugeAlloc;
         // Small → small, small → large, large → larger (mremap), large → smaller, large → small.
-        let sizes = [1000, 3 * MIB, 5 * MIB, 13 * MIB + 7, 6 * MIB, 2 * MIB, 100];
+        let sizes = [
+            1000,
+            3 * MIB,
+            40 * MIB,
+            53 * MIB + 7,
+            36 * MIB,
+            2 * MIB,
+            100,
+        ];
         // SAFETY: every pointer comes from `a` with the layout it is given back with.
         unsafe {
             let mut layout = Layout::from_size_align(sizes[0], 8).unwrap();
@@ -177,13 +187,13 @@ mod tests {
                 );
                 layout = Layout::from_size_align(n, 8).unwrap();
                 fill(p, n, 7);
-                if n >= 4 * MIB {
+                if n >= 32 * MIB {
                     assert_eq!(p as usize % 4096, 0, "a large block is page-aligned");
                 }
             }
             a.dealloc(p, layout);
 
-            let zeroed = Layout::from_size_align(9 * MIB, 64).unwrap();
+            let zeroed = Layout::from_size_align(33 * MIB, 64).unwrap();
             let z = a.alloc_zeroed(zeroed);
             assert_eq!(
                 z as usize % (2 * MIB),
@@ -194,21 +204,21 @@ mod tests {
             a.dealloc(z, zeroed);
 
             // A layout asking for 2 MiB alignment (the BVH's arrays) gets it.
-            let huge = Layout::from_size_align(6 * MIB, 2 * MIB).unwrap();
+            let huge = Layout::from_size_align(34 * MIB, 2 * MIB).unwrap();
             let h = a.alloc(huge);
             assert_eq!(h as usize % (2 * MIB), 0);
             fill(h, huge.size(), 3);
-            let h = a.realloc(h, huge, 9 * MIB);
+            let h = a.realloc(h, huge, 41 * MIB);
             assert_eq!(h as usize % (2 * MIB), 0, "realloc keeps a 2 MiB alignment");
-            assert!(holds(h, 6 * MIB, 3));
-            a.dealloc(h, Layout::from_size_align(9 * MIB, 2 * MIB).unwrap());
+            assert!(holds(h, 34 * MIB, 3));
+            a.dealloc(h, Layout::from_size_align(41 * MIB, 2 * MIB).unwrap());
         }
     }
 
     #[test]
     fn vectors_on_the_global_allocator_grow_and_shrink_intact() {
         let mut v: Vec<u64> = Vec::new();
-        for i in 0..3_000_000u64 {
+        for i in 0..6_000_000u64 {
             v.push(i * 3);
         }
         assert!(v.iter().enumerate().all(|(i, &x)| x == i as u64 * 3));
