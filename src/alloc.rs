@@ -4,8 +4,9 @@
 //! maps its own buffers. Its first touch then faults once per 2 MiB instead of once per 4 KiB
 //! page, and a walk through it misses the TLB far less. Freed, it goes straight back to the
 //! kernel, as glibc's allocator returns every block above its largest mmap threshold (32 MiB);
-//! smaller blocks stay with glibc, which reuses freed memory without new page faults. Large
-//! blocks grow in place or move with `mremap`, without copying. Elsewhere than Linux, the system
+//! smaller blocks stay with glibc, which reuses freed memory without new page faults. A large
+//! block asking for at most page alignment grows or moves with `mremap`, without copying.
+//! Elsewhere than Linux, the system
 //! allocator alone.
 
 #[cfg(target_os = "linux")]
