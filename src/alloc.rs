@@ -6,8 +6,7 @@
 //! kernel, as glibc's allocator returns every block above its largest mmap threshold (32 MiB);
 //! smaller blocks stay with glibc, which reuses freed memory without new page faults. A large
 //! block asking for at most page alignment grows or moves with `mremap`, without copying.
-//! Elsewhere than Linux, the system
-//! allocator alone.
+//! Elsewhere than Linux, the system allocator alone.
 
 #[cfg(target_os = "linux")]
 pub use linux::HugeAlloc;
