@@ -217,6 +217,9 @@ mod tests {
 
     #[test]
     fn vectors_on_the_global_allocator_grow_and_shrink_intact() {
+        // Served by HugeAlloc, not glibc (whose large blocks start 16 bytes into a page).
+        let fresh: Vec<u64> = Vec::with_capacity(5 << 20);
+        assert_eq!(fresh.as_ptr() as usize % (2 * MIB), 0);
         let mut v: Vec<u64> = Vec::new();
         for i in 0..6_000_000u64 {
             v.push(i * 3);

@@ -137,13 +137,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             })?;
         let want = |w: Workload| args.workload == w || args.workload == Workload::All;
         // Primary rays also produce the shadow rays, so they run whenever shadows are wanted.
-        // The render workload times its own rounds of these kernels: one run here gives its rays.
-        let repeats = |w| if want(w) { args.repeats } else { 0 };
+        // Timed only when reported: otherwise one run gives the shadow rays (the render workload
+        // times its own rounds of these kernels).
         if want(Workload::Primary) || want(Workload::Shadow) || want(Workload::Render) {
-            let t = measure(
-                repeats(Workload::Primary).max(repeats(Workload::Shadow)),
-                || pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary))),
-            );
+            let repeats = if want(Workload::Primary) {
+                args.repeats
+            } else {
+                0
+            };
+            let t = measure(repeats, || {
+                pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)))
+            });
             let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
             if want(Workload::Primary) {
                 report.rays(
@@ -242,18 +246,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
 /// Builds the BVH again `--repeats` times, at least 3, to time it (the first came with loading).
 fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     let geometry = scene.bvh.geometry().clone();
-    let mut runs: Vec<(Duration, Duration)> = (0..args.repeats.max(3))
+    let runs: Vec<(Duration, Duration)> = (0..args.repeats.max(3))
         .map(|_| {
             Bvh::build(geometry.clone(), args.bvh_preset)
                 .map(|b| (b.stats().build_time, b.stats().binary_build_time))
                 .unwrap_or_default()
         })
         .collect();
-    runs.sort();
     Timing {
-        best: runs[0].0,
-        median: runs[runs.len() / 2].0,
-        binary: runs[0].1,
+        // The binary-BVH part of the fastest build.
+        binary: runs.iter().min().map_or(Duration::ZERO, |r| r.1),
+        ..Timing::of(runs.iter().map(|r| r.0).collect())
     }
 }
 
