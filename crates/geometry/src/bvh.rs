@@ -152,9 +152,11 @@ impl Bvh {
         self.traverse_any(r)
     }
 
-    /// Closest-hit traversal: where the nearest triangle was found. Each node's children are
-    /// taken near to far: leaves are tested at once (shrinking t_max for what follows), the
-    /// nearest inner child is entered directly and the others wait on the stack.
+    /// Closest-hit traversal: where the nearest triangle was found. Children are taken near to
+    /// far, leaves and inner nodes alike (Embree's order): the nearest child entered is visited
+    /// next, the others wait on the stack with their entry distance, and a pending child whose
+    /// entry lies beyond the closest hit found since is dropped when popped. One or two children
+    /// (most nodes, for incoherent rays) need no sort.
     fn traverse_closest(&self, r: Query) -> Option<Found> {
         let mut slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
         let ray4 = Ray4::new(r.origin, r.direction);
@@ -162,40 +164,75 @@ impl Bvh {
         let mut stack = [MaybeUninit::<(f32, u32)>::uninit(); STACK];
         let mut sp = 0;
         let mut best: Option<Found> = None;
-        let mut hits = [(0.0f32, 0u32); WIDTH];
-        let mut node = 0u32;
+        let mut cur = 0u32;
         loop {
-            let k = self.wide.ordered_hits(node, &slab, &mut hits);
-            // Start fetching every child entered, while the nearest ones are worked on.
-            for &(_, child) in &hits[..k] {
-                self.wide.prefetch(child);
-            }
-            // Near to far: test leaves (each hit shrinks t_max) and find the nearest inner child.
-            let mut next = None;
-            for &(entry, child) in &hits[..k] {
-                if entry > slab.t_max {
-                    break; // sorted: the rest are farther still
+            match leaf(cur) {
+                Some((first, count)) => {
+                    self.closest_in_leaf(first, count, &ray4, &r, &mut slab, &mut best)
                 }
-                match leaf(child) {
-                    Some((first, count)) => {
-                        self.closest_in_leaf(first, count, &ray4, &r, &mut slab, &mut best)
+                None => {
+                    let (mut mask, near, children) = self.wide.hits_near(cur, &slab);
+                    if mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let (d0, c0) = (near[i], children[i]);
+                        if mask == 0 {
+                            cur = c0;
+                            continue;
+                        }
+                        let j = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let (d1, c1) = (near[j], children[j]);
+                        if mask == 0 {
+                            let (near_child, far) = if d1 < d0 {
+                                (c1, (d0, c0))
+                            } else {
+                                (c0, (d1, c1))
+                            };
+                            self.wide.prefetch(far.1);
+                            stack[sp].write(far);
+                            sp += 1;
+                            cur = near_child;
+                            continue;
+                        }
+                        // Three or more: push them all, sort that run far to near, take the top.
+                        let base = sp;
+                        for e in [(d0, c0), (d1, c1)] {
+                            stack[sp].write(e);
+                            sp += 1;
+                        }
+                        while mask != 0 {
+                            let k = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            stack[sp].write((near[k], children[k]));
+                            sp += 1;
+                        }
+                        // SAFETY: slots base..sp were all written just above.
+                        let run = unsafe {
+                            std::slice::from_raw_parts_mut(
+                                stack[base..sp].as_mut_ptr().cast::<(f32, u32)>(),
+                                sp - base,
+                            )
+                        };
+                        for a in 1..run.len() {
+                            let e = run[a];
+                            let mut b = a;
+                            while b > 0 && run[b - 1].0 < e.0 {
+                                run[b] = run[b - 1];
+                                b -= 1;
+                            }
+                            run[b] = e;
+                        }
+                        for e in &run[..run.len() - 1] {
+                            self.wide.prefetch(e.1);
+                        }
+                        sp -= 1;
+                        cur = run[run.len() - 1].1;
+                        continue;
                     }
-                    None if next.is_none() => next = Some(child),
-                    None => {}
                 }
             }
-            if let Some(n) = next {
-                // Far to near: the other inner children still in reach wait on the stack.
-                for &(entry, child) in hits[..k].iter().rev() {
-                    if child != n && entry <= slab.t_max && leaf(child).is_none() {
-                        stack[sp].write((entry, child));
-                        sp += 1;
-                    }
-                }
-                node = n;
-                continue;
-            }
-            // Pop the nearest pending node still in reach.
+            // Pop the nearest pending child still in reach.
             loop {
                 if sp == 0 {
                     return best;
@@ -204,7 +241,7 @@ impl Bvh {
                 // SAFETY: slots below `sp` were written before `sp` was raised past them.
                 let (entry, child) = unsafe { stack[sp].assume_init() };
                 if entry <= slab.t_max {
-                    node = child;
+                    cur = child;
                     break;
                 }
             }
@@ -232,6 +269,7 @@ impl Bvh {
                 // The first hit may lie exactly at t_max; later ones must be nearer.
                 if best.is_none() || t < slab.t_max {
                     slab.t_max = t;
+                    self.wide.prefetch_triangles(g);
                     let barycentrics = Vec2::new(h.b1[lane], h.b2[lane]);
                     *best = Some(Found {
                         t,

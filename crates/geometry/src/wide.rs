@@ -145,28 +145,6 @@ pub(crate) fn leaf(child: u32) -> Option<(usize, usize)> {
 }
 
 impl Wide {
-    /// Which children of `node` the ray enters, nearest first (closest-hit order).
-    #[inline(always)]
-    pub fn ordered_hits(&self, node: u32, r: &SlabRay, out: &mut [(f32, u32); WIDTH]) -> usize {
-        let n = &self.nodes[node as usize];
-        let (mut mask, near) = n.hit(r);
-        let mut k = 0;
-        while mask != 0 {
-            let i = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            // Insertion into the short sorted list.
-            let entry = (near[i], n.child[i]);
-            let mut j = k;
-            while j > 0 && out[j - 1].0 > entry.0 {
-                out[j] = out[j - 1];
-                j -= 1;
-            }
-            out[j] = entry;
-            k += 1;
-        }
-        k
-    }
-
     /// Asks the cache for a child's node, or its leaf's first triangle group.
     #[inline(always)]
     pub fn prefetch(&self, child: u32) {
@@ -187,6 +165,30 @@ impl Wide {
                 // SAFETY: prefetching is a hint; it never faults, whatever the address.
                 unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(64 * l)) };
             }
+        }
+    }
+
+    /// Which children of `node` the ray enters, their entry distances and references (slot order).
+    #[inline(always)]
+    pub fn hits_near(&self, node: u32, r: &SlabRay) -> (u32, [f32; WIDTH], &[u32; WIDTH]) {
+        let n = &self.nodes[node as usize];
+        let (mask, near) = n.hit(r);
+        (mask, near, &n.child)
+    }
+
+    /// Asks the cache for the scene triangle numbers of `group` (read once the closest hit is known).
+    #[inline(always)]
+    pub fn prefetch_triangles(&self, group: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let ptr = self
+                .group_triangles
+                .as_ptr()
+                .wrapping_add(group)
+                .cast::<i8>();
+            // SAFETY: prefetching is a hint; it never faults, whatever the address.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr) };
         }
     }
 
