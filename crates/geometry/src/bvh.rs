@@ -16,6 +16,7 @@
 
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
+use crate::near_far::{NearStack, SLOTS};
 use crate::preset::BuildPreset;
 use crate::scene::SceneGeometry;
 use crate::stats::BvhStats;
@@ -153,16 +154,12 @@ impl Bvh {
     }
 
     /// Closest-hit traversal: where the nearest triangle was found. Children are taken near to
-    /// far, leaves and inner nodes alike (Embree's order): the nearest child entered is visited
-    /// next, the others wait on the stack with their entry distance, and a pending child whose
-    /// entry lies beyond the closest hit found since is dropped when popped. One or two children
-    /// (most nodes, for incoherent rays) need no sort.
+    /// far, leaves and inner nodes alike ([`crate::near_far`]); those left pending are prefetched.
     fn traverse_closest(&self, r: Query) -> Option<Found> {
         let mut slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
         let ray4 = Ray4::new(r.origin, r.direction);
-        // Uninitialised: zeroing the stack per ray costs more than the traversal of a small scene.
-        let mut stack = [MaybeUninit::<(f32, u32)>::uninit(); STACK];
-        let mut sp = 0;
+        let mut slots = SLOTS;
+        let mut stack = NearStack::new(&mut slots);
         let mut best: Option<Found> = None;
         let mut cur = 0u32;
         loop {
@@ -171,79 +168,17 @@ impl Bvh {
                     self.closest_in_leaf(first, count, &ray4, &r, &mut slab, &mut best)
                 }
                 None => {
-                    let (mut mask, near, children) = self.wide.hits_near(cur, &slab);
-                    if mask != 0 {
-                        let i = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let (d0, c0) = (near[i], children[i]);
-                        if mask == 0 {
-                            cur = c0;
-                            continue;
-                        }
-                        let j = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let (d1, c1) = (near[j], children[j]);
-                        if mask == 0 {
-                            let (near_child, far) = if d1 < d0 {
-                                (c1, (d0, c0))
-                            } else {
-                                (c0, (d1, c1))
-                            };
-                            self.wide.prefetch(far.1);
-                            stack[sp].write(far);
-                            sp += 1;
-                            cur = near_child;
-                            continue;
-                        }
-                        // Three or more: push them all, sort that run far to near, take the top.
-                        let base = sp;
-                        for e in [(d0, c0), (d1, c1)] {
-                            stack[sp].write(e);
-                            sp += 1;
-                        }
-                        while mask != 0 {
-                            let k = mask.trailing_zeros() as usize;
-                            mask &= mask - 1;
-                            stack[sp].write((near[k], children[k]));
-                            sp += 1;
-                        }
-                        // SAFETY: slots base..sp were all written just above.
-                        let run = unsafe {
-                            std::slice::from_raw_parts_mut(
-                                stack[base..sp].as_mut_ptr().cast::<(f32, u32)>(),
-                                sp - base,
-                            )
-                        };
-                        for a in 1..run.len() {
-                            let e = run[a];
-                            let mut b = a;
-                            while b > 0 && run[b - 1].0 < e.0 {
-                                run[b] = run[b - 1];
-                                b -= 1;
-                            }
-                            run[b] = e;
-                        }
-                        for e in &run[..run.len() - 1] {
-                            self.wide.prefetch(e.1);
-                        }
-                        sp -= 1;
-                        cur = run[run.len() - 1].1;
+                    let (mask, near, children) = self.wide.hits_near(cur, &slab);
+                    let pushed = |c| self.wide.prefetch(c);
+                    if let Some(c) = stack.descend(mask, &near, children, pushed) {
+                        cur = c;
                         continue;
                     }
                 }
             }
-            // Pop the nearest pending child still in reach.
-            loop {
-                if sp == 0 {
-                    return best;
-                }
-                sp -= 1;
-                // SAFETY: slots below `sp` were written before `sp` was raised past them.
-                let (entry, child) = unsafe { stack[sp].assume_init() };
-                if entry <= slab.t_max {
-                    cur = child;
-                    break;
-                }
+            match stack.pop_within(slab.t_max) {
+                Some(c) => cur = c,
+                None => return best,
             }
         }
     }

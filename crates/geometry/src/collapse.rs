@@ -185,6 +185,7 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
         groups: HugeArray::default(),
         group_triangles: HugeArray::default(),
         depth: 0,
+        coordinate_bound: [0.0; 3],
     };
     if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
         return empty();
@@ -217,6 +218,7 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
         group_at += part.groups.len() as u32;
         depth = depth.max(part.depth);
     }
+    let coordinate_bound = top.nodes[0].coordinate_bound();
     let all = std::iter::once(&top).chain(&parts);
     Wide {
         nodes: HugeArray::concat(&all.clone().map(|p| &p.nodes[..]).collect::<Vec<_>>()),
@@ -225,5 +227,6 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
             &all.map(|p| &p.group_triangles[..]).collect::<Vec<_>>(),
         ),
         depth,
+        coordinate_bound,
     }
 }

@@ -8,10 +8,12 @@
 mod bvh;
 mod collapse;
 mod error;
+mod frustum;
 mod hit;
 mod huge;
 mod mesh;
 mod mtl;
+mod near_far;
 mod normals;
 mod obj;
 mod offset;

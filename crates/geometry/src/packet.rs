@@ -4,10 +4,16 @@
 //! and each child box is slab-tested against all sixteen rays at once; a triangle is tested
 //! against all rays at once with the same Möller–Trumbore arithmetic, in the same order, as the
 //! single-ray test, so every lane gets exactly the single-ray answer. A pending node keeps each
-//! lane's entry distance, so lanes that found a nearer hit meanwhile skip it.
+//! lane's entry distance, so lanes that found a nearer hit meanwhile skip it. Closest-hit
+//! packets whose rays share their direction signs (camera tiles, nearly all of them) test each
+//! node once against the packet's bounds instead ([`crate::frustum`], Embree's traversal of
+//! coherent packets) and every leaf reached ray by ray; occlusion packets keep the per-ray box
+//! tests (their origins spread over a surface, and the bounds culled too little to pay).
 
 use crate::bvh::{Bvh, Found, Query};
+use crate::frustum::{Frustum, RayRange};
 use crate::hit::{Hit, Ray, RayHit};
+use crate::near_far::{NearStack, SLOTS};
 use crate::triangle::EDGE_TOLERANCE;
 use crate::wide::{Node8, ROBUST, STACK, WIDTH, leaf};
 use glam::{Vec2, Vec3};
@@ -28,6 +34,8 @@ struct Packet {
     t_max: f32x16,
     /// Lanes holding a valid ray.
     valid: u32,
+    /// The origins and directions of the valid rays.
+    range: RayRange,
 }
 
 impl Packet {
@@ -42,12 +50,14 @@ impl Packet {
         lanes[6] = [f32::INFINITY; PACKET];
         lanes[7] = [f32::NEG_INFINITY; PACKET];
         let mut valid = 0;
+        let mut range = RayRange::EMPTY;
         for (i, ray) in rays.iter().enumerate() {
             let t_max = t_max(i);
             if !bvh.accepts(ray, t_min, t_max) {
                 continue;
             }
             valid |= 1 << i;
+            range.add(ray.origin, ray.direction);
             for a in 0..3 {
                 lanes[a][i] = ray.origin[a];
                 lanes[3 + a][i] = ray.direction[a];
@@ -71,6 +81,7 @@ impl Packet {
             t_min: v(6),
             t_max: v(7),
             valid,
+            range,
         }
     }
 
@@ -100,6 +111,12 @@ impl Packet {
         }
         (near.simd_le(far * f32x16::splat(ROBUST)).to_bitmask(), near)
     }
+}
+
+/// The largest of the sixteen lanes.
+#[inline(always)]
+fn lanes_max(v: f32x16) -> f32 {
+    v.to_array().into_iter().fold(f32::NEG_INFINITY, f32::max)
 }
 
 /// Occlusion lanes traced on alone once no more than this many remain in a subtree (Embree's
@@ -237,7 +254,10 @@ impl Bvh {
             slot: [0; PACKET],
         };
         if p.valid != 0 {
-            self.packet_closest(&mut p, &mut best);
+            match Frustum::new(&p.range, t_min, self.wide().coordinate_bound) {
+                Some(f) => self.frustum_closest(&mut p, &f, &mut best),
+                None => self.packet_closest(&mut p, &mut best),
+            }
         }
         let t = p.t_max.to_array();
         let (b1, b2) = (best.b1.to_array(), best.b2.to_array());
@@ -319,6 +339,39 @@ impl Bvh {
                     (node, near) = (n, e);
                     break;
                 }
+            }
+        }
+    }
+
+    /// Closest-hit traversal of a packet whose rays share their direction signs: nodes are
+    /// tested once against the packet's bounds ([`Frustum`]), children taken near to far by
+    /// their bound as a single ray takes them ([`crate::near_far`]), and every leaf reached is
+    /// tested ray by ray.
+    fn frustum_closest(&self, p: &mut Packet, f: &Frustum, best: &mut Nearest) {
+        let wide = self.wide();
+        let mut slots = SLOTS;
+        let mut stack = NearStack::new(&mut slots);
+        // The farthest any ray may still look (unused lanes hold −∞).
+        let mut reach = lanes_max(p.t_max);
+        let mut cur = 0u32;
+        loop {
+            match leaf(cur) {
+                Some((first, count)) => {
+                    self.packet_leaf_closest(first, count, p, best);
+                    reach = lanes_max(p.t_max);
+                }
+                None => {
+                    let n = &wide.nodes[cur as usize];
+                    let (mask, near) = f.hit(n, reach);
+                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), |_| {}) {
+                        cur = c;
+                        continue;
+                    }
+                }
+            }
+            match stack.pop_within(reach) {
+                Some(c) => cur = c,
+                None => return,
             }
         }
     }

@@ -58,6 +58,8 @@ pub(crate) struct Wide {
     pub group_triangles: HugeArray<[u32; 4]>,
     /// Depth of the deepest inner node (the root is 0).
     pub depth: u32,
+    /// Per axis, the largest |coordinate| of any box plane (the root's children hold them all).
+    pub coordinate_bound: [f32; 3],
 }
 
 /// A ray prepared for slab tests.
@@ -104,7 +106,7 @@ impl Node8 {
     /// Which of the eight children the ray enters within [t_min, t_max], and their entry distances.
     /// The ray's direction signs pick each axis's near and far plane, so no min/max per axis.
     #[inline(always)]
-    fn hit(&self, r: &SlabRay) -> (u32, [f32; WIDTH]) {
+    pub(crate) fn hit(&self, r: &SlabRay) -> (u32, [f32; WIDTH]) {
         let t = |plane: usize, a: usize| {
             f32x8::new(self.planes[plane]).mul_add(r.inv[a], r.neg_o_inv[a])
         };
@@ -273,10 +275,34 @@ impl Node8 {
         }
     }
 
+    /// The eight children's bounds on one slab plane (`2a` lower, `2a + 1` upper on axis a).
+    #[inline(always)]
+    pub fn planes(&self, plane: usize) -> f32x8 {
+        f32x8::new(self.planes[plane])
+    }
+
+    /// Per axis, the largest |coordinate| of the occupied slots' planes.
+    pub fn coordinate_bound(&self) -> [f32; 3] {
+        let mut bound = [0.0f32; 3];
+        for slot in (0..WIDTH).filter(|s| self.used & (1 << s) != 0) {
+            for (a, b) in bound.iter_mut().enumerate() {
+                let [lo, hi] = self.slab(a, slot);
+                *b = b.max(lo.abs()).max(hi.abs());
+            }
+        }
+        bound
+    }
+
     /// The occupied slots, bit i for slot i.
     #[inline(always)]
     pub fn used(&self) -> u32 {
         self.used
+    }
+
+    /// The eight child references (an empty slot's is meaningless).
+    #[inline(always)]
+    pub fn child_refs_all(&self) -> &[u32; WIDTH] {
+        &self.child
     }
 
     /// The reference in `slot`.
