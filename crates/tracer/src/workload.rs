@@ -103,13 +103,15 @@ impl PeerSetup {
                 for x0 in (0..w).step_by(TILE) {
                     let tw = TILE.min(w - x0);
                     let n = tw * h;
-                    for (k, ray) in rays[..n].iter_mut().enumerate() {
-                        let (x, y) = (x0 + k % tw, y0 + k / tw);
-                        *ray = Ray::new(self.eye, self.primary_direction(x as u32, y as u32));
+                    // Lane k is pixel (x0 + k mod tw, y0 + k div tw), walked without dividing.
+                    let lanes = (0..h).flat_map(|dy| (0..tw).map(move |dx| (dx, dy)));
+                    for (ray, (dx, dy)) in rays[..n].iter_mut().zip(lanes.clone()) {
+                        let (x, y) = ((x0 + dx) as u32, (y0 + dy) as u32);
+                        *ray = Ray::new(self.eye, self.primary_direction(x, y));
                     }
                     bvh.intersect_packet(&rays[..n], 0.0, f32::INFINITY, &mut hits[..n]);
-                    for (k, hit) in hits[..n].iter().enumerate() {
-                        rows[(k / tw) * w + x0 + k % tw] = match hit {
+                    for (hit, (dx, dy)) in hits[..n].iter().zip(lanes) {
+                        rows[dy * w + x0 + dx] = match hit {
                             Some(h) => PrimaryResult {
                                 t: h.t,
                                 triangle: h.triangle,
