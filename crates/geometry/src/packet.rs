@@ -34,14 +34,20 @@ struct Packet {
     t_max: f32x16,
     /// Lanes holding a valid ray.
     valid: u32,
-    /// The origins and directions of the valid rays.
+    /// The origins and directions of the valid rays (empty unless asked for).
     range: RayRange,
 }
 
 impl Packet {
     /// Packs `rays` (at most [`PACKET`]) with t in [t_min, t_max(i)]; invalid rays and missing
-    /// lanes never hit anything.
-    fn new(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: impl Fn(usize) -> f32) -> Self {
+    /// lanes never hit anything. With `RANGE`, also gathers the valid rays' [`RayRange`] (only
+    /// closest-hit packets use it: occlusion packets ran 8 % faster without gathering it).
+    fn new<const RANGE: bool>(
+        bvh: &Bvh,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: impl Fn(usize) -> f32,
+    ) -> Self {
         assert!(rays.len() <= PACKET, "at most {PACKET} rays in a packet");
         // Rows: origin, direction (three each), t_min, t_max. A lane starts unused: direction
         // (1, 1, 1) and the empty interval [∞, −∞].
@@ -57,7 +63,9 @@ impl Packet {
                 continue;
             }
             valid |= 1 << i;
-            range.add(ray.origin, ray.direction);
+            if RANGE {
+                range.add(ray.origin, ray.direction);
+            }
             for a in 0..3 {
                 lanes[a][i] = ray.origin[a];
                 lanes[3 + a][i] = ray.direction[a];
@@ -216,7 +224,7 @@ impl Bvh {
         );
         let chunks = rays.chunks(PACKET).zip(t_max.chunks(PACKET));
         for ((rays, t_max), out) in chunks.zip(out.chunks_mut(PACKET)) {
-            let p = Packet::new(self, rays, 0.0, |i| t_max[i]);
+            let p = Packet::new::<false>(self, rays, 0.0, |i| t_max[i]);
             let occluded = if p.valid != 0 { self.packet_any(p) } else { 0 };
             for (i, o) in out.iter_mut().enumerate() {
                 *o = occluded & (1 << i) != 0;
@@ -246,7 +254,7 @@ impl Bvh {
         t_max: f32,
         mut each: impl FnMut(usize, Option<Found>),
     ) {
-        let mut p = Packet::new(self, rays, t_min, |_| t_max);
+        let mut p = Packet::new::<true>(self, rays, t_min, |_| t_max);
         let mut best = Nearest {
             b1: f32x16::ZERO,
             b2: f32x16::ZERO,
