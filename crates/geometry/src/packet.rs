@@ -121,10 +121,22 @@ impl Packet {
     }
 }
 
-/// The largest of the sixteen lanes.
+/// The largest of the sixteen lanes (never NaN here), halving the lanes each step: plain
+/// comparisons compile to SIMD maxima, where `f32::max`'s NaN rule kept it lane by lane (a fifth
+/// of a camera packet's traversal time, by the profile).
 #[inline(always)]
 fn lanes_max(v: f32x16) -> f32 {
-    v.to_array().into_iter().fold(f32::NEG_INFINITY, f32::max)
+    let mut lanes = v.to_array();
+    let mut n = PACKET / 2;
+    while n > 0 {
+        for i in 0..n {
+            if lanes[i + n] > lanes[i] {
+                lanes[i] = lanes[i + n];
+            }
+        }
+        n /= 2;
+    }
+    lanes[0]
 }
 
 /// Occlusion lanes traced on alone once no more than this many remain in a subtree (Embree's
