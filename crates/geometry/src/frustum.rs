@@ -20,6 +20,9 @@ use wide::f32x8;
 /// Reciprocal directions beyond this size (near-zero direction components) make the bounds
 /// overflow: such packets are traced ray by ray in SIMD instead.
 const HUGE_RECIP: f32 = 1e20;
+/// Bounds are only formed while every slab distance stays below this (absurdly large scenes are
+/// traced ray by ray in SIMD instead).
+const MAX_DISTANCE: f32 = 1e30;
 /// The margin's factor, 2⁻²⁰.
 const MARGIN: f32 = 1.0 / (1u32 << 20) as f32;
 
@@ -104,7 +107,13 @@ impl Frustum {
             f.r_hi[a] = splat(r_hi);
             let o_abs = o_lo.abs().max(o_hi.abs());
             let r_abs = r_lo.abs().max(r_hi.abs());
-            f.slack[a] = splat(MARGIN * (bound + o_abs) * r_abs);
+            // Every product (P − o)·r stays below this, so no bound overflows into ∞ − ∞.
+            // (Finite rays and tree: the product is a number, perhaps ∞, never NaN.)
+            let reach = (bound + o_abs) * r_abs;
+            if reach >= MAX_DISTANCE {
+                return None;
+            }
+            f.slack[a] = splat(MARGIN * reach);
         }
         Some(f)
     }
@@ -187,6 +196,21 @@ mod tests {
             passed += by_bounds.count_ones();
         }
         assert!(packets > 2000 && entered > 1000, "{packets} {entered}");
+        // Mixed signs, a direction along a plane, or distances near f32's limit: no bounds.
+        let mut mixed = RayRange::EMPTY;
+        mixed.add(Vec3::ZERO, Vec3::new(1.0, 0.5, 0.5));
+        mixed.add(Vec3::ZERO, Vec3::new(-1.0, 0.5, 0.5));
+        assert!(Frustum::new(&mixed, 0.0, [1.0; 3]).is_none());
+        let mut flat = RayRange::EMPTY;
+        flat.add(Vec3::ZERO, Vec3::new(1.0, 0.0, 0.5));
+        assert!(Frustum::new(&flat, 0.0, [1.0; 3]).is_none());
+        let mut far = RayRange::EMPTY;
+        far.add(Vec3::splat(1e35), Vec3::new(0.5, 0.5, 0.5));
+        assert!(Frustum::new(&far, 0.0, [1e35; 3]).is_none());
+        assert!(Frustum::new(&far, 0.0, [1.0; 3]).is_none());
+        let mut fine = RayRange::EMPTY;
+        fine.add(Vec3::ONE, Vec3::new(0.5, -0.5, 0.5));
+        assert!(Frustum::new(&fine, 0.0, [10.0; 3]).is_some());
         // Conservative, but not vacuous: the bounds cull boxes no ray enters.
         assert!(passed < packets * WIDTH as u32, "{passed}");
     }
