@@ -168,9 +168,10 @@ impl Bvh {
                     self.closest_in_leaf(first, count, &ray4, &r, &mut slab, &mut best)
                 }
                 None => {
-                    let (mask, near, children) = self.wide.hits_near(cur, &slab);
+                    let n = &self.wide.nodes[cur as usize];
+                    let (mask, near) = n.hit(&slab);
                     let pushed = |c| self.wide.prefetch(c);
-                    if let Some(c) = stack.descend(mask, &near, children, pushed) {
+                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), pushed) {
                         cur = c;
                         continue;
                     }

@@ -73,8 +73,9 @@ impl RayRange {
 
 impl Frustum {
     /// The bounds of rays in `range` starting at `t_min`, in a tree whose planes lie within
-    /// `coordinate_bound`; `None` when the rays differ in a direction sign, or a direction
-    /// component is so near zero that its reciprocal would overflow the bounds.
+    /// `coordinate_bound`; `None` when the rays differ in a direction sign, a direction
+    /// component is so near zero that its reciprocal would overflow the bounds, or the slab
+    /// distances could reach [`MAX_DISTANCE`].
     pub fn new(range: &RayRange, t_min: f32, coordinate_bound: [f32; 3]) -> Option<Self> {
         let splat = f32x8::splat;
         let mut f = Frustum {
@@ -148,13 +149,7 @@ mod tests {
     /// eight octants) against random boxes near them.
     #[test]
     fn the_bounds_pass_every_box_a_ray_enters() {
-        let mut seed = 7u64;
-        let mut f = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-        };
+        let mut f = crate::test_rng::signed_uniforms(7);
         let (mut entered, mut passed, mut packets) = (0u32, 0u32, 0u32);
         for trial in 0..3000 {
             let spread = [0.0, 0.01, 0.5][trial % 3];

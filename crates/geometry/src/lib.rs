@@ -22,6 +22,8 @@ mod preset;
 pub mod primitives;
 mod scene;
 mod stats;
+#[cfg(test)]
+mod test_rng;
 mod transform;
 mod tri4;
 mod triangle;

@@ -311,6 +311,7 @@ impl Bvh {
                 if let Some((first, count)) = leaf(node) {
                     let live = near.simd_le(p.t_max).to_bitmask();
                     if live != 0 {
+                        // This traversal checks each lane's own entry at every pop: it keeps no reach.
                         self.packet_leaf_closest(first, count, p, best);
                     }
                     break;
@@ -377,8 +378,9 @@ impl Bvh {
         loop {
             match leaf(cur) {
                 Some((first, count)) => {
-                    self.packet_leaf_closest(first, count, p, best);
-                    reach = lanes_max(p.t_max);
+                    if self.packet_leaf_closest(first, count, p, best) {
+                        reach = lanes_max(p.t_max);
+                    }
                 }
                 None => {
                     let n = &wide.nodes[cur as usize];
@@ -396,10 +398,18 @@ impl Bvh {
         }
     }
 
-    /// Tests a leaf's triangles against the packet, keeping each lane's nearest hit.
+    /// Tests a leaf's triangles against the packet, keeping each lane's nearest hit; true when
+    /// some lane took a nearer one.
     #[inline(always)]
-    fn packet_leaf_closest(&self, first: usize, count: usize, p: &mut Packet, best: &mut Nearest) {
+    fn packet_leaf_closest(
+        &self,
+        first: usize,
+        count: usize,
+        p: &mut Packet,
+        best: &mut Nearest,
+    ) -> bool {
         let wide = self.wide();
+        let mut nearer = false;
         for g in first..first + count {
             for lane in 0..4 {
                 if wide.group_triangles[g][lane] == u32::MAX {
@@ -412,6 +422,7 @@ impl Bvh {
                 if accept == 0 {
                     continue;
                 }
+                nearer = true;
                 p.t_max = take.bitselect(t, p.t_max);
                 best.b1 = take.bitselect(b1, best.b1);
                 best.b2 = take.bitselect(b2, best.b2);
@@ -423,6 +434,7 @@ impl Bvh {
                 }
             }
         }
+        nearer
     }
 
     /// Any-hit packet traversal: a lane stops at its first hit, the packet when every lane has.

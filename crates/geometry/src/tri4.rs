@@ -121,13 +121,7 @@ mod tests {
 
     #[test]
     fn four_lanes_equal_four_scalar_tests() {
-        let mut seed = 1u64;
-        let mut f = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-        };
+        let mut f = crate::test_rng::signed_uniforms(1);
         let mut hits = 0;
         for _ in 0..2000 {
             let tris: Vec<RtTriangle> = (0..3)

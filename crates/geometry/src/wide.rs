@@ -170,14 +170,6 @@ impl Wide {
         }
     }
 
-    /// Which children of `node` the ray enters, their entry distances and references (slot order).
-    #[inline(always)]
-    pub fn hits_near(&self, node: u32, r: &SlabRay) -> (u32, [f32; WIDTH], &[u32; WIDTH]) {
-        let n = &self.nodes[node as usize];
-        let (mask, near) = n.hit(r);
-        (mask, near, &n.child)
-    }
-
     /// Asks the cache for the scene triangle numbers of `group` (read once the closest hit is known).
     #[inline(always)]
     pub fn prefetch_triangles(&self, group: usize) {
