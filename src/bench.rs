@@ -202,6 +202,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 settings: &settings,
                 threads: n,
                 shadows: true,
+                layers: tracer::Layers::Image,
                 progress: None,
             };
             // The frame and the trace-only kernels it is compared with run in turn, round after

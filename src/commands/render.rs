@@ -5,7 +5,7 @@ use crate::Failure;
 use crate::cli::{CompareArgs, RenderArgs, RenderSettings};
 use crate::progress;
 use std::path::{Path, PathBuf};
-use tracer::{Film, RenderOptions, RenderStats, Scene, Settings};
+use tracer::{Film, Layers, RenderOptions, RenderStats, Scene, Settings};
 
 /// The output formats, chosen by extension.
 enum Format {
@@ -27,7 +27,12 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         }
     };
     check_output_dir(&out)?;
-    let (scene, settings, film, stats) = load_and_render(&args.common, !args.no_shadows)?;
+    // A PNG shows the picture only; an EXR keeps every layer.
+    let layers = match format {
+        Format::Png => Layers::Image,
+        Format::Exr => Layers::All,
+    };
+    let (scene, settings, film, stats) = load_and_render(&args.common, !args.no_shadows, layers)?;
     match format {
         Format::Png => {
             let picture = tracer::Picture::from_linear(
@@ -57,7 +62,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         )));
     }
     check_output_dir(&out)?;
-    let (scene, settings, film, stats) = load_and_render(&args.common, true)?;
+    let (scene, settings, film, stats) = load_and_render(&args.common, true, Layers::All)?;
     let picture = tracer::compare_picture(&film, settings.exposure, settings.tone);
     tracer::write_png(&picture, &out)?;
     println!("{:<20} {:>16} {:>16}", "light", "in shadow", "light taken");
@@ -124,6 +129,7 @@ fn settings(scene: &Scene, a: &RenderSettings) -> Result<Settings, Failure> {
 fn load_and_render(
     a: &RenderSettings,
     shadows: bool,
+    layers: Layers,
 ) -> Result<(Scene, Settings, Film, RenderStats), Failure> {
     let scene = Scene::load(&a.scene)?;
     if !a.quiet {
@@ -143,6 +149,7 @@ fn load_and_render(
         settings: &settings,
         threads: a.threads,
         shadows,
+        layers,
         progress: Some(&tick),
     };
     let (film, stats) = tracer::render(&scene, &options)?;

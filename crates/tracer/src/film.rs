@@ -1,14 +1,25 @@
-//! The film: per pixel, the mean over its samples of each part of the lighting model, and for
-//! each light the fraction of samples that reached it. The images are sums of those layers:
+//! The film: per pixel, the mean over its samples of the shadowed colour (the picture), and, when
+//! all layers are kept, of each part of the lighting model and for each light the fraction of
+//! samples that reached it. The pictures are sums of those layers:
 //!
 //! - shadowed (RGB) = ambient + emission + diffuse + specular
 //! - unshadowed     = ambient + emission + unshadowed diffuse + unshadowed specular
 //!
-//! so every layer adds up exactly to the pictures. The background colour, where a primary ray
-//! misses, counts as emission: light that arrives unlit and unshadowed.
+//! so every layer adds up exactly to the pictures: the picture is that sum of the stored parts,
+//! bit for bit, whichever layers are kept. The background colour, where a primary ray misses,
+//! counts as emission: light that arrives unlit and unshadowed.
 
 use geometry::huge_vec;
 use glam::Vec3;
+
+/// Which layers a render keeps, beyond the picture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layers {
+    /// The shadowed picture only (what a PNG shows): one RGB value per pixel.
+    Image,
+    /// Every part of the lighting model and the per-light layers (for EXR and `compare`).
+    All,
+}
 
 /// The layers of one rendered frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,7 +28,11 @@ pub struct Film {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// ka·Ia, per pixel (row-major, top row first).
+    /// The layers kept: with [`Layers::Image`] every field below `image` is empty.
+    pub layers: Layers,
+    /// The shadowed colour, per pixel (row-major, top row first).
+    pub image: Vec<Vec3>,
+    /// ka·Ia.
     pub ambient: Vec<Vec3>,
     /// ke and background.
     pub emission: Vec<Vec3>,
@@ -46,6 +61,9 @@ pub(crate) struct PixelSum {
     pub unshadowed_specular: Vec3,
 }
 
+/// A pixel's means, in the order of the film's part layers (ambient … unshadowed specular).
+pub(crate) type Parts = [Vec3; 6];
+
 impl PixelSum {
     /// Adds one sample's parts.
     pub fn add(&mut self, s: &lighting::Shaded) {
@@ -56,32 +74,78 @@ impl PixelSum {
         self.unshadowed_diffuse += s.unshadowed_diffuse;
         self.unshadowed_specular += s.unshadowed_specular;
     }
+
+    /// The means over `1 / inv` samples.
+    pub fn means(&self, inv: f32) -> Parts {
+        [
+            self.ambient * inv,
+            self.emission * inv,
+            self.diffuse * inv,
+            self.specular * inv,
+            self.unshadowed_diffuse * inv,
+            self.unshadowed_specular * inv,
+        ]
+    }
+}
+
+/// The shadowed colour of a pixel's means.
+pub(crate) fn shadowed(parts: &Parts) -> Vec3 {
+    parts[0] + parts[1] + parts[2] + parts[3]
 }
 
 impl Film {
     /// An all-black film with no per-light layers yet (the render loop adds them).
-    pub(crate) fn new(width: u32, height: u32) -> Self {
+    pub(crate) fn new(width: u32, height: u32, layers: Layers) -> Self {
         let n = width as usize * height as usize;
+        let part = || match layers {
+            Layers::Image => Vec::new(),
+            Layers::All => huge_vec(n, Vec3::ZERO),
+        };
         Film {
             width,
             height,
-            ambient: huge_vec(n, Vec3::ZERO),
-            emission: huge_vec(n, Vec3::ZERO),
-            diffuse: huge_vec(n, Vec3::ZERO),
-            specular: huge_vec(n, Vec3::ZERO),
-            unshadowed_diffuse: huge_vec(n, Vec3::ZERO),
-            unshadowed_specular: huge_vec(n, Vec3::ZERO),
+            layers,
+            image: huge_vec(n, Vec3::ZERO),
+            ambient: part(),
+            emission: part(),
+            diffuse: part(),
+            specular: part(),
+            unshadowed_diffuse: part(),
+            unshadowed_specular: part(),
             visibility: Vec::new(),
             blocked: Vec::new(),
         }
     }
 
-    /// The shadowed colour of pixel `i`.
-    pub fn shadowed(&self, i: usize) -> Vec3 {
-        self.ambient[i] + self.emission[i] + self.diffuse[i] + self.specular[i]
+    /// Stores pixel `i`'s means: the picture always, the parts if all layers are kept.
+    #[cfg(test)]
+    pub(crate) fn set(&mut self, i: usize, parts: &Parts) {
+        self.image[i] = shadowed(parts);
+        if self.layers == Layers::All {
+            for (layer, &v) in self.parts_mut().into_iter().zip(parts) {
+                layer[i] = v;
+            }
+        }
     }
 
-    /// The unshadowed colour of pixel `i`.
+    /// The six part layers, in the order of [`Parts`].
+    pub(crate) fn parts_mut(&mut self) -> [&mut Vec<Vec3>; 6] {
+        [
+            &mut self.ambient,
+            &mut self.emission,
+            &mut self.diffuse,
+            &mut self.specular,
+            &mut self.unshadowed_diffuse,
+            &mut self.unshadowed_specular,
+        ]
+    }
+
+    /// The shadowed colour of pixel `i`.
+    pub fn shadowed(&self, i: usize) -> Vec3 {
+        self.image[i]
+    }
+
+    /// The unshadowed colour of pixel `i` (needs [`Layers::All`]).
     pub fn unshadowed(&self, i: usize) -> Vec3 {
         self.ambient[i]
             + self.emission[i]
@@ -91,10 +155,10 @@ impl Film {
 
     /// The shadowed image.
     pub fn shadowed_image(&self) -> Vec<Vec3> {
-        (0..self.ambient.len()).map(|i| self.shadowed(i)).collect()
+        self.image.clone()
     }
 
-    /// The unshadowed image.
+    /// The unshadowed image (needs [`Layers::All`]).
     pub fn unshadowed_image(&self) -> Vec<Vec3> {
         (0..self.ambient.len())
             .map(|i| self.unshadowed(i))

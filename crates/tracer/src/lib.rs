@@ -24,7 +24,7 @@ mod workload;
 pub use camera::Camera;
 pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
 pub use error::TracerError;
-pub use film::{Film, luminance};
+pub use film::{Film, Layers, luminance};
 pub use output::{Picture, atomic_write, write_exr, write_png};
 pub use render::{RenderOptions, render};
 pub use sampler::sample_offset;

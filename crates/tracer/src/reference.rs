@@ -2,7 +2,7 @@
 //! camera ray and one shadow ray at a time, summed in the same order as the packet renderer.
 //! The tiled packet render must give the same film, bit for bit.
 
-use crate::film::{Film, PixelSum, luminance};
+use crate::film::{Film, Layers, PixelSum, luminance};
 use crate::render::SHADOW_SHORTFALL;
 use crate::sampler::sample_offset;
 use crate::scene::Scene;
@@ -12,7 +12,7 @@ use lighting::{Shaded, SurfacePoint, light_terms};
 /// Renders `scene` pixel by pixel, sample by sample, with shadows.
 pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
     let s = &scene.settings;
-    let mut film = Film::new(s.width, s.height);
+    let mut film = Film::new(s.width, s.height, Layers::All);
     let lights = scene.lights.len();
     let pixels = s.width as usize * s.height as usize;
     film.visibility = vec![vec![0.0; pixels]; lights];
@@ -62,12 +62,7 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
             }
             sum.add(&shaded);
         }
-        film.ambient[i] = sum.ambient * inv;
-        film.emission[i] = sum.emission * inv;
-        film.diffuse[i] = sum.diffuse * inv;
-        film.specular[i] = sum.specular * inv;
-        film.unshadowed_diffuse[i] = sum.unshadowed_diffuse * inv;
-        film.unshadowed_specular[i] = sum.unshadowed_specular * inv;
+        film.set(i, &sum.means(inv));
         for l in 0..lights {
             film.visibility[l][i] *= inv;
             film.blocked[l][i] *= inv;
@@ -110,6 +105,7 @@ mod tests {
                 settings: &scene.settings,
                 threads: 2,
                 shadows: true,
+                layers: Layers::All,
                 progress: None,
             };
             let (film, _) = render(&scene, &options).expect("render");
@@ -119,6 +115,15 @@ mod tests {
                 film.blocked.iter().flatten().any(|&b| b > 0.0),
                 "some shadow"
             );
+            // The picture alone is the same bits, and nothing else is kept.
+            let image_only = RenderOptions {
+                layers: Layers::Image,
+                ..options
+            };
+            let (mut picture, _) = render(&scene, &image_only).expect("render");
+            assert_eq!(picture.image, reference.image);
+            assert!(picture.parts_mut().iter().all(|layer| layer.is_empty()));
+            assert!(picture.visibility.is_empty() && picture.blocked.is_empty());
         }
     }
 }

@@ -4,12 +4,12 @@
 //! its visibility: towards a local light, stopping short of it, or against an infinite light's
 //! direction, unbounded. The lighting crate turns that into the parts the film keeps.
 //!
-//! Bands of rows are rendered in parallel with rayon, each straight into its own slice of the
-//! film, with its own counters summed afterwards; a pixel's value depends only on its own samples,
+//! Bands of rows are rendered in parallel with rayon, each straight into its own slices of the
+//! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on its own samples,
 //! so the result is the same bits for any number of threads and any schedule.
 
 use crate::error::TracerError;
-use crate::film::{Film, PixelSum, luminance};
+use crate::film::{Film, Layers, PixelSum, luminance, shadowed};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
@@ -35,16 +35,26 @@ pub struct RenderOptions<'a> {
     pub threads: usize,
     /// False renders without shadow rays (every light fully visible).
     pub shadows: bool,
+    /// The layers to keep: the picture only, or every part and per-light layer.
+    pub layers: Layers,
     /// Called after each band of rows with the number of pixels it finished and the rays it traced.
     pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
 }
 
-/// One band's slices of the film's layers, and of the per-light buffers (pixel-major).
-type Band<'f> = (
-    (&'f mut [Vec3], &'f mut [Vec3], &'f mut [Vec3]),
-    (&'f mut [Vec3], &'f mut [Vec3], &'f mut [Vec3]),
-    (&'f mut [f32], &'f mut [f32]),
-);
+/// One band's slices of the film: the picture, and (empty unless all layers are kept) the six
+/// part layers and the per-light buffers (pixel-major).
+struct Band<'f> {
+    image: &'f mut [Vec3],
+    parts: [&'f mut [Vec3]; 6],
+    vis: &'f mut [f32],
+    blocked: &'f mut [f32],
+}
+
+/// `v` cut into chunks of `n`, then empty slices without end (for a layer that is not kept).
+fn chunks<T>(v: &mut [T], n: usize) -> impl Iterator<Item = &mut [T]> {
+    v.chunks_mut(n)
+        .chain(std::iter::repeat_with(|| &mut [][..]))
+}
 
 /// Renders the scene into a film.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderStats), TracerError> {
@@ -57,55 +67,64 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
             key: "--threads".into(),
             message: e.to_string(),
         })?;
+    let all = options.layers == Layers::All;
     let lights = scene.lights.len();
     // Per-light values are gathered pixel-major (stride ≥ 1 keeps chunking valid with no lights).
     let stride = lights.max(1);
-    let mut film = Film::new(s.width, s.height);
+    let mut film = Film::new(s.width, s.height, options.layers);
     let pixels = s.width as usize * s.height as usize;
     // Both start at zero and gather sums over each pixel's samples.
-    let mut vis = huge_vec(pixels * stride, 0.0f32);
-    let mut blocked = huge_vec(pixels * stride, 0.0f32);
+    let per_light = if all { pixels * stride } else { 0 };
+    let mut vis = huge_vec(per_light, 0.0f32);
+    let mut blocked = huge_vec(per_light, 0.0f32);
     let n = (s.width * BAND) as usize;
     let start = Instant::now();
-    let counts: Vec<RayCounts> = pool.install(|| {
-        let f = &mut film;
-        (
-            (
-                f.ambient.par_chunks_mut(n),
-                f.emission.par_chunks_mut(n),
-                f.diffuse.par_chunks_mut(n),
-            ),
-            (
-                f.specular.par_chunks_mut(n),
-                f.unshadowed_diffuse.par_chunks_mut(n),
-                f.unshadowed_specular.par_chunks_mut(n),
-            ),
-            (
-                vis.par_chunks_mut(n * stride),
-                blocked.par_chunks_mut(n * stride),
-            ),
-        )
+    let (counts, image): (Vec<RayCounts>, _) = pool.install(|| {
+        // The picture is taken out while the part layers are borrowed, and put back after.
+        let mut image = std::mem::take(&mut film.image);
+        let mut parts = film.parts_mut().map(|layer| chunks(layer, n));
+        let mut vis = chunks(&mut vis, n * stride);
+        let mut blocked = chunks(&mut blocked, n * stride);
+        let bands: Vec<Band> = image
+            .chunks_mut(n)
+            .map(|image| Band {
+                image,
+                parts: parts.each_mut().map(|p| p.next().unwrap_or_default()),
+                vis: vis.next().unwrap_or_default(),
+                blocked: blocked.next().unwrap_or_default(),
+            })
+            .collect();
+        let counts = bands
             .into_par_iter()
             .enumerate()
             .map(|(b, band)| {
                 // The last band may hold fewer rows than BAND.
-                let band_pixels = band.0.0.len() as u64;
-                let counts = render_band(scene, options, b as u32 * BAND, band, stride);
+                let band_pixels = band.image.len() as u64;
+                let y0 = b as u32 * BAND;
+                let counts = if all {
+                    render_band::<true>(scene, options, y0, band, stride)
+                } else {
+                    render_band::<false>(scene, options, y0, band, stride)
+                };
                 if let Some(p) = options.progress {
                     p(band_pixels, counts.primary + counts.shadow);
                 }
                 counts
             })
-            .collect()
+            .collect();
+        (counts, image)
     });
     let render_time = start.elapsed();
-    let layer = |buf: &[f32], l: usize| buf.iter().skip(l).step_by(stride).copied().collect();
-    if lights == 1 {
-        // One light: the pixel-major buffers already are its layers.
-        (film.visibility, film.blocked) = (vec![vis], vec![blocked]);
-    } else {
-        film.visibility = (0..lights).map(|l| layer(&vis, l)).collect();
-        film.blocked = (0..lights).map(|l| layer(&blocked, l)).collect();
+    film.image = image;
+    if all {
+        let layer = |buf: &[f32], l: usize| buf.iter().skip(l).step_by(stride).copied().collect();
+        if lights == 1 {
+            // One light: the pixel-major buffers already are its layers.
+            (film.visibility, film.blocked) = (vec![vis], vec![blocked]);
+        } else {
+            film.visibility = (0..lights).map(|l| layer(&vis, l)).collect();
+            film.blocked = (0..lights).map(|l| layer(&blocked, l)).collect();
+        }
     }
     let mut rays = RayCounts::default();
     counts.into_iter().for_each(|c| rays += c);
@@ -119,7 +138,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
 
 /// Renders the rows from `y0` into one band of the film, in tiles of 4×4 pixels: each sample
 /// index of a tile is one packet of camera rays, and each light's shadow rays from it one packet.
-fn render_band(
+/// `ALL` keeps every layer; otherwise only the picture is written.
+fn render_band<const ALL: bool>(
     scene: &Scene,
     options: &RenderOptions,
     y0: u32,
@@ -127,9 +147,14 @@ fn render_band(
     stride: usize,
 ) -> RayCounts {
     let s = options.settings;
-    let ((ambient, emission, diffuse), (specular, ud, us), (vis, blocked)) = band;
+    let Band {
+        image,
+        mut parts,
+        vis,
+        blocked,
+    } = band;
     let w = s.width as usize;
-    let rows = ambient.len() / w;
+    let rows = image.len() / w;
     let inv = 1.0 / s.spp as f32;
     let mut counts = RayCounts::default();
     let mut tile = Tile::new();
@@ -152,7 +177,7 @@ fn render_band(
                         .camera
                         .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
                 }
-                trace_packet(
+                trace_packet::<ALL>(
                     scene,
                     options,
                     &mut tile,
@@ -164,12 +189,14 @@ fn render_band(
                 );
             }
             for (sum, &p) in tile.sums.iter().zip(pixels) {
-                ambient[p] = sum.ambient * inv;
-                emission[p] = sum.emission * inv;
-                diffuse[p] = sum.diffuse * inv;
-                specular[p] = sum.specular * inv;
-                ud[p] = sum.unshadowed_diffuse * inv;
-                us[p] = sum.unshadowed_specular * inv;
+                let means = sum.means(inv);
+                image[p] = shadowed(&means);
+                if !ALL {
+                    continue;
+                }
+                for (layer, &v) in parts.iter_mut().zip(&means) {
+                    layer[p] = v;
+                }
                 let l = scene.lights.len();
                 vis[p * stride..p * stride + l]
                     .iter_mut()
@@ -212,10 +239,10 @@ impl Tile {
     }
 }
 
-/// One sample of every pixel of a tile: adds each lane's parts to its sum, and its per-light
-/// visibility to `vis` at the lane's pixel.
+/// One sample of every pixel of a tile: adds each lane's parts to its sum, and (if `ALL`) its
+/// per-light visibility to `vis` and the luminance shadows took to `blocked` at the lane's pixel.
 #[allow(clippy::too_many_arguments)]
-fn trace_packet(
+fn trace_packet<const ALL: bool>(
     scene: &Scene,
     options: &RenderOptions,
     tile: &mut Tile,
@@ -234,10 +261,12 @@ fn trace_packet(
         tile.shaded[k] = match &tile.hits[k] {
             None => {
                 tile.sums[k].emission += options.settings.background;
-                let l = scene.lights.len();
-                vis[p * stride..p * stride + l]
-                    .iter_mut()
-                    .for_each(|v| *v += 1.0);
+                if ALL {
+                    let l = scene.lights.len();
+                    vis[p * stride..p * stride + l]
+                        .iter_mut()
+                        .for_each(|v| *v += 1.0);
+                }
                 Shaded::default()
             }
             Some(hit) => {
@@ -259,7 +288,9 @@ fn trace_packet(
             tile.terms[k] = None;
             let Some(hit) = &tile.hits[k] else { continue };
             let Some(incident) = sl.light.illuminate(hit.position) else {
-                vis[pixels[k] * stride + l] += 1.0;
+                if ALL {
+                    vis[pixels[k] * stride + l] += 1.0;
+                }
                 continue;
             };
             let material = &scene.materials[hit.material as usize];
@@ -290,24 +321,28 @@ fn trace_packet(
                 .bvh
                 .occluded_packet(&tile.shadow_rays, &tile.shadow_t, &mut tile.occluded);
         }
-        let mut shadowed = 0u32;
+        let mut blocked_lanes = 0u32;
         for (&k, &o) in tile.shadow_lane.iter().zip(&tile.occluded) {
-            shadowed |= u32::from(o) << k;
+            blocked_lanes |= u32::from(o) << k;
         }
         for (k, &p) in pixels.iter().enumerate() {
             let Some(terms) = &tile.terms[k] else {
                 continue;
             };
             let idx = p * stride + l;
-            let v = if shadowed & (1 << k) != 0 {
+            let v = if blocked_lanes & (1 << k) != 0 {
                 counts.shadow_blocked += 1;
-                blocked[idx] += luminance(terms.diffuse + terms.specular);
+                if ALL {
+                    blocked[idx] += luminance(terms.diffuse + terms.specular);
+                }
                 0.0
             } else {
                 1.0
             };
             tile.shaded[k].add_light(terms, v);
-            vis[idx] += v;
+            if ALL {
+                vis[idx] += v;
+            }
         }
     }
     for k in 0..n {

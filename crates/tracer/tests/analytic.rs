@@ -13,6 +13,7 @@ fn render(text: &str) -> (Scene, Film) {
         settings: &scene.settings,
         threads: 2,
         shadows: true,
+        layers: tracer::Layers::All,
         progress: None,
     };
     let (film, _) = tracer::render(&scene, &options).expect("render");

@@ -30,6 +30,7 @@ fn render(scene: &Scene, threads: usize, shadows: bool) -> Film {
         settings: &scene.settings,
         threads,
         shadows,
+        layers: tracer::Layers::All,
         progress: None,
     };
     tracer::render(scene, &options).expect("render").0
