@@ -35,11 +35,38 @@ impl Camera {
     /// The ray through image position (x, y) in pixels (continuous: the centre of pixel (i, j)
     /// is (i + 0.5, j + 0.5)) of a `width` × `height` image; the direction is unit length.
     pub fn ray(&self, x: f32, y: f32, width: u32, height: u32) -> Ray {
-        let aspect = width as f32 / height as f32;
-        let sx = (2.0 * x / width as f32 - 1.0) * aspect * self.tan_half_fov;
-        let sy = (1.0 - 2.0 * y / height as f32) * self.tan_half_fov;
-        let d = (self.forward + self.right * sx + self.up * sy).normalize();
-        Ray::new(self.eye, d)
+        self.raster(width, height).ray(x, y)
+    }
+
+    /// The camera's rays for a `width` × `height` image, with the per-image factors worked out
+    /// once: the direction through (x, y) is unit(corner + x·step_x + y·step_y).
+    pub fn raster(&self, width: u32, height: u32) -> Raster {
+        let (w, h) = (width as f32, height as f32);
+        let (half_w, half_h) = (self.tan_half_fov * w / h, self.tan_half_fov);
+        Raster {
+            eye: self.eye,
+            corner: self.forward - self.right * half_w + self.up * half_h,
+            step_x: self.right * (2.0 * half_w / w),
+            step_y: self.up * (-2.0 * half_h / h),
+        }
+    }
+}
+
+/// A camera's rays for one image size: screen position (x, y) in pixels to a unit direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Raster {
+    eye: Vec3,
+    corner: Vec3,
+    step_x: Vec3,
+    step_y: Vec3,
+}
+
+impl Raster {
+    /// The ray through image position (x, y) in pixels, unit direction.
+    #[inline]
+    pub fn ray(&self, x: f32, y: f32) -> Ray {
+        let d = self.corner + self.step_x * x + self.step_y * y;
+        Ray::new(self.eye, d * (1.0 / d.length()))
     }
 }
 

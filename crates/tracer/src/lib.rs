@@ -21,7 +21,7 @@ mod stats;
 mod tonemap;
 mod workload;
 
-pub use camera::Camera;
+pub use camera::{Camera, Raster};
 pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
 pub use error::TracerError;
 pub use film::{Film, Layers, luminance};

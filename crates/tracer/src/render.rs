@@ -158,24 +158,23 @@ fn render_band<const ALL: bool>(
     let inv = 1.0 / s.spp as f32;
     let mut counts = RayCounts::default();
     let mut tile = Tile::new();
+    let raster = scene.camera.raster(s.width, s.height);
     for ty in (0..rows).step_by(TILE) {
         for tx in (0..w).step_by(TILE) {
             let (tw, th) = (TILE.min(w - tx), TILE.min(rows - ty));
-            // Band-relative pixel index of each lane.
+            // Band-relative pixel index and image coordinates of each lane.
             let mut pixels = [0usize; PACKET];
-            let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| y * w + x));
-            for (p, i) in pixels.iter_mut().zip(lanes) {
-                *p = i;
+            let mut xy = [(0u32, 0u32); PACKET];
+            let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| (x, y)));
+            for ((p, c), (x, y)) in pixels.iter_mut().zip(&mut xy).zip(lanes) {
+                (*p, *c) = (y * w + x, (x as u32, y0 + y as u32));
             }
             let pixels = &pixels[..tw * th];
             tile.sums[..pixels.len()].fill(PixelSum::default());
             for sample in 0..s.spp {
-                for (ray, &p) in tile.rays.iter_mut().zip(pixels) {
-                    let (x, y) = ((p % w) as u32, y0 + (p / w) as u32);
+                for (ray, &(x, y)) in tile.rays.iter_mut().zip(&xy[..pixels.len()]) {
                     let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
-                    *ray = scene
-                        .camera
-                        .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
+                    *ray = raster.ray(x as f32 + dx, y as f32 + dy);
                 }
                 trace_packet::<ALL>(
                     scene,
@@ -216,27 +215,39 @@ struct Tile {
     hits: [Option<Hit>; PACKET],
     sums: [PixelSum; PACKET],
     shaded: [Shaded; PACKET],
-    terms: [Option<LightTerms>; PACKET],
-    shadow_rays: Vec<Ray>,
-    shadow_t: Vec<f32>,
-    shadow_lane: Vec<usize>,
-    occluded: Vec<bool>,
+    terms: [LightTerms; PACKET],
+    shadow_rays: [Ray; PACKET],
+    shadow_t: [f32; PACKET],
+    shadow_lane: [u32; PACKET],
+    occluded: [bool; PACKET],
 }
 
 impl Tile {
     fn new() -> Self {
+        let ray = Ray::new(Vec3::ZERO, Vec3::ZERO);
         Tile {
-            rays: [Ray::new(Vec3::ZERO, Vec3::ZERO); PACKET],
+            rays: [ray; PACKET],
             hits: [None; PACKET],
             sums: [PixelSum::default(); PACKET],
             shaded: [Shaded::default(); PACKET],
-            terms: [None; PACKET],
-            shadow_rays: Vec::with_capacity(PACKET),
-            shadow_t: Vec::with_capacity(PACKET),
-            shadow_lane: Vec::with_capacity(PACKET),
-            occluded: Vec::with_capacity(PACKET),
+            terms: [LightTerms::default(); PACKET],
+            shadow_rays: [ray; PACKET],
+            shadow_t: [0.0; PACKET],
+            shadow_lane: [0; PACKET],
+            occluded: [false; PACKET],
         }
     }
+}
+
+/// The lanes set in `mask`, lowest first.
+fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            k
+        })
+    })
 }
 
 /// One sample of every pixel of a tile: adds each lane's parts to its sum, and (if `ALL`) its
@@ -257,35 +268,40 @@ fn trace_packet<const ALL: bool>(
     scene
         .bvh
         .closest_hit_packet(&tile.rays[..n], 0.0, f32::INFINITY, &mut tile.hits[..n]);
+    let lights = scene.lights.len();
+    let mut hit_lanes = 0u32;
     for (k, &p) in pixels.iter().enumerate() {
-        tile.shaded[k] = match &tile.hits[k] {
+        match &tile.hits[k] {
             None => {
                 tile.sums[k].emission += options.settings.background;
                 if ALL {
-                    let l = scene.lights.len();
-                    vis[p * stride..p * stride + l]
+                    vis[p * stride..p * stride + lights]
                         .iter_mut()
                         .for_each(|v| *v += 1.0);
                 }
-                Shaded::default()
             }
             Some(hit) => {
-                counts.primary_hits += 1;
+                hit_lanes |= 1 << k;
                 let material = &scene.materials[hit.material as usize];
-                Shaded {
+                tile.shaded[k] = Shaded {
                     ambient: lighting::ambient_term(material, scene.ambient),
                     emission: material.ke,
                     ..Shaded::default()
-                }
+                };
             }
-        };
+        }
+    }
+    counts.primary_hits += u64::from(hit_lanes.count_ones());
+    if hit_lanes == 0 {
+        return;
     }
     for (l, sl) in scene.lights.iter().enumerate() {
-        tile.shadow_rays.clear();
-        tile.shadow_t.clear();
-        tile.shadow_lane.clear();
-        for k in 0..n {
-            tile.terms[k] = None;
+        let cast = options.shadows && sl.shadows;
+        let to = sl.light.position();
+        // Lanes the light adds something to, and how many shadow rays they cast.
+        let mut lit = 0u32;
+        let mut m = 0;
+        for k in lanes(hit_lanes) {
             let Some(hit) = &tile.hits[k] else { continue };
             let Some(incident) = sl.light.illuminate(hit.position) else {
                 if ALL {
@@ -301,37 +317,34 @@ fn trace_packet<const ALL: bool>(
             };
             let terms = light_terms(&surface, material, &incident);
             let contributes = (terms.diffuse + terms.specular).max_element() > 0.0;
-            if options.shadows && sl.shadows && contributes {
+            if cast && contributes {
                 let origin = offset_ray_origin(hit.position, hit.geometric_normal, incident.l);
-                let t_max = sl.light.position().map_or(f32::INFINITY, |p| {
+                tile.shadow_t[m] = to.map_or(f32::INFINITY, |p| {
                     (p - origin).length() * (1.0 - SHADOW_SHORTFALL)
                 });
-                tile.shadow_rays.push(Ray::new(origin, incident.l));
-                tile.shadow_t.push(t_max);
-                tile.shadow_lane.push(k);
+                tile.shadow_rays[m] = Ray::new(origin, incident.l);
+                tile.shadow_lane[m] = k as u32;
+                m += 1;
             }
-            tile.terms[k] = Some(terms);
+            tile.terms[k] = terms;
+            lit |= 1 << k;
         }
-        let m = tile.shadow_rays.len();
         counts.shadow += m as u64;
-        tile.occluded.clear();
-        tile.occluded.resize(m, false);
+        let mut blocked_lanes = 0u32;
         if m > 0 {
+            let occluded = &mut tile.occluded[..m];
             scene
                 .bvh
-                .occluded_packet(&tile.shadow_rays, &tile.shadow_t, &mut tile.occluded);
+                .occluded_packet(&tile.shadow_rays[..m], &tile.shadow_t[..m], occluded);
+            for (&k, &o) in tile.shadow_lane.iter().zip(occluded.iter()) {
+                blocked_lanes |= u32::from(o) << k;
+            }
         }
-        let mut blocked_lanes = 0u32;
-        for (&k, &o) in tile.shadow_lane.iter().zip(&tile.occluded) {
-            blocked_lanes |= u32::from(o) << k;
-        }
-        for (k, &p) in pixels.iter().enumerate() {
-            let Some(terms) = &tile.terms[k] else {
-                continue;
-            };
-            let idx = p * stride + l;
+        counts.shadow_blocked += u64::from(blocked_lanes.count_ones());
+        for k in lanes(lit) {
+            let terms = &tile.terms[k];
+            let idx = pixels[k] * stride + l;
             let v = if blocked_lanes & (1 << k) != 0 {
-                counts.shadow_blocked += 1;
                 if ALL {
                     blocked[idx] += luminance(terms.diffuse + terms.specular);
                 }
@@ -345,10 +358,7 @@ fn trace_packet<const ALL: bool>(
             }
         }
     }
-    for k in 0..n {
-        if tile.hits[k].is_none() {
-            continue;
-        }
+    for k in lanes(hit_lanes) {
         tile.sums[k].add(&tile.shaded[k]);
     }
 }
