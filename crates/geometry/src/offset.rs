@@ -14,6 +14,7 @@ const FLOAT_STEP: f32 = 1.0 / 65536.0;
 const INT_STEP: f32 = 256.0;
 
 /// Offsets `p` along the geometric normal `n`, towards the side `direction` points to.
+#[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3, direction: Vec3) -> Vec3 {
     let n = if n.dot(direction) < 0.0 { -n } else { n };
     let offset = |p: f32, n: f32| -> f32 {

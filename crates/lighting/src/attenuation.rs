@@ -78,6 +78,7 @@ impl RadialAttenuation {
     }
 
     /// f_rad(d) = 1 / (a0 + a1·d + a2·d²).
+    #[inline]
     pub fn factor(&self, d: f32) -> f32 {
         1.0 / (self.a0 + self.a1 * d + self.a2 * d * d)
     }

@@ -141,6 +141,7 @@ impl Light {
     }
 
     /// The position of a local light; `None` for a light at infinity.
+    #[inline]
     pub fn position(&self) -> Option<Vec3> {
         match &self.kind {
             LightKind::Point { position, .. } | LightKind::Spot { position, .. } => Some(*position),
@@ -203,6 +204,7 @@ impl Light {
 
     /// The light arriving at `p`: direction to the light, distance and unshadowed intensity;
     /// `None` where nothing arrives (outside a spot's cone, or at the light's own position).
+    #[inline]
     pub fn illuminate(&self, p: Vec3) -> Option<Incident> {
         match &self.kind {
             LightKind::Directional { direction } => Some(Incident {
@@ -248,6 +250,7 @@ fn check_local(position: Vec3, a: &RadialAttenuation) -> Result<(), LightingErro
 }
 
 /// Unit vector from `p` to `light` and the distance, or `None` if they coincide.
+#[inline]
 fn towards(light: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
     let v = light - p;
     let d = v.length();

@@ -93,6 +93,7 @@ pub fn ambient_term(material: &Material, ambient: Rgb) -> Rgb {
 }
 
 /// The diffuse and specular terms of one light at a point, before visibility.
+#[inline]
 pub fn light_terms(surface: &SurfacePoint, material: &Material, incident: &Incident) -> LightTerms {
     let n = surface.facing_normal();
     let l = incident.l;
