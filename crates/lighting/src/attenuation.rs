@@ -80,7 +80,13 @@ impl RadialAttenuation {
     /// f_rad(d) = 1 / (a0 + a1·d + a2·d²).
     #[inline]
     pub fn factor(&self, d: f32) -> f32 {
-        1.0 / (self.a0 + self.a1 * d + self.a2 * d * d)
+        let denominator = self.a0 + self.a1 * d + self.a2 * d * d;
+        // No attenuation (the common case) needs no division: 1/1 is exactly 1.
+        if denominator == 1.0 {
+            1.0
+        } else {
+            1.0 / denominator
+        }
     }
 }
 

@@ -254,7 +254,7 @@ fn check_local(position: Vec3, a: &RadialAttenuation) -> Result<(), LightingErro
 fn towards(light: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
     let v = light - p;
     let d = v.length();
-    (d > 0.0 && d.is_finite()).then(|| (v / d, d))
+    (d > 0.0 && d.is_finite()).then(|| (v * (1.0 / d), d))
 }
 
 #[cfg(test)]

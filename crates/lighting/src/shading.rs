@@ -98,16 +98,20 @@ pub fn light_terms(surface: &SurfacePoint, material: &Material, incident: &Incid
     let n = surface.facing_normal();
     let l = incident.l;
     let n_dot_l = n.dot(l);
-    if n_dot_l <= 0.0 {
-        return LightTerms::default();
-    }
+    // Lit from the front: chosen by a select, not a branch (which way it goes is a coin toss
+    // from one pixel to the next along a silhouette).
+    let front = n_dot_l > 0.0;
     let diffuse = material.kd * incident.intensity * n_dot_l;
+    let diffuse = Vec3::select(glam::BVec3::splat(front), diffuse, Vec3::ZERO);
     if material.ks == Vec3::ZERO {
         // No highlight to weigh: skip the power (the result would be ks·… = 0 anyway).
         return LightTerms {
             diffuse,
             specular: Vec3::ZERO,
         };
+    }
+    if !front {
+        return LightTerms::default();
     }
     let highlight = match material.specular_model {
         SpecularModel::BlinnPhong => n.dot((l + surface.view).normalize_or_zero()),

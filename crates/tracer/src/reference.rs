@@ -3,7 +3,7 @@
 //! The tiled packet render must give the same film, bit for bit.
 
 use crate::film::{Film, Layers, PixelSum, luminance};
-use crate::render::SHADOW_SHORTFALL;
+use crate::render::shadow_reach;
 use crate::sampler::sample_offset;
 use crate::scene::Scene;
 use geometry::offset_ray_origin;
@@ -48,10 +48,10 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
                     let terms = light_terms(&surface, material, &incident);
                     if sl.shadows && (terms.diffuse + terms.specular).max_element() > 0.0 {
                         let o = offset_ray_origin(hit.position, hit.geometric_normal, incident.l);
-                        let t_max = sl.light.position().map_or(f32::INFINITY, |p| {
-                            (p - o).length() * (1.0 - SHADOW_SHORTFALL)
-                        });
-                        if scene.bvh.occluded(o, incident.l, t_max) {
+                        if scene
+                            .bvh
+                            .occluded(o, incident.l, shadow_reach(incident.distance))
+                        {
                             v = 0.0;
                             film.blocked[l][i] += luminance(terms.diffuse + terms.specular);
                         }

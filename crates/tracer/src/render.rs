@@ -209,6 +209,13 @@ fn render_band<const ALL: bool>(
     counts
 }
 
+/// How far a shadow ray towards a light `distance` away goes: short of a local light by
+/// [`SHADOW_SHORTFALL`] of the distance (measured from the surface point, the origin's offset
+/// being far smaller), without end towards a light at infinity.
+pub(crate) fn shadow_reach(distance: f32) -> f32 {
+    distance * (1.0 - SHADOW_SHORTFALL)
+}
+
 /// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
 struct Tile {
     rays: [Ray; PACKET],
@@ -297,7 +304,6 @@ fn trace_packet<const ALL: bool>(
     }
     for (l, sl) in scene.lights.iter().enumerate() {
         let cast = options.shadows && sl.shadows;
-        let to = sl.light.position();
         // Lanes the light adds something to, and how many shadow rays they cast.
         let mut lit = 0u32;
         let mut m = 0;
@@ -317,14 +323,13 @@ fn trace_packet<const ALL: bool>(
             };
             let terms = light_terms(&surface, material, &incident);
             let contributes = (terms.diffuse + terms.specular).max_element() > 0.0;
-            if cast && contributes {
+            if cast {
+                // Written for every lane and kept where the light adds something: no branch.
                 let origin = offset_ray_origin(hit.position, hit.geometric_normal, incident.l);
-                tile.shadow_t[m] = to.map_or(f32::INFINITY, |p| {
-                    (p - origin).length() * (1.0 - SHADOW_SHORTFALL)
-                });
+                tile.shadow_t[m] = shadow_reach(incident.distance);
                 tile.shadow_rays[m] = Ray::new(origin, incident.l);
                 tile.shadow_lane[m] = k as u32;
-                m += 1;
+                m += usize::from(contributes);
             }
             tile.terms[k] = terms;
             lit |= 1 << k;
