@@ -4,6 +4,7 @@
 
 use geometry::Ray;
 use glam::Vec3;
+use wide::f32x16;
 
 /// A pinhole camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +69,23 @@ impl Raster {
         let d = self.corner + self.step_x * x + self.step_y * y;
         Ray::new(self.eye, d * (1.0 / d.length()))
     }
+
+    /// The rays through up to sixteen image positions `(x[k], y[k])` into `out`, worked out
+    /// sixteen lanes at once with the same operations in the same order as [`Raster::ray`], so
+    /// every ray is the same bits (a square root and a division per ray are the cost of `ray`).
+    pub fn rays(&self, x: &[f32; 16], y: &[f32; 16], out: &mut [Ray]) {
+        let (x, y) = (f32x16::new(*x), f32x16::new(*y));
+        let axis = |a: usize| {
+            let s = f32x16::splat;
+            s(self.corner[a]) + s(self.step_x[a]) * x + s(self.step_y[a]) * y
+        };
+        let d = [axis(0), axis(1), axis(2)];
+        let inv = f32x16::ONE / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let [dx, dy, dz] = d.map(|c| (c * inv).to_array());
+        for (k, ray) in out.iter_mut().enumerate().take(16) {
+            *ray = Ray::new(self.eye, Vec3::new(dx[k], dy[k], dz[k]));
+        }
+    }
 }
 
 #[cfg(test)]
@@ -86,5 +104,31 @@ mod tests {
         assert!(Camera::look_at(Vec3::ZERO, Vec3::ZERO, Vec3::Y, 40.0).is_none());
         assert!(Camera::look_at(Vec3::ZERO, Vec3::Y, Vec3::Y, 40.0).is_none());
         assert!(Camera::look_at(Vec3::ZERO, Vec3::X, Vec3::Y, 180.0).is_none());
+    }
+
+    #[test]
+    fn sixteen_rays_at_once_are_the_same_bits_as_one_at_a_time() {
+        let c = Camera::look_at(
+            Vec3::new(1.0, 2.0, 5.0),
+            Vec3::new(-0.3, 0.1, 0.0),
+            Vec3::Y,
+            40.0,
+        )
+        .unwrap();
+        let raster = c.raster(1023, 517);
+        let mut out = [Ray::new(Vec3::ZERO, Vec3::ZERO); 16];
+        for base in [0.0f32, 0.37, 511.5, 1022.99] {
+            let x = std::array::from_fn(|k| base + k as f32 * 0.731);
+            let y = std::array::from_fn(|k| (base * 0.5 + k as f32 * 3.17) % 517.0);
+            raster.rays(&x, &y, &mut out);
+            for k in 0..16 {
+                let one = raster.ray(x[k], y[k]);
+                assert_eq!(out[k].origin, one.origin);
+                assert_eq!(
+                    out[k].direction.to_array().map(f32::to_bits),
+                    one.direction.to_array().map(f32::to_bits)
+                );
+            }
+        }
     }
 }
