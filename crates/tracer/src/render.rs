@@ -170,12 +170,14 @@ fn render_band<const ALL: bool>(
                 (*p, *c) = (y * w + x, (x as u32, y0 + y as u32));
             }
             let pixels = &pixels[..tw * th];
-            tile.sums[..pixels.len()].fill(PixelSum::default());
+            tile.sums = [PixelSum::default(); PACKET];
             for sample in 0..s.spp {
-                for (ray, &(x, y)) in tile.rays.iter_mut().zip(&xy[..pixels.len()]) {
+                let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
+                for (k, &(x, y)) in xy[..pixels.len()].iter().enumerate() {
                     let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
-                    *ray = raster.ray(x as f32 + dx, y as f32 + dy);
+                    (sx[k], sy[k]) = (x as f32 + dx, y as f32 + dy);
                 }
+                raster.rays(&sx, &sy, &mut tile.rays[..pixels.len()]);
                 trace_packet::<ALL>(
                     scene,
                     options,
