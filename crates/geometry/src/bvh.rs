@@ -327,8 +327,12 @@ impl Bvh {
         } else {
             geometric_normal
         };
-        let uvs = &self.geometry.uvs;
-        let uv = uvs[i0] * w[0] + uvs[i1] * w[1] + uvs[i2] * w[2];
+        let uv = if info.textured {
+            let uvs = &self.geometry.uvs;
+            uvs[i0] * w[0] + uvs[i1] * w[1] + uvs[i2] * w[2]
+        } else {
+            Vec2::ZERO
+        };
         Hit {
             t,
             triangle,

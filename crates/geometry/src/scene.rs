@@ -16,6 +16,8 @@ pub struct TriangleInfo {
     pub mesh: u32,
     /// Whether vertex normals are interpolated (false: flat, geometric normal).
     pub smooth: bool,
+    /// Whether the mesh has texture coordinates (false: a hit's uv is zero, not looked up).
+    pub textured: bool,
 }
 
 /// The merged triangles of a whole scene.
@@ -62,6 +64,7 @@ impl SceneGeometry {
                 .extend(std::iter::repeat_n(Vec2::ZERO, mesh.positions.len())),
         }
         let smooth = mesh.normals.is_some();
+        let textured = mesh.uvs.is_some();
         for group in &mesh.groups {
             let start = self.triangles.len();
             for i in group.triangles.clone() {
@@ -74,6 +77,7 @@ impl SceneGeometry {
                     material: mesh.material_ids[i] + material_offset,
                     mesh: mesh_id,
                     smooth,
+                    textured,
                 });
             }
             self.groups.push(Group {
