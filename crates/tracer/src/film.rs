@@ -75,6 +75,15 @@ impl PixelSum {
         self.unshadowed_specular += s.unshadowed_specular;
     }
 
+    /// Adds one sample's shadowed parts only (ambient, emission, diffuse, specular): all the
+    /// picture needs.
+    pub fn add_shadowed(&mut self, s: &lighting::Shaded) {
+        self.ambient += s.ambient;
+        self.emission += s.emission;
+        self.diffuse += s.diffuse;
+        self.specular += s.specular;
+    }
+
     /// The means over `1 / inv` samples.
     pub fn means(&self, inv: f32) -> Parts {
         [

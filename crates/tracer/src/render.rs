@@ -359,13 +359,24 @@ fn trace_packet<const ALL: bool>(
             } else {
                 1.0
             };
-            tile.shaded[k].add_light(terms, v);
+            let shaded = &mut tile.shaded[k];
+            if ALL {
+                shaded.add_light(terms, v);
+            } else {
+                // The picture alone needs no unshadowed parts (the same sums as `add_light`'s).
+                shaded.diffuse += terms.diffuse * v;
+                shaded.specular += terms.specular * v;
+            }
             if ALL {
                 vis[idx] += v;
             }
         }
     }
     for k in lanes(hit_lanes) {
-        tile.sums[k].add(&tile.shaded[k]);
+        if ALL {
+            tile.sums[k].add(&tile.shaded[k]);
+        } else {
+            tile.sums[k].add_shadowed(&tile.shaded[k]);
+        }
     }
 }
