@@ -315,9 +315,13 @@ impl Bvh {
         let triangle = self.wide.group_triangles[f.group][f.lane];
         let info = &self.geometry.triangles[triangle as usize];
         let w = [1.0 - b.x - b.y, b.x, b.y];
-        let [p0, p1, p2] = self.geometry.corners(triangle as usize);
-        let position = p0 * w[0] + p1 * w[1] + p2 * w[2];
-        let geometric_normal = (p1 - p0).cross(p2 - p0).normalize();
+        // Position and normal from the group just intersected (in cache), not from the vertex
+        // array: p = v0 + b1·(v1 − v0) + b2·(v2 − v0), the group keeping e1 = v0 − v1 and
+        // e2 = v2 − v0, and (v1 − v0) × (v2 − v0) itself.
+        let group = &self.wide.groups[f.group];
+        let [v0, e1, e2] = group.corner_and_edges(f.lane);
+        let position = v0 - e1 * b.x + e2 * b.y;
+        let geometric_normal = group.normal(f.lane).normalize();
         let [i0, i1, i2] = info.vertices.map(|v| v as usize);
         let shading_normal = if info.smooth {
             let n = &self.geometry.normals;

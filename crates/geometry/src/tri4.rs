@@ -67,6 +67,13 @@ impl Tri4 {
         -Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane])
     }
 
+    /// One lane's v0, e1 = v0 − v1 and e2 = v2 − v0.
+    #[inline]
+    pub fn corner_and_edges(&self, lane: usize) -> [Vec3; 3] {
+        let v = |r: &[Vec4; 3]| Vec3::new(r[0][lane], r[1][lane], r[2][lane]);
+        [v(&self.v0), v(&self.e1), v(&self.e2)]
+    }
+
     /// One lane's v0, e1, e2 and ng, axis by axis (NaN for an empty lane).
     #[inline(always)]
     pub fn lane(&self, lane: usize) -> [f32; 12] {
