@@ -5,8 +5,8 @@
 //! direction, unbounded. The lighting crate turns that into the parts the film keeps.
 //!
 //! Bands of rows are rendered in parallel with rayon, each straight into its own slices of the
-//! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on its own samples,
-//! so the result is the same bits for any number of threads and any schedule.
+//! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on
+//! its own samples, so the result is the same bits for any number of threads and any schedule.
 
 use crate::error::TracerError;
 use crate::film::{Film, Layers, PixelSum, luminance, shadowed};
