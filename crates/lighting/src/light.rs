@@ -141,7 +141,6 @@ impl Light {
     }
 
     /// The position of a local light; `None` for a light at infinity.
-    #[inline]
     pub fn position(&self) -> Option<Vec3> {
         match &self.kind {
             LightKind::Point { position, .. } | LightKind::Spot { position, .. } => Some(*position),

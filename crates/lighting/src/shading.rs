@@ -80,10 +80,15 @@ impl Shaded {
 
     /// Adds one light's terms with visibility `v` (in light order, as [`shade`] does).
     pub fn add_light(&mut self, terms: &LightTerms, v: f32) {
-        self.diffuse += terms.diffuse * v;
-        self.specular += terms.specular * v;
+        self.add_shadowed_light(terms, v);
         self.unshadowed_diffuse += terms.diffuse;
         self.unshadowed_specular += terms.specular;
+    }
+
+    /// [`Shaded::add_light`] for the shadowed parts only (what a picture alone needs).
+    pub fn add_shadowed_light(&mut self, terms: &LightTerms, v: f32) {
+        self.diffuse += terms.diffuse * v;
+        self.specular += terms.specular * v;
     }
 }
 

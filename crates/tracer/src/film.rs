@@ -67,10 +67,7 @@ pub(crate) type Parts = [Vec3; 6];
 impl PixelSum {
     /// Adds one sample's parts.
     pub fn add(&mut self, s: &lighting::Shaded) {
-        self.ambient += s.ambient;
-        self.emission += s.emission;
-        self.diffuse += s.diffuse;
-        self.specular += s.specular;
+        self.add_shadowed(s);
         self.unshadowed_diffuse += s.unshadowed_diffuse;
         self.unshadowed_specular += s.unshadowed_specular;
     }

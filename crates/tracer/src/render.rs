@@ -50,12 +50,6 @@ struct Band<'f> {
     blocked: &'f mut [f32],
 }
 
-/// `v` cut into chunks of `n`, then empty slices without end (for a layer that is not kept).
-fn chunks<T>(v: &mut [T], n: usize) -> impl Iterator<Item = &mut [T]> {
-    v.chunks_mut(n)
-        .chain(std::iter::repeat_with(|| &mut [][..]))
-}
-
 /// Renders the scene into a film.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderStats), TracerError> {
     let s = options.settings;
@@ -82,9 +76,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     let (counts, image): (Vec<RayCounts>, _) = pool.install(|| {
         // The picture is taken out while the part layers are borrowed, and put back after.
         let mut image = std::mem::take(&mut film.image);
-        let mut parts = film.parts_mut().map(|layer| chunks(layer, n));
-        let mut vis = chunks(&mut vis, n * stride);
-        let mut blocked = chunks(&mut blocked, n * stride);
+        // A layer that is not kept is empty: its bands get empty slices (`unwrap_or_default`).
+        let mut parts = film.parts_mut().map(|layer| layer.chunks_mut(n));
+        let mut vis = vis.chunks_mut(n * stride);
+        let mut blocked = blocked.chunks_mut(n * stride);
         let bands: Vec<Band> = image
             .chunks_mut(n)
             .map(|image| Band {
@@ -359,16 +354,11 @@ fn trace_packet<const ALL: bool>(
             } else {
                 1.0
             };
-            let shaded = &mut tile.shaded[k];
             if ALL {
-                shaded.add_light(terms, v);
-            } else {
-                // The picture alone needs no unshadowed parts (the same sums as `add_light`'s).
-                shaded.diffuse += terms.diffuse * v;
-                shaded.specular += terms.specular * v;
-            }
-            if ALL {
+                tile.shaded[k].add_light(terms, v);
                 vis[idx] += v;
+            } else {
+                tile.shaded[k].add_shadowed_light(terms, v);
             }
         }
     }
