@@ -48,7 +48,7 @@ pub enum Workload {
     Primary,
     /// Occlusion rays from each primary hit to the light.
     Shadow,
-    /// Incoherent closest-hit rays.
+    /// Incoherent closest-hit rays, traced as streams of eight in flight, and also one by one.
     Random,
     /// A whole shaded frame with a shadow ray per hit.
     Render,
@@ -188,12 +188,21 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 pool.install(|| timed(|| tracer::trace_closest(&scene.bvh, &rays, &mut hit)))
             });
             let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
+            // The same rays one after another, as the peer's rtcIntersect1 takes them.
+            let mut single = vec![0u32; rays.len()];
+            let one = measure(args.repeats, || {
+                pool.install(|| {
+                    timed(|| tracer::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
+                })
+            });
+            let one_by_one = rays.len() as f64 / one.best.as_secs_f64() / 1e6;
             report.rays(
                 "random",
                 n,
                 rays.len(),
                 &t,
-                json!({"hit_fraction": hits as f64 / rays.len() as f64}),
+                json!({"hit_fraction": hits as f64 / rays.len() as f64,
+                    "one_by_one_mrays_best": one_by_one}),
             );
         }
         if want(Workload::Render) {

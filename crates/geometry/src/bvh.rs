@@ -186,7 +186,7 @@ impl Bvh {
 
     /// Tests a leaf's triangle groups, keeping the nearest hit.
     #[inline(always)]
-    fn closest_in_leaf(
+    pub(crate) fn closest_in_leaf(
         &self,
         first: usize,
         count: usize,
@@ -298,7 +298,7 @@ impl Bvh {
     }
 
     /// The query, or `None` when the ray or the interval cannot hit anything.
-    fn query(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Query> {
+    pub(crate) fn query(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Query> {
         let interval_ok = t_min >= 0.0 && t_max >= t_min; // false for NaN too
         (ray.is_valid() && interval_ok && !self.wide.groups.is_empty()).then_some(Query {
             origin: ray.origin,

@@ -22,6 +22,7 @@ mod preset;
 pub mod primitives;
 mod scene;
 mod stats;
+mod stream;
 #[cfg(test)]
 mod test_rng;
 mod transform;
@@ -42,6 +43,7 @@ pub use packet::PACKET;
 pub use preset::BuildPreset;
 pub use scene::{SceneGeometry, TriangleInfo};
 pub use stats::BvhStats;
+pub use stream::STREAM;
 pub use transform::Transform;
 
 /// Re-exported so that users of this crate name the same vector types.

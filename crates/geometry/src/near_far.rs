@@ -27,6 +27,18 @@ impl<'s> NearStack<'s> {
         NearStack { entries, len: 0 }
     }
 
+    /// The stack in `entries` left with `len` pending children by an earlier borrow.
+    #[inline(always)]
+    pub fn resume(entries: &'s mut Slots, len: usize) -> Self {
+        NearStack { entries, len }
+    }
+
+    /// How many children are pending.
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
     #[inline(always)]
     fn push(&mut self, entry: (f32, u32)) {
         self.entries[self.len].write(entry);

@@ -68,9 +68,9 @@ pub(crate) struct SlabRay {
     /// −o·d⁻¹ per axis, so that (lo − o)·d⁻¹ = lo·d⁻¹ + (−o·d⁻¹) is one fused multiply-add.
     neg_o_inv: [f32x8; 3],
     inv: [f32x8; 3],
-    /// Per axis, the plane the ray meets first (lower for a positive d⁻¹) and the one it leaves by.
-    near_plane: [usize; 3],
-    far_plane: [usize; 3],
+    /// Per axis, 1 when d⁻¹ is negative: the ray meets the upper plane first and leaves by the
+    /// lower one.
+    neg: [usize; 3],
     pub t_min: f32,
     pub t_max: f32,
 }
@@ -84,8 +84,7 @@ impl SlabRay {
         let noi = -origin * inv;
         let neg = inv.to_array().map(|i| usize::from(i.is_sign_negative()));
         SlabRay {
-            near_plane: [neg[0], 2 + neg[1], 4 + neg[2]],
-            far_plane: [1 - neg[0], 3 - neg[1], 5 - neg[2]],
+            neg,
             neg_o_inv: [
                 f32x8::splat(noi.x),
                 f32x8::splat(noi.y),
@@ -110,8 +109,9 @@ impl Node8 {
         let t = |plane: usize, a: usize| {
             f32x8::new(self.planes[plane]).mul_add(r.inv[a], r.neg_o_inv[a])
         };
-        let [n0, n1, n2] = [0, 1, 2].map(|a| t(r.near_plane[a], a));
-        let [f0, f1, f2] = [0, 1, 2].map(|a| t(r.far_plane[a], a));
+        // Masked to one bit, the plane numbers are provably below six: no bounds checks.
+        let [n0, n1, n2] = [0, 1, 2].map(|a| t(2 * a + (r.neg[a] & 1), a));
+        let [f0, f1, f2] = [0, 1, 2].map(|a| t(2 * a + ((r.neg[a] & 1) ^ 1), a));
         // No NaN can arise (see SlabRay::new), so the plain min/max instructions suffice.
         let near = n0.fast_max(n1).fast_max(n2.fast_max(f32x8::splat(r.t_min)));
         let far = f0.fast_min(f1).fast_min(f2.fast_min(f32x8::splat(r.t_max)));

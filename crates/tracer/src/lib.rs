@@ -31,4 +31,6 @@ pub use sampler::sample_offset;
 pub use scene::{MAX_IMAGE_SIDE, MAX_SPP, Scene, SceneLight, Settings};
 pub use stats::{RayCounts, RenderStats};
 pub use tonemap::{Tone, encode};
-pub use workload::{PEER_SEED, PeerSetup, PrimaryResult, trace_closest, trace_shadow};
+pub use workload::{
+    PEER_SEED, PeerSetup, PrimaryResult, trace_closest, trace_closest_one_by_one, trace_shadow,
+};

@@ -19,6 +19,8 @@ use rayon::prelude::*;
 pub const PEER_SEED: u64 = 1234;
 /// Side of the square pixel tile traced as one packet.
 const TILE: usize = 4;
+/// Rays a worker takes at a time.
+const CHUNK: usize = 1024;
 /// How far short of the light a shadow ray stops, as a fraction of its length.
 const SHADOW_TFAR: f32 = 1.0 - 1e-4;
 
@@ -192,8 +194,8 @@ impl PeerSetup {
 /// Traces shadow rays (t up to 1 − 1e-4 of their length) into `occluded`, on the current pool.
 pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
     occluded
-        .par_chunks_mut(1024)
-        .zip(rays.par_chunks(1024))
+        .par_chunks_mut(CHUNK)
+        .zip(rays.par_chunks(CHUNK))
         .for_each(|(out, rays)| {
             // Consecutive shadow rays come from neighbouring pixels and meet at the light.
             let t_max = [SHADOW_TFAR; PACKET];
@@ -203,11 +205,27 @@ pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
         });
 }
 
-/// Traces closest-hit rays into `triangles` (`u32::MAX` for a miss), on the current pool.
+/// Traces closest-hit rays into `triangles` (`u32::MAX` for a miss), on the current pool, as
+/// streams of rays in flight together ([`Bvh::intersect_stream`]).
 pub fn trace_closest(bvh: &Bvh, rays: &[Ray], triangles: &mut [u32]) {
     triangles
-        .par_chunks_mut(1024)
-        .zip(rays.par_chunks(1024))
+        .par_chunks_mut(CHUNK)
+        .zip(rays.par_chunks(CHUNK))
+        .for_each(|(out, rays)| {
+            let mut hits = [None; CHUNK];
+            let hits = &mut hits[..rays.len()];
+            bvh.intersect_stream(rays, 0.0, f32::INFINITY, hits);
+            for (o, h) in out.iter_mut().zip(hits.iter()) {
+                *o = h.map_or(u32::MAX, |h| h.triangle);
+            }
+        });
+}
+
+/// [`trace_closest`] one ray after another ([`Bvh::intersect`]), as Embree's `rtcIntersect1`.
+pub fn trace_closest_one_by_one(bvh: &Bvh, rays: &[Ray], triangles: &mut [u32]) {
+    triangles
+        .par_chunks_mut(CHUNK)
+        .zip(rays.par_chunks(CHUNK))
         .for_each(|(out, rays)| {
             for (o, r) in out.iter_mut().zip(rays) {
                 *o = bvh

@@ -1,0 +1,114 @@
+//! A stream of independent rays traced in turns: [`STREAM`] closest-hit traversals are kept in
+//! flight, and each turn advances one of them by one step (one node's slab test, or one leaf's
+//! triangles), then asks the cache for whatever that ray visits next. By the time the ray's next
+//! turn comes, [`STREAM`] − 1 other steps later, its node or leaf has arrived, so the cache misses
+//! of incoherent rays, which a single traversal must wait for one after another, overlap (the
+//! idea of interleaved or "coroutine" lookups in pointer-chasing structures). Each ray's
+//! traversal is the single-ray one of [`Bvh::intersect`], step for step, so each answer is the
+//! same to the bit; only the order in which steps of different rays run changes.
+
+use crate::bvh::{Bvh, Found, Query};
+use crate::hit::{Ray, RayHit};
+use crate::near_far::{NearStack, SLOTS, Slots};
+use crate::tri4::Ray4;
+use crate::wide::{SlabRay, leaf};
+
+/// Rays in flight at once: enough steps between two turns of a ray to cover a miss to the last
+/// level cache.
+pub const STREAM: usize = 8;
+
+/// One ray's traversal between two of its steps.
+struct Flight {
+    /// Which ray of the stream this is.
+    index: usize,
+    query: Query,
+    slab: SlabRay,
+    ray4: Ray4,
+    best: Option<Found>,
+    /// The node or leaf to visit next.
+    cur: u32,
+    /// Pending children (see [`NearStack`]), `pending` of them.
+    pending: usize,
+}
+
+impl Bvh {
+    /// The closest hit of each ray with t in [t_min, t_max], into `out` (`None` for a miss or an
+    /// invalid ray), with [`STREAM`] rays in flight at once: for every ray exactly what
+    /// [`Bvh::intersect`] returns. For incoherent rays, which packets do not suit.
+    pub fn intersect_stream(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: f32,
+        out: &mut [Option<RayHit>],
+    ) {
+        assert_eq!(rays.len(), out.len(), "one result per ray");
+        let mut stacks: [Slots; STREAM] = [SLOTS; STREAM];
+        let mut flights: [Option<Flight>; STREAM] = Default::default();
+        let mut next = 0;
+        // Takes off the next ray that can hit anything; rays that cannot are answered at once.
+        let take_off = |next: &mut usize, out: &mut [Option<RayHit>]| -> Option<Flight> {
+            while *next < rays.len() {
+                let index = *next;
+                *next += 1;
+                match self.query(&rays[index], t_min, t_max) {
+                    Some(query) => {
+                        return Some(Flight {
+                            index,
+                            slab: SlabRay::new(query.origin, query.direction, t_min, t_max),
+                            ray4: Ray4::new(query.origin, query.direction),
+                            query,
+                            best: None,
+                            cur: 0,
+                            pending: 0,
+                        });
+                    }
+                    None => out[index] = None,
+                }
+            }
+            None
+        };
+        for f in &mut flights {
+            *f = take_off(&mut next, out);
+        }
+        let mut airborne = flights.iter().filter(|f| f.is_some()).count();
+        while airborne > 0 {
+            for (slot, stack) in flights.iter_mut().zip(&mut stacks) {
+                let Some(f) = slot else { continue };
+                if self.step(f, stack) {
+                    continue;
+                }
+                out[f.index] = f.best.as_ref().map(|b| self.ray_hit(b));
+                *slot = take_off(&mut next, out);
+                airborne -= usize::from(slot.is_none());
+            }
+        }
+    }
+
+    /// Advances a ray by one node or leaf and prefetches the next; false once it is done.
+    #[inline(always)]
+    fn step(&self, f: &mut Flight, slots: &mut Slots) -> bool {
+        let mut stack = NearStack::resume(slots, f.pending);
+        let next = match leaf(f.cur) {
+            Some((first, count)) => {
+                self.closest_in_leaf(first, count, &f.ray4, &f.query, &mut f.slab, &mut f.best);
+                None
+            }
+            None => {
+                let n = &self.wide().nodes[f.cur as usize];
+                let (mask, near) = n.hit(&f.slab);
+                stack.descend(mask, &near, n.child_refs_all(), |_| {})
+            }
+        };
+        let next = next.or_else(|| stack.pop_within(f.slab.t_max));
+        f.pending = stack.len();
+        match next {
+            Some(c) => {
+                self.wide().prefetch(c);
+                f.cur = c;
+                true
+            }
+            None => false,
+        }
+    }
+}
