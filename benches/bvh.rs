@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the kernels `penumbra bench` measures: BVH build time, and closest-hit
-//! (primary, random) and occlusion (shadow) rays per second on the Stanford bunny and the full
-//! dragon, with 1 thread and all threads. The rays are the Embree peer's (`tracer::PeerSetup`).
+//! (primary; random, as streams and one by one) and occlusion (shadow) rays per second on the
+//! Stanford bunny and the full dragon, with 1 thread and all threads. The rays are the Embree
+//! peer's (`tracer::PeerSetup`).
 //! Run with `cargo bench`; compare a change with its parent with `--save-baseline`/`--baseline`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -90,6 +91,11 @@ fn rays(c: &mut Criterion) {
             group.throughput(Throughput::Elements(random.len() as u64));
             group.bench_function(BenchmarkId::new("random", threads), |b| {
                 b.iter(|| pool.install(|| tracer::trace_closest(&bvh, &random, &mut hit)))
+            });
+            group.bench_function(BenchmarkId::new("random-one-by-one", threads), |b| {
+                b.iter(|| {
+                    pool.install(|| tracer::trace_closest_one_by_one(&bvh, &random, &mut hit))
+                })
             });
         }
         group.finish();

@@ -48,7 +48,9 @@ for m in meshes:
             elif kind == "shadow":
                 agree = f"occluded {ours['occluded']} vs {c.get('occluded')}"
             else:
-                agree = f"hit fraction {ours['hit_fraction']:.4f} vs {c.get('hit_fraction')}"
+                one = ours["one_by_one_mrays_best"]
+                agree = (f"hit fraction {ours['hit_fraction']:.4f} vs {c.get('hit_fraction')}; "
+                         f"one ray at a time {one:.2f} ({one / single['mrays_per_s_best']:.2f}×)")
             pk = f"{packet['mrays_per_s_best']:.2f}" if packet else "–"
             print(f"| {name} | {t} | {kind} | {single['mrays_per_s_best']:.2f} | {pk} | {ours['mrays_best']:.2f} | "
                   f"{ours['mrays_best'] / single['mrays_per_s_best']:.2f}× | {agree} |")
