@@ -87,7 +87,8 @@ impl<'s> NearStack<'s> {
         let count = mask.count_ones();
         let mut mask = mask;
         let mut next = || {
-            let i = mask.trailing_zeros() as usize;
+            // Masked so that the index is provably in range (it is: the mask is not empty).
+            let i = mask.trailing_zeros() as usize & (WIDTH - 1);
             mask &= mask - 1;
             key(near[i], child[i])
         };

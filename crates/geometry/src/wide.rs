@@ -147,25 +147,30 @@ pub(crate) fn leaf(child: u32) -> Option<(usize, usize)> {
 }
 
 impl Wide {
-    /// Asks the cache for a child's node, or its leaf's first triangle group.
+    /// Asks the cache for a child's node (four cache lines), or its leaf's first triangle group
+    /// (three): four prefetches either way, a leaf's fourth repeating its first, so that no loop
+    /// count has to be guessed by a branch.
     #[inline(always)]
     pub fn prefetch(&self, child: u32) {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            let (ptr, lines) = match leaf(child) {
-                Some((first, _)) => (self.groups.as_ptr().wrapping_add(first).cast::<i8>(), 3),
+            let (ptr, fourth) = match leaf(child) {
+                Some((first, _)) => (self.groups.as_ptr().wrapping_add(first).cast::<i8>(), 0),
                 None => (
                     self.nodes
                         .as_ptr()
                         .wrapping_add(child as usize)
                         .cast::<i8>(),
-                    4,
+                    192,
                 ),
             };
-            for l in 0..lines {
-                // SAFETY: prefetching is a hint; it never faults, whatever the address.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(64 * l)) };
+            // SAFETY: prefetching is a hint; it never faults, whatever the address.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(ptr);
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(64));
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(128));
+                _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(fourth));
             }
         }
     }
