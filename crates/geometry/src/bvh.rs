@@ -198,15 +198,21 @@ impl Bvh {
         for g in first..first + count {
             let h = self.wide.groups[g].intersect(ray4, r.tmin, slab.t_max);
             let mut mask = h.mask;
+            if mask == 0 {
+                continue;
+            }
+            // Lanes read from arrays: a vector indexed by a variable lane compiles to a jump
+            // table, whose indirect jump is a guess.
+            let (ts, b1, b2) = (h.t.to_array(), h.b1.to_array(), h.b2.to_array());
             while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
+                let lane = mask.trailing_zeros() as usize & 3;
                 mask &= mask - 1;
-                let t = h.t[lane];
+                let t = ts[lane];
                 // The first hit may lie exactly at t_max; later ones must be nearer.
                 if best.is_none() || t < slab.t_max {
                     slab.t_max = t;
                     self.wide.prefetch_triangles(g);
-                    let barycentrics = Vec2::new(h.b1[lane], h.b2[lane]);
+                    let barycentrics = Vec2::new(b1[lane], b2[lane]);
                     *best = Some(Found {
                         t,
                         group: g,
