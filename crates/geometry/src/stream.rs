@@ -1,9 +1,10 @@
 //! A stream of independent rays traced in turns: [`STREAM`] closest-hit traversals are kept in
-//! flight, and each turn advances one of them by one step (one node's slab test, or one leaf's
-//! triangles), then asks the cache for whatever that ray visits next. By the time the ray's next
-//! turn comes, [`STREAM`] − 1 other steps later, its node or leaf has arrived, so the cache misses
-//! of incoherent rays, which a single traversal must wait for one after another, overlap (the
-//! idea of interleaved or "coroutine" lookups in pointer-chasing structures). Each ray's
+//! flight, and each turn advances one of them until it descends into a child it has just found
+//! entered, whose node or leaf is then asked of the cache. By the time the ray's next turn comes,
+//! after [`STREAM`] − 1 other turns, that child has arrived, so the cache misses of incoherent
+//! rays, which a single traversal must wait for one after another, overlap (the idea of
+//! interleaved or "coroutine" lookups in pointer-chasing structures). Children left on the stack
+//! are prefetched when pushed, so a ray that pops one goes on in the same turn. Each ray's
 //! traversal is the single-ray one of [`Bvh::intersect`], step for step, so each answer is the
 //! same to the bit; only the order in which steps of different rays run changes.
 
@@ -85,30 +86,36 @@ impl Bvh {
         }
     }
 
-    /// Advances a ray by one node or leaf and prefetches the next; false once it is done.
+    /// Advances a ray until it descends into a child just found (prefetched for its next turn);
+    /// false once it is done.
     #[inline(always)]
     fn step(&self, f: &mut Flight, slots: &mut Slots) -> bool {
         let mut stack = NearStack::resume(slots, f.pending);
-        let next = match leaf(f.cur) {
-            Some((first, count)) => {
-                self.closest_in_leaf(first, count, &f.ray4, &f.query, &mut f.slab, &mut f.best);
-                None
-            }
-            None => {
-                let n = &self.wide().nodes[f.cur as usize];
-                let (mask, near) = n.hit(&f.slab);
-                stack.descend(mask, &near, n.child_refs_all(), |_| {})
-            }
-        };
-        let next = next.or_else(|| stack.pop_within(f.slab.t_max));
-        f.pending = stack.len();
-        match next {
-            Some(c) => {
+        loop {
+            let next = match leaf(f.cur) {
+                Some((first, count)) => {
+                    self.closest_in_leaf(first, count, &f.ray4, &f.query, &mut f.slab, &mut f.best);
+                    None
+                }
+                None => {
+                    let n = &self.wide().nodes[f.cur as usize];
+                    let (mask, near) = n.hit(&f.slab);
+                    let pushed = |c| self.wide().prefetch(c);
+                    stack.descend(mask, &near, n.child_refs_all(), pushed)
+                }
+            };
+            if let Some(c) = next {
+                // A child found just now: its prefetch needs the other rays' turns.
                 self.wide().prefetch(c);
                 f.cur = c;
-                true
+                f.pending = stack.len();
+                return true;
             }
-            None => false,
+            // A child pending since it was pushed (and prefetched) is likely in cache already.
+            match stack.pop_within(f.slab.t_max) {
+                Some(c) => f.cur = c,
+                None => return false,
+            }
         }
     }
 }
