@@ -163,31 +163,40 @@ impl<'s> NearStack<'s> {
 mod tests {
     use super::*;
 
+    /// The children of `mask` as descending and then popping everything gives them, and those
+    /// reported as pushed.
+    fn drain(mask: u32, near: &[f32; WIDTH], child: &[u32; WIDTH]) -> (Vec<u32>, Vec<u32>) {
+        let mut slots = SLOTS;
+        let mut stack = NearStack::new(&mut slots);
+        let mut pushed = Vec::new();
+        let first = stack.descend(mask, near, child, |c| pushed.push(c));
+        let mut got: Vec<u32> = first.into_iter().collect();
+        while let Some(c) = stack.pop_within(f32::INFINITY) {
+            got.push(c);
+        }
+        (got, pushed)
+    }
+
+    /// The children of `mask` by distance, ties by reference.
+    fn by_distance(mask: u32, near: &[f32; WIDTH], child: &[u32; WIDTH]) -> Vec<u32> {
+        let mut want: Vec<(f32, u32)> = (0..WIDTH)
+            .filter(|i| mask & (1 << i) != 0)
+            .map(|i| (near[i], child[i]))
+            .collect();
+        want.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        want.iter().map(|w| w.1).collect()
+    }
+
     #[test]
     fn children_come_back_nearest_first_and_beyond_reach_dropped() {
         let near = [5.0, 1.0, 3.0, 0.5, 9.0, 2.0, 7.0, 4.0];
         let child = [10, 11, 12, 13, 14, 15, 16, 17];
         for mask in 1u32..256 {
-            let mut slots = SLOTS;
-            let mut stack = NearStack::new(&mut slots);
-            let mut pushed = Vec::new();
-            let first = stack.descend(mask, &near, &child, |c| pushed.push(c));
-            let mut got: Vec<u32> = first.into_iter().collect();
-            while let Some(c) = stack.pop_within(f32::INFINITY) {
-                got.push(c);
-            }
-            let mut want: Vec<(f32, u32)> = (0..8)
-                .filter(|i| mask & (1 << i) != 0)
-                .map(|i| (near[i], child[i]))
-                .collect();
-            want.sort_by(|a, b| a.0.total_cmp(&b.0));
-            assert_eq!(
-                got,
-                want.iter().map(|w| w.1).collect::<Vec<_>>(),
-                "{mask:08b}"
-            );
+            let (got, mut pushed) = drain(mask, &near, &child);
+            let want = by_distance(mask, &near, &child);
+            assert_eq!(got, want, "{mask:08b}");
             pushed.sort();
-            let mut rest: Vec<u32> = want[1..].iter().map(|w| w.1).collect();
+            let mut rest = want[1..].to_vec();
             rest.sort();
             assert_eq!(pushed, rest);
         }
@@ -225,25 +234,8 @@ mod tests {
         let near = [-1.0, 2.0, -1.0, 2.0, 2.0, -1.0, 0.0, 2.0];
         let child = [5, 3, 1, 7, 2, 4, 6, 0];
         for mask in [0b11u32, 0b101, 0b1011, 0b11010, 0b111111, 0b11111111] {
-            let mut slots = SLOTS;
-            let mut stack = NearStack::new(&mut slots);
-            let mut got: Vec<u32> = stack
-                .descend(mask, &near, &child, |_| {})
-                .into_iter()
-                .collect();
-            while let Some(c) = stack.pop_within(f32::INFINITY) {
-                got.push(c);
-            }
-            let mut want: Vec<(f32, u32)> = (0..8)
-                .filter(|i| mask & (1 << i) != 0)
-                .map(|i| (near[i], child[i]))
-                .collect();
-            want.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            assert_eq!(
-                got,
-                want.iter().map(|w| w.1).collect::<Vec<_>>(),
-                "{mask:08b}"
-            );
+            let (got, _) = drain(mask, &near, &child);
+            assert_eq!(got, by_distance(mask, &near, &child), "{mask:08b}");
         }
     }
 }
