@@ -18,7 +18,7 @@ use crate::wide::{SlabRay, leaf};
 /// level cache.
 pub const STREAM: usize = 8;
 
-/// One ray's traversal between two of its steps.
+/// One ray's traversal between two of its turns.
 struct Flight {
     /// Which ray of the stream this is.
     index: usize,
