@@ -114,16 +114,48 @@ pub enum SpotFalloff {
 
 /// f_ang for a spot of the given cutoff half-angle, with cos_alpha = V_light·V_obj.
 pub fn angular_attenuation(falloff: &SpotFalloff, cutoff_degrees: f32, cos_alpha: f32) -> f32 {
-    let cos_cutoff = cutoff_degrees.to_radians().cos();
-    if cos_alpha < cos_cutoff {
-        return 0.0;
+    SpotCone::new(*falloff, cutoff_degrees).factor(cos_alpha)
+}
+
+/// A spotlight's cone with its cosines worked out once, so that f_ang at each of many points
+/// costs no cosine: the same numbers, in the same order, as [`angular_attenuation`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpotCone {
+    falloff: SpotFalloff,
+    cos_cutoff: f32,
+    /// cos θ_inner − cos θ_l, at least 10⁻³ (the smooth falloff's denominator).
+    smooth_span: f32,
+}
+
+impl SpotCone {
+    /// The cone of a spot with this falloff and cutoff half-angle (degrees).
+    pub fn new(falloff: SpotFalloff, cutoff_degrees: f32) -> Self {
+        let cos_cutoff = cutoff_degrees.to_radians().cos();
+        let smooth_span = match falloff {
+            SpotFalloff::Textbook { .. } => 1.0,
+            SpotFalloff::Smooth { inner_degrees } => {
+                (inner_degrees.to_radians().cos() - cos_cutoff).max(1e-3)
+            }
+        };
+        SpotCone {
+            falloff,
+            cos_cutoff,
+            smooth_span,
+        }
     }
-    match *falloff {
-        SpotFalloff::Textbook { exponent } => cos_alpha.powf(exponent),
-        SpotFalloff::Smooth { inner_degrees } => {
-            let cos_inner = inner_degrees.to_radians().cos();
-            let t = ((cos_alpha - cos_cutoff) / (cos_inner - cos_cutoff).max(1e-3)).clamp(0.0, 1.0);
-            t * t
+
+    /// f_ang with cos_alpha = V_light·V_obj.
+    #[inline]
+    pub fn factor(&self, cos_alpha: f32) -> f32 {
+        if cos_alpha < self.cos_cutoff {
+            return 0.0;
+        }
+        match self.falloff {
+            SpotFalloff::Textbook { exponent } => cos_alpha.powf(exponent),
+            SpotFalloff::Smooth { .. } => {
+                let t = ((cos_alpha - self.cos_cutoff) / self.smooth_span).clamp(0.0, 1.0);
+                t * t
+            }
         }
     }
 }

@@ -18,9 +18,9 @@ mod opengl;
 mod shading;
 mod validate;
 
-pub use attenuation::{RadialAttenuation, SpotFalloff, angular_attenuation};
+pub use attenuation::{RadialAttenuation, SpotCone, SpotFalloff, angular_attenuation};
 pub use error::LightingError;
-pub use light::{Incident, Light, LightKind};
+pub use light::{Incident, Light, LightKind, Prepared};
 pub use material::{Material, MtlParams, SpecularModel};
 pub use opengl::{GlLight, SPOT_CUTOFF_NONE};
 pub use shading::{LightTerms, Shaded, SurfacePoint, ambient_term, light_terms, shade};

@@ -10,7 +10,7 @@
 //! where the light is, and the tracer decides whether to cast a shadow ray.
 
 use crate::Rgb;
-use crate::attenuation::{RadialAttenuation, SpotFalloff, angular_attenuation};
+use crate::attenuation::{RadialAttenuation, SpotCone, SpotFalloff};
 use crate::error::LightingError;
 use crate::validate::{colour, direction, finite, finite3};
 use glam::Vec3;
@@ -205,11 +205,43 @@ impl Light {
     /// `None` where nothing arrives (outside a spot's cone, or at the light's own position).
     #[inline]
     pub fn illuminate(&self, p: Vec3) -> Option<Incident> {
-        match &self.kind {
+        self.prepare().illuminate(p)
+    }
+
+    /// The light with what does not depend on the lit point (a spot's cone cosines) worked out
+    /// once, to light many points.
+    #[inline]
+    pub fn prepare(&self) -> Prepared<'_> {
+        let cone = match &self.kind {
+            LightKind::Spot {
+                cutoff_degrees,
+                falloff,
+                ..
+            } => Some(SpotCone::new(*falloff, *cutoff_degrees)),
+            _ => None,
+        };
+        Prepared { light: self, cone }
+    }
+}
+
+/// A light ready to light many points: [`Light::illuminate`], bit for bit, without working out
+/// a spot's cone again at each point.
+#[derive(Clone, Copy, Debug)]
+pub struct Prepared<'a> {
+    light: &'a Light,
+    cone: Option<SpotCone>,
+}
+
+impl Prepared<'_> {
+    /// The light arriving at `p`, as [`Light::illuminate`] gives it.
+    #[inline]
+    pub fn illuminate(&self, p: Vec3) -> Option<Incident> {
+        let color = self.light.color;
+        match &self.light.kind {
             LightKind::Directional { direction } => Some(Incident {
                 l: -*direction,
                 distance: f32::INFINITY,
-                intensity: self.color,
+                intensity: color,
             }),
             LightKind::Point {
                 position,
@@ -219,7 +251,7 @@ impl Light {
                 Some(Incident {
                     l,
                     distance: d,
-                    intensity: self.color * attenuation.factor(d),
+                    intensity: color * attenuation.factor(d),
                 })
             }
             LightKind::Spot {
@@ -230,12 +262,15 @@ impl Light {
                 attenuation,
             } => {
                 let (l, d) = towards(*position, p)?;
+                let cone = self
+                    .cone
+                    .unwrap_or_else(|| SpotCone::new(*falloff, *cutoff_degrees));
                 // V_obj = −L: from the light to the surface point.
-                let f_ang = angular_attenuation(falloff, *cutoff_degrees, axis.dot(-l));
+                let f_ang = cone.factor(axis.dot(-l));
                 (f_ang > 0.0).then(|| Incident {
                     l,
                     distance: d,
-                    intensity: self.color * (attenuation.factor(d) * f_ang),
+                    intensity: color * (attenuation.factor(d) * f_ang),
                 })
             }
         }

@@ -301,12 +301,14 @@ fn trace_packet<const ALL: bool>(
     }
     for (l, sl) in scene.lights.iter().enumerate() {
         let cast = options.shadows && sl.shadows;
+        // A spot's cone cosines once per packet, not once per lane.
+        let light = sl.light.prepare();
         // Lanes the light adds something to, and how many shadow rays they cast.
         let mut lit = 0u32;
         let mut m = 0;
         for k in lanes(hit_lanes) {
             let Some(hit) = &tile.hits[k] else { continue };
-            let Some(incident) = sl.light.illuminate(hit.position) else {
+            let Some(incident) = light.illuminate(hit.position) else {
                 if ALL {
                     vis[pixels[k] * stride + l] += 1.0;
                 }
