@@ -157,20 +157,28 @@ fn render_band<const ALL: bool>(
     for ty in (0..rows).step_by(TILE) {
         for tx in (0..w).step_by(TILE) {
             let (tw, th) = (TILE.min(w - tx), TILE.min(rows - ty));
-            // Band-relative pixel index and image coordinates of each lane.
+            // Band-relative pixel index and image coordinates of each lane, row by row.
             let mut pixels = [0usize; PACKET];
-            let mut xy = [(0u32, 0u32); PACKET];
-            let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| (x, y)));
-            for ((p, c), (x, y)) in pixels.iter_mut().zip(&mut xy).zip(lanes) {
-                (*p, *c) = (y * w + x, (x as u32, y0 + y as u32));
+            let (mut px, mut py) = ([0u32; PACKET], [0u32; PACKET]);
+            let mut n = 0;
+            for y in ty..ty + th {
+                for x in tx..tx + tw {
+                    (pixels[n], px[n], py[n]) = (y * w + x, x as u32, y0 + y as u32);
+                    n += 1;
+                }
             }
-            let pixels = &pixels[..tw * th];
+            let pixels = &pixels[..n];
             tile.sums = [PixelSum::default(); PACKET];
+            // One sample per pixel is its centre (see `sample_offset`): no hashing per lane.
+            let centre = px.map(|x| x as f32 + 0.5);
+            let middle = py.map(|y| y as f32 + 0.5);
             for sample in 0..s.spp {
-                let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
-                for (k, &(x, y)) in xy[..pixels.len()].iter().enumerate() {
-                    let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
-                    (sx[k], sy[k]) = (x as f32 + dx, y as f32 + dy);
+                let (mut sx, mut sy) = (centre, middle);
+                if s.spp > 1 {
+                    for k in 0..n {
+                        let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
+                        (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
+                    }
                 }
                 raster.rays(&sx, &sy, &mut tile.rays[..pixels.len()]);
                 trace_packet::<ALL>(
