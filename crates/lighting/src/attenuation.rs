@@ -220,5 +220,8 @@ mod tests {
         // Monotone in between.
         let samples: Vec<f32> = (0..=40).map(|i| at(inner + i as f32 * 0.5)).collect();
         assert!(samples.windows(2).all(|w| w[1] <= w[0] + 1e-7));
+        // Halfway between the two cosines, t = ½ and f_ang = ¼.
+        let mid = (inner.to_radians().cos() + cut.to_radians().cos()) / 2.0;
+        assert!((angular_attenuation(&f, cut, mid) - 0.25).abs() < 1e-5);
     }
 }
