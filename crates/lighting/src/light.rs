@@ -257,14 +257,12 @@ impl Prepared<'_> {
             LightKind::Spot {
                 position,
                 axis,
-                cutoff_degrees,
-                falloff,
                 attenuation,
+                ..
             } => {
                 let (l, d) = towards(*position, p)?;
-                let cone = self
-                    .cone
-                    .unwrap_or_else(|| SpotCone::new(*falloff, *cutoff_degrees));
+                // `prepare`, the only maker of a `Prepared`, gives every spot its cone.
+                let cone = self.cone?;
                 // V_obj = −L: from the light to the surface point.
                 let f_ang = cone.factor(axis.dot(-l));
                 (f_ang > 0.0).then(|| Incident {

@@ -169,16 +169,11 @@ fn render_band<const ALL: bool>(
             }
             let pixels = &pixels[..n];
             tile.sums = [PixelSum::default(); PACKET];
-            // One sample per pixel is its centre (see `sample_offset`): no hashing per lane.
-            let centre = px.map(|x| x as f32 + 0.5);
-            let middle = py.map(|y| y as f32 + 0.5);
             for sample in 0..s.spp {
-                let (mut sx, mut sy) = (centre, middle);
-                if s.spp > 1 {
-                    for k in 0..n {
-                        let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
-                        (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
-                    }
+                let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
+                for k in 0..n {
+                    let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
+                    (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
                 raster.rays(&sx, &sy, &mut tile.rays[..pixels.len()]);
                 trace_packet::<ALL>(
