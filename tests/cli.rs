@@ -69,6 +69,31 @@ fn exr_channels(path: &Path) -> Vec<(String, Vec<f32>)> {
 }
 
 #[test]
+fn exr_files_are_the_same_bytes_whatever_the_threads() {
+    // Twenty tiles of 64², compressed in parallel: their order in the file must not vary.
+    let dir = tempfile::tempdir().unwrap();
+    let size = ["--width", "320", "--height", "256", "--spp", "1"];
+    let scene = cornell();
+    let files: Vec<Vec<u8>> = ["1", "2", "2"]
+        .iter()
+        .enumerate()
+        .map(|(i, threads)| {
+            let out = dir.path().join(format!("{i}.exr"));
+            let args = [
+                &["render", &scene, "-q", "--threads", threads][..],
+                &["-o", out.to_str().unwrap()],
+                &size,
+            ]
+            .concat();
+            let o = penumbra(&args);
+            assert!(o.status.success(), "{}", stderr(&o));
+            std::fs::read(&out).unwrap()
+        })
+        .collect();
+    assert!(files[0] == files[1] && files[1] == files[2]);
+}
+
+#[test]
 fn exr_has_every_layer_and_no_shadows_equals_the_unshadowed_layer() {
     let dir = tempfile::tempdir().unwrap();
     let (with, without) = (dir.path().join("with.exr"), dir.path().join("without.exr"));

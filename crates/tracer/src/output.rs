@@ -3,7 +3,7 @@
 //! write leaves no partial file and never clobbers an existing one.
 //!
 //! - PNG: each linear channel through [`crate::tonemap::encode`] (exposure, tone curve, sRGB), 8 bits.
-//! - OpenEXR: linear f32, one part with channels `R`, `G`, `B` (the shadowed image);
+//! - OpenEXR (the same bytes for the same film): linear f32, one part with channels `R`, `G`, `B` (the shadowed image);
 //!   `unshadowed.{R,G,B}`, `ambient.{R,G,B}`, `emission.{R,G,B}`, `diffuse.{R,G,B}`,
 //!   `specular.{R,G,B}`; and `shadow.<light name>`, the fraction of each pixel's samples that
 //!   reached that light.
@@ -125,7 +125,12 @@ pub fn write_exr(film: &Film, lights: &[String], path: &Path) -> Result<(), Trac
     let layer = Layer::new(
         size,
         LayerAttributes::named("penumbra"),
-        Encoding::FAST_LOSSLESS,
+        // Tiles in increasing order: compressed in parallel, they would otherwise land in the
+        // file in whatever order they finished, and the same film would not give the same bytes.
+        Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::FAST_LOSSLESS
+        },
         AnyChannels::sort(SmallVec::from_vec(channels)),
     );
     let image = Image::from_layer(layer);
