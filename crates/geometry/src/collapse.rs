@@ -3,7 +3,9 @@
 //! area) with that child's two children until it has eight (Wald et al. 2008). A subtree holding
 //! at most [`PACK`] triangles becomes one leaf, so a BVH built with one triangle per leaf still
 //! fills its four-lane groups. The top of the tree is collapsed first; the subtrees below it are
-//! collapsed in parallel and concatenated, their references shifted by where they land.
+//! collapsed in parallel and concatenated, their references shifted by where they land. Only
+//! then are the leaves' four-triangle groups packed, in parallel and straight into their final
+//! array, each reading its triangles a few groups after asking for them.
 
 use crate::huge::HugeArray;
 use crate::tri4::Tri4;
@@ -18,10 +20,9 @@ pub(crate) const PACK: u32 = 4;
 /// Wide levels collapsed before the rest is split into parallel tasks.
 const TOP_LEVELS: u32 = 2;
 
-/// The binary BVH and its triangles.
+/// The binary BVH.
 struct Source<'a> {
     bvh2: &'a Bvh2,
-    tris: &'a [Triangle],
 }
 
 /// A candidate child of a wide node: a bvh2 node, whether it becomes a leaf, its half area.
@@ -118,7 +119,7 @@ impl Source<'_> {
 #[derive(Default)]
 struct Part {
     nodes: Vec<Node8>,
-    groups: Vec<Tri4>,
+    /// The triangles of each four-lane group (packed once the whole tree is known).
     group_triangles: Vec<[u32; 4]>,
     depth: u32,
     /// Slots left for subtrees collapsed separately: (wide node, slot, bvh2 node, depth).
@@ -158,24 +159,44 @@ impl Part {
         part
     }
 
-    /// Packs the triangles under `c` into groups of four; returns the leaf reference.
+    /// Puts the triangles under `c` in groups of four; returns the leaf reference.
     fn leaf(&mut self, src: &Source, c: usize) -> u32 {
         let mut ids = std::mem::take(&mut self.ids);
         src.triangles_under(c, &mut ids, &mut self.stack);
-        let first = self.groups.len() as u32;
+        let first = self.group_triangles.len() as u32;
         for chunk in ids.chunks(4) {
-            let mut lanes = [RtTriangle::default(); 4];
-            for (lane, &i) in lanes.iter_mut().zip(chunk) {
-                *lane = RtTriangle::from(&src.tris[i as usize]);
-            }
-            self.groups.push(Tri4::pack(&lanes[..chunk.len()]));
             let mut g = [u32::MAX; 4];
             g[..chunk.len()].copy_from_slice(chunk);
             self.group_triangles.push(g);
         }
         self.ids = ids;
-        crate::wide::leaf_ref(first, self.groups.len() as u32 - first)
+        crate::wide::leaf_ref(first, self.group_triangles.len() as u32 - first)
     }
+}
+
+/// Groups ahead whose triangles are asked of the cache while one is packed.
+const PACK_AHEAD: usize = 8;
+
+/// Packs each group's triangles (empty lanes are `u32::MAX`) into its four lanes. The triangles
+/// lie in the scene's order and the groups in the tree's, so each read would miss the cache:
+/// those of the group [`PACK_AHEAD`] later are asked for first, and their misses overlap.
+fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> HugeArray<Tri4> {
+    HugeArray::from_fn(group_triangles.len(), |g| {
+        if let Some(ahead) = group_triangles.get(g + PACK_AHEAD) {
+            for &i in ahead.iter().filter(|&&i| i != u32::MAX) {
+                crate::wide::prefetch(&tris[i as usize]);
+            }
+        }
+        let mut lanes = [RtTriangle::default(); 4];
+        let mut n = 0;
+        for (lane, &i) in lanes.iter_mut().zip(&group_triangles[g]) {
+            if i != u32::MAX {
+                *lane = RtTriangle::from(&tris[i as usize]);
+                n += 1;
+            }
+        }
+        Tri4::pack(&lanes[..n])
+    })
 }
 
 /// Collapses a binary BVH over `tris` into the eight-wide hierarchy.
@@ -190,7 +211,7 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
     if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
         return empty();
     }
-    let src = Source { bvh2, tris };
+    let src = Source { bvh2 };
     let mut top = if src.is_leaf(0) {
         // A single leaf: one node with one child.
         let mut part = Part::default();
@@ -208,24 +229,27 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
         .map(|&(_, _, c, depth)| Part::grow(&src, c, depth, u32::MAX))
         .collect();
     // Where each part lands, after the top and the parts before it.
-    let (mut node_at, mut group_at) = (top.nodes.len() as u32, top.groups.len() as u32);
+    let (mut node_at, mut group_at) = (top.nodes.len() as u32, top.group_triangles.len() as u32);
     let mut depth = top.depth;
     for (part, &(w, slot, ..)) in parts.iter_mut().zip(&pending) {
         top.nodes[w as usize].set_ref(slot, node_at);
         let (dn, dg) = (node_at, group_at);
         part.nodes.par_iter_mut().for_each(|n| n.shift_refs(dn, dg));
         node_at += part.nodes.len() as u32;
-        group_at += part.groups.len() as u32;
+        group_at += part.group_triangles.len() as u32;
         depth = depth.max(part.depth);
     }
     let coordinate_bound = top.nodes[0].coordinate_bound();
     let all = std::iter::once(&top).chain(&parts);
+    let group_triangles = HugeArray::concat(
+        &all.clone()
+            .map(|p| &p.group_triangles[..])
+            .collect::<Vec<_>>(),
+    );
     Wide {
-        nodes: HugeArray::concat(&all.clone().map(|p| &p.nodes[..]).collect::<Vec<_>>()),
-        groups: HugeArray::concat(&all.clone().map(|p| &p.groups[..]).collect::<Vec<_>>()),
-        group_triangles: HugeArray::concat(
-            &all.map(|p| &p.group_triangles[..]).collect::<Vec<_>>(),
-        ),
+        nodes: HugeArray::concat(&all.map(|p| &p.nodes[..]).collect::<Vec<_>>()),
+        groups: pack_groups(&group_triangles, tris),
+        group_triangles,
         depth,
         coordinate_bound,
     }

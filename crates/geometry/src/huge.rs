@@ -36,6 +36,51 @@ impl<T: Copy + Send + Sync> HugeArray<T> {
     /// Copies the slices, one after another, into a new array.
     pub fn concat(parts: &[&[T]]) -> Self {
         let len: usize = parts.iter().map(|p| p.len()).sum();
+        let mut array = Self::uninit(len);
+        let mut rest = array.uninit_mut();
+        let mut pairs = Vec::with_capacity(parts.len());
+        for &p in parts {
+            let (here, tail) = rest.split_at_mut(p.len());
+            pairs.push((here, p));
+            rest = tail;
+        }
+        // In parallel: the first touch of fresh pages (the kernel clearing them) is most of it.
+        pairs.into_par_iter().for_each(|(dst, src)| {
+            for (d, s) in dst.iter_mut().zip(src) {
+                d.write(*s);
+            }
+        });
+        array
+    }
+
+    /// The array of `make(0)`, …, `make(len − 1)`, made in parallel, each worker taking a run
+    /// of consecutive indices in order (so `make(i)` may ask the cache for what `make(i + k)`
+    /// will read).
+    pub fn from_fn(len: usize, make: impl Fn(usize) -> T + Sync) -> Self {
+        let mut array = Self::uninit(len);
+        array
+            .uninit_mut()
+            .par_iter_mut()
+            .with_min_len(1 << 10)
+            .enumerate()
+            .for_each(|(i, v)| {
+                v.write(make(i));
+            });
+        array
+    }
+
+    /// The values of an array made by [`HugeArray::uninit`]: each must be written before the
+    /// array is read (both callers write every one).
+    fn uninit_mut(&mut self) -> &mut [MaybeUninit<T>] {
+        // SAFETY: the allocation holds `len` values of T, suitably aligned (or is dangling with
+        // len 0 or size 0); MaybeUninit makes no claim about their contents.
+        unsafe {
+            std::slice::from_raw_parts_mut(self.ptr.as_ptr().cast::<MaybeUninit<T>>(), self.len)
+        }
+    }
+
+    /// Room for `len` values on huge pages when large, none of them written yet.
+    fn uninit(len: usize) -> Self {
         let bytes = len * size_of::<T>();
         if bytes == 0 {
             return HugeArray {
@@ -58,21 +103,6 @@ impl<T: Copy + Send + Sync> HugeArray<T> {
         if layout.align() == HUGE_PAGE {
             advise_huge(raw, layout.size());
         }
-        // SAFETY: the allocation holds `len` values of T, suitably aligned, not yet initialised.
-        let mut rest =
-            unsafe { std::slice::from_raw_parts_mut(ptr.as_ptr().cast::<MaybeUninit<T>>(), len) };
-        let mut pairs = Vec::with_capacity(parts.len());
-        for &p in parts {
-            let (here, tail) = rest.split_at_mut(p.len());
-            pairs.push((here, p));
-            rest = tail;
-        }
-        // In parallel: the first touch of fresh pages (the kernel clearing them) is most of it.
-        pairs.into_par_iter().for_each(|(dst, src)| {
-            for (d, s) in dst.iter_mut().zip(src) {
-                d.write(*s);
-            }
-        });
         HugeArray { ptr, len, layout }
     }
 }
@@ -139,6 +169,22 @@ mod tests {
             let v = huge_vec(n, 7u32);
             assert_eq!(v.len(), n);
             assert!(v.iter().all(|&x| x == 7));
+        }
+    }
+
+    #[test]
+    fn arrays_made_in_parallel_hold_each_index_value() {
+        for n in [0usize, 1, 1023, 1025, 3 << 18] {
+            let a = HugeArray::from_fn(n, |i| (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            assert_eq!(a.len(), n);
+            assert!(
+                a.iter()
+                    .enumerate()
+                    .all(|(i, &v)| v == (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            );
+            if size_of_val(&a[..]) >= HUGE_MIN_BYTES {
+                assert_eq!(a.as_ptr() as usize % HUGE_PAGE, 0);
+            }
         }
     }
 

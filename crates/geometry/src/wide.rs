@@ -131,6 +131,20 @@ pub(crate) fn safe_recip(d: f32) -> f32 {
     }
 }
 
+/// Asks the cache for the line holding the address `at` (a hint: it never faults, so any
+/// address will do).
+#[inline(always)]
+pub(crate) fn prefetch<T>(at: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: prefetching is a hint; it never faults, whatever the address.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(at.cast::<i8>()) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = at;
+}
+
 /// The reference to a leaf of `count` groups from `first`.
 pub(crate) fn leaf_ref(first: u32, count: u32) -> u32 {
     LEAF | ((count - 1) << FIRST_BITS) | first
@@ -178,17 +192,7 @@ impl Wide {
     /// Asks the cache for the scene triangle numbers of `group` (read once the closest hit is known).
     #[inline(always)]
     pub fn prefetch_triangles(&self, group: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            let ptr = self
-                .group_triangles
-                .as_ptr()
-                .wrapping_add(group)
-                .cast::<i8>();
-            // SAFETY: prefetching is a hint; it never faults, whatever the address.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr) };
-        }
+        prefetch(self.group_triangles.as_ptr().wrapping_add(group));
     }
 
     /// Which children of `node` the ray enters, in slot order (any-hit needs no order).
