@@ -21,8 +21,9 @@ pub struct BenchArgs {
     /// Which workload to run.
     #[arg(long, value_enum, default_value_t = Workload::All)]
     pub workload: Workload,
-    /// Thread counts to measure, comma-separated (default: 1 and every core).
-    #[arg(long, value_delimiter = ',')]
+    /// Thread counts to measure, comma-separated, each 0 (every core) to 1024 (default: 1 and
+    /// every core).
+    #[arg(long, value_delimiter = ',', value_parser = crate::cli::thread_count)]
     pub threads: Vec<usize>,
     /// Image width (rays per workload = width × height).
     #[arg(long, default_value_t = 1024)]
@@ -104,11 +105,15 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if args.repeats == 0 {
         return Err(Failure::input("--repeats: expected at least 1 timed run"));
     }
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = if args.threads.is_empty() {
-        let all = std::thread::available_parallelism().map_or(1, |n| n.get());
         if all > 1 { vec![1, all] } else { vec![1] }
     } else {
-        args.threads.clone()
+        // 0 is every core, reported as the number it stands for.
+        args.threads
+            .iter()
+            .map(|&n| if n == 0 { all } else { n })
+            .collect()
     };
     let (scene, bounds, load) = load(&args.input, args)?;
     let (lo, hi) = bounds;

@@ -24,6 +24,18 @@ pub enum Command {
     Bench(crate::bench::BenchArgs),
 }
 
+/// The most worker threads `--threads` accepts: a thousand already take a second to start.
+pub const MAX_THREADS: usize = 1024;
+
+/// A `--threads` value: 0 (one per core) to [`MAX_THREADS`].
+pub fn thread_count(s: &str) -> Result<usize, String> {
+    let expected = format!("expected 0 (one per core) to {MAX_THREADS} threads");
+    match s.parse::<usize>() {
+        Ok(n) if n <= MAX_THREADS => Ok(n),
+        _ => Err(expected),
+    }
+}
+
 /// Settings shared by `render` and `compare`.
 #[derive(Args, Clone)]
 pub struct RenderSettings {
@@ -38,8 +50,8 @@ pub struct RenderSettings {
     /// Samples per pixel (overrides the scene).
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Worker threads (default: one per core).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads, 0 to 1024 (default 0: one per core).
+    #[arg(long, default_value_t = 0, value_parser = thread_count)]
     pub threads: usize,
     /// Seed of the sample jitter (overrides the scene).
     #[arg(long)]

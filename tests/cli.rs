@@ -234,7 +234,13 @@ fn bad_scenes_exit_2_naming_line_and_key_and_write_nothing() {
 
 #[test]
 fn absurd_settings_and_usage_errors_exit_2() {
-    for (flag, value) in [("--width", "0"), ("--height", "100000"), ("--spp", "0")] {
+    for (flag, value) in [
+        ("--width", "0"),
+        ("--height", "100000"),
+        ("--spp", "0"),
+        ("--threads", "100000"),
+        ("--threads", "many"),
+    ] {
         let o = penumbra(&[
             "render",
             &cornell(),
@@ -258,7 +264,11 @@ fn absurd_settings_and_usage_errors_exit_2() {
         penumbra(&["info", "/nonexistent.toml"]).status.code(),
         Some(2)
     );
-    for (flag, value) in [("--width", "0"), ("--repeats", "0")] {
+    for (flag, value) in [
+        ("--width", "0"),
+        ("--repeats", "0"),
+        ("--threads", "1,5000"),
+    ] {
         let o = penumbra(&["bench", &cornell(), flag, value]);
         assert_eq!(
             o.status.code(),
