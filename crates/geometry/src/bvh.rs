@@ -97,7 +97,9 @@ impl Bvh {
         &self.wide
     }
 
-    /// True when the ray is valid and the interval can hold a hit (see [`Bvh::closest_hit`]).
+    /// True when the ray is valid and the interval can hold a hit (see [`Bvh::closest_hit`]):
+    /// the rule packets check sixteen lanes at once.
+    #[cfg(test)]
     pub(crate) fn accepts(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         self.query(ray, t_min, t_max).is_some()
     }

@@ -57,8 +57,9 @@ impl RayRange {
         d: [[f32::INFINITY, f32::NEG_INFINITY]; 3],
     };
 
-    /// Widens the range to hold a ray (finite: no NaN to order).
-    #[inline(always)]
+    /// Widens the range to hold a ray (finite: no NaN to order). The packets' ranges are
+    /// gathered sixteen lanes at once; this is the one-by-one rule they must match.
+    #[cfg(test)]
     pub fn add(&mut self, origin: glam::Vec3, direction: glam::Vec3) {
         let widen = |r: &mut [f32; 2], x: f32| {
             r[0] = if x < r[0] { x } else { r[0] };

@@ -49,32 +49,41 @@ impl Packet {
         t_max: impl Fn(usize) -> f32,
     ) -> Self {
         assert!(rays.len() <= PACKET, "at most {PACKET} rays in a packet");
-        // Rows: origin, direction (three each), t_min, t_max. A lane starts unused: direction
-        // (1, 1, 1) and the empty interval [∞, −∞].
-        let mut lanes = [[0.0f32; PACKET]; 8];
-        lanes[3..6].iter_mut().for_each(|row| *row = [1.0; PACKET]);
-        lanes[6] = [f32::INFINITY; PACKET];
-        lanes[7] = [f32::NEG_INFINITY; PACKET];
-        let mut valid = 0;
-        let mut range = RayRange::EMPTY;
+        // Rows: origin, direction (three each), t_max; missing lanes are zero, and invalid.
+        let mut lanes = [[0.0f32; PACKET]; 7];
         for (i, ray) in rays.iter().enumerate() {
-            let t_max = t_max(i);
-            if !bvh.accepts(ray, t_min, t_max) {
-                continue;
-            }
-            valid |= 1 << i;
-            if RANGE {
-                range.add(ray.origin, ray.direction);
-            }
             for a in 0..3 {
                 lanes[a][i] = ray.origin[a];
                 lanes[3 + a][i] = ray.direction[a];
             }
-            lanes[6][i] = t_min;
-            lanes[7][i] = t_max;
+            lanes[6][i] = t_max(i);
         }
         let v = |k: usize| f32x16::new(lanes[k]);
-        let (o, d) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)]);
+        let (o, d, t_max) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)], v(6));
+        // Bvh::query, sixteen at a time: a finite origin and direction, a direction that is
+        // not zero, and 0 ≤ t_min ≤ t_max (false for NaN).
+        let finite = |x: &f32x16| x.abs().simd_lt(f32x16::splat(f32::INFINITY));
+        let ok = o.iter().chain(&d).fold(ALL, |m, x| m & finite(x))
+            & (d[0].simd_ne(f32x16::ZERO)
+                | d[1].simd_ne(f32x16::ZERO)
+                | d[2].simd_ne(f32x16::ZERO))
+            & t_max.simd_ge(f32x16::splat(t_min));
+        let valid = if t_min >= 0.0 && !bvh.wide().groups.is_empty() {
+            ok.to_bitmask() & ((1 << rays.len()) - 1)
+        } else {
+            0
+        };
+        let range = if RANGE {
+            range_of(&o, &d, valid)
+        } else {
+            RayRange::EMPTY
+        };
+        // A lane without a valid ray: direction (1, 1, 1) and the empty interval [∞, −∞].
+        let keep = lane_mask(valid);
+        let o = o.map(|x| keep.bitselect(x, f32x16::ZERO));
+        let d = d.map(|x| keep.bitselect(x, f32x16::ONE));
+        let t_min = keep.bitselect(f32x16::splat(t_min), f32x16::splat(f32::INFINITY));
+        let t_max = keep.bitselect(t_max, f32x16::splat(f32::NEG_INFINITY));
         // crate::wide::safe_recip, sixteen at a time.
         let inv = d.map(|d| {
             let tiny = d.abs().simd_lt(f32x16::splat(1e-30));
@@ -86,8 +95,8 @@ impl Packet {
             o,
             d,
             inv,
-            t_min: v(6),
-            t_max: v(7),
+            t_min,
+            t_max,
             valid,
             range,
         }
@@ -121,22 +130,68 @@ impl Packet {
     }
 }
 
-/// The largest of the sixteen lanes (never NaN here), halving the lanes each step: plain
-/// comparisons compile to SIMD maxima, where `f32::max`'s NaN rule kept it lane by lane (a fifth
-/// of a camera packet's traversal time, by the profile).
+/// The largest of the sixteen lanes (never NaN here).
 #[inline(always)]
 fn lanes_max(v: f32x16) -> f32 {
+    lanes_extreme::<true>(v)
+}
+
+/// The largest (`MAX`) or smallest of the sixteen lanes (never NaN here), halving the lanes each
+/// step: plain comparisons compile to SIMD maxima, where `f32::max`'s NaN rule kept it lane by
+/// lane (a fifth of a camera packet's traversal time, by the profile).
+#[inline(always)]
+fn lanes_extreme<const MAX: bool>(v: f32x16) -> f32 {
     let mut lanes = v.to_array();
     let mut n = PACKET / 2;
     while n > 0 {
         for i in 0..n {
-            if lanes[i + n] > lanes[i] {
+            let beyond = if MAX {
+                lanes[i + n] > lanes[i]
+            } else {
+                lanes[i + n] < lanes[i]
+            };
+            if beyond {
                 lanes[i] = lanes[i + n];
             }
         }
         n /= 2;
     }
     lanes[0]
+}
+
+/// The [`RayRange`] of the rays in the `valid` lanes, bit for bit what adding them one by one
+/// in lane order gives: of equal extremes that keeps the first, which matters only between −0
+/// and +0 (any other equal floats have the same bits).
+#[inline(always)]
+fn range_of(o: &[f32x16; 3], d: &[f32x16; 3], valid: u32) -> RayRange {
+    let keep = lane_mask(valid);
+    let extreme = |row: f32x16, max: bool| {
+        let fill = f32x16::splat(if max {
+            f32::NEG_INFINITY
+        } else {
+            f32::INFINITY
+        });
+        let row = keep.bitselect(row, fill);
+        let m = if max {
+            lanes_extreme::<true>(row)
+        } else {
+            lanes_extreme::<false>(row)
+        };
+        if m == 0.0 {
+            // The first valid lane holding a zero, with its sign.
+            let first = row.simd_eq(f32x16::ZERO).to_bitmask() & valid;
+            row.as_array()[first.trailing_zeros() as usize & (PACKET - 1)]
+        } else {
+            m
+        }
+    };
+    if valid == 0 {
+        return RayRange::EMPTY;
+    }
+    RayRange {
+        o: o.map(|r| [extreme(r, false), extreme(r, true)]),
+        d: d.map(|r| [extreme(r, false), extreme(r, true)]),
+    }
 }
 
 /// Occlusion lanes traced on alone once no more than this many remain in a subtree (Embree's
@@ -506,5 +561,67 @@ impl Bvh {
             }
         }
         occluded & p.valid
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::SceneGeometry;
+
+    /// Rays with every kind of trouble a packet must refuse lane by lane (NaN, infinities, a
+    /// zero direction, an empty interval) and axis-aligned ones, whose ±0 components test the
+    /// range's choice between equal extremes.
+    fn awkward_rays(seed: u64) -> Vec<(Ray, f32)> {
+        let mut f = crate::test_rng::signed_uniforms(seed);
+        let mut pick = |choices: &[f32]| {
+            let u = (f() * 0.5 + 0.5) * choices.len() as f32;
+            choices[(u as usize).min(choices.len() - 1)]
+        };
+        let odd = [0.0, -0.0, 0.5, -2.0, 1.0, f32::NAN, f32::INFINITY, 3.0];
+        (0..PACKET)
+            .map(|_| {
+                let mut c = || pick(&odd);
+                let ray = Ray::new(Vec3::new(c(), c(), c()), Vec3::new(c(), c(), c()));
+                (ray, pick(&[f32::INFINITY, 5.0, -1.0, f32::NAN]))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn packing_refuses_the_lanes_a_single_ray_refuses_and_ranges_match_one_by_one() {
+        let mut g = SceneGeometry::new();
+        g.add("s", &crate::primitives::icosphere(1.0, 1), 0);
+        let bvh = Bvh::new(g).unwrap();
+        let mut seen_valid = 0;
+        for seed in 0..400 {
+            let rays = awkward_rays(seed);
+            let n = 1 + seed as usize % PACKET;
+            let (rays, t_max): (Vec<Ray>, Vec<f32>) = rays[..n].iter().copied().unzip();
+            for t_min in [0.0, 0.5, -1.0] {
+                let p = Packet::new::<true>(&bvh, &rays, t_min, |i| t_max[i]);
+                let mut want = RayRange::EMPTY;
+                for (i, ray) in rays.iter().enumerate() {
+                    let ok = bvh.accepts(ray, t_min, t_max[i]);
+                    assert_eq!(
+                        p.valid & (1 << i) != 0,
+                        ok,
+                        "{ray:?} [{t_min}, {}]",
+                        t_max[i]
+                    );
+                    if ok {
+                        want.add(ray.origin, ray.direction);
+                        seen_valid += 1;
+                    }
+                }
+                let bits = |r: &RayRange| [r.o, r.d].map(|a| a.map(|b| b.map(f32::to_bits)));
+                assert_eq!(bits(&p.range), bits(&want), "seed {seed}");
+                // Refused and missing lanes can never enter a box or hit a triangle.
+                for i in (0..PACKET).filter(|i| p.valid & (1 << i) == 0) {
+                    assert!(p.t_min.as_array()[i] > p.t_max.as_array()[i]);
+                }
+            }
+        }
+        assert!(seen_valid > 500, "{seen_valid}");
     }
 }
