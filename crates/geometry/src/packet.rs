@@ -73,13 +73,13 @@ impl Packet {
         } else {
             0
         };
+        let keep = lane_mask(valid);
         let range = if RANGE {
-            range_of(&o, &d, valid)
+            range_of(&o, &d, valid, keep)
         } else {
             RayRange::EMPTY
         };
         // A lane without a valid ray: direction (1, 1, 1) and the empty interval [∞, −∞].
-        let keep = lane_mask(valid);
         let o = o.map(|x| keep.bitselect(x, f32x16::ZERO));
         let d = d.map(|x| keep.bitselect(x, f32x16::ONE));
         let t_min = keep.bitselect(f32x16::splat(t_min), f32x16::splat(f32::INFINITY));
@@ -159,12 +159,11 @@ fn lanes_extreme<const MAX: bool>(v: f32x16) -> f32 {
     lanes[0]
 }
 
-/// The [`RayRange`] of the rays in the `valid` lanes, bit for bit what adding them one by one
-/// in lane order gives: of equal extremes that keeps the first, which matters only between −0
-/// and +0 (any other equal floats have the same bits).
+/// The [`RayRange`] of the rays in the `valid` lanes (`keep` as a selection mask), bit for bit
+/// what adding them one by one in lane order gives: of equal extremes that keeps the first,
+/// which matters only between −0 and +0 (any other equal floats have the same bits).
 #[inline(always)]
-fn range_of(o: &[f32x16; 3], d: &[f32x16; 3], valid: u32) -> RayRange {
-    let keep = lane_mask(valid);
+fn range_of(o: &[f32x16; 3], d: &[f32x16; 3], valid: u32, keep: f32x16) -> RayRange {
     let extreme = |row: f32x16, max: bool| {
         let fill = f32x16::splat(if max {
             f32::NEG_INFINITY
