@@ -1,14 +1,15 @@
-//! Criterion benchmarks of the kernels `penumbra bench` measures: BVH build time, and closest-hit
-//! (primary; random, as streams and one by one) and occlusion (shadow) rays per second on the
-//! Stanford bunny and the full dragon, with 1 thread and all threads. The rays are the Embree
-//! peer's (`tracer::PeerSetup`).
+//! Criterion benchmarks of the kernels `penumbra bench` measures: BVH build time, closest-hit
+//! (primary; random, as streams and one by one) and occlusion (shadow) rays per second, and whole
+//! shaded frames (the `render` workload), on the Stanford bunny and the full dragon, with 1
+//! thread and all threads. The rays and the frame's camera and light are the Embree peer's
+//! (`tracer::PeerSetup`).
 //! Run with `cargo bench`; compare a change with its parent with `--save-baseline`/`--baseline`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use geometry::{BuildPreset, Bvh, SceneGeometry, load_obj};
 use std::path::Path;
 use std::time::Duration;
-use tracer::{PeerSetup, PrimaryResult};
+use tracer::{Layers, PeerSetup, PrimaryResult, RenderOptions};
 
 const MESHES: [(&str, &str); 2] = [
     ("bunny", "../shared/data/bunny/stanford-bunny.obj.gz"),
@@ -102,5 +103,34 @@ fn rays(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, build, rays);
+/// Whole frames as the `render` workload shades them: the peer's camera and light, one sample,
+/// a shadow ray per lit hit, the picture alone.
+fn frames(c: &mut Criterion) {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for (name, path) in MESHES {
+        let bvh = Bvh::new(geometry(path)).unwrap();
+        let (lo, hi) = bvh.geometry().bounds().unwrap();
+        let scene = PeerSetup::from_bounds(lo, hi, SIDE, SIDE)
+            .scene(Path::new(path), bvh)
+            .unwrap();
+        let mut group = c.benchmark_group(format!("render/{name}"));
+        group.sample_size(10);
+        group.throughput(Throughput::Elements(u64::from(SIDE * SIDE)));
+        for threads in if all > 1 { vec![1, all] } else { vec![1] } {
+            let options = RenderOptions {
+                settings: &scene.settings,
+                threads,
+                shadows: true,
+                layers: Layers::Image,
+                progress: None,
+            };
+            group.bench_function(BenchmarkId::new("frame", format!("{threads}thr")), |b| {
+                b.iter(|| tracer::render(&scene, &options).unwrap())
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, build, rays, frames);
 criterion_main!(benches);

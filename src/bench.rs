@@ -6,11 +6,11 @@
 use crate::Failure;
 use clap::{Args, ValueEnum};
 use geometry::{BuildPreset, Bvh, SceneGeometry, Vec3};
-use lighting::{Light, Material, RadialAttenuation};
+
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use tracer::{Camera, PeerSetup, PrimaryResult, RenderOptions, Scene, SceneLight, Settings};
+use tracer::{PeerSetup, PrimaryResult, RenderOptions, Scene, Settings};
 
 /// `penumbra bench`.
 #[derive(Args)]
@@ -129,7 +129,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let builds = build_times(&scene, args);
     report.line(json!({"event": "build", "preset": args.bvh_preset.name(), "best_s": builds.best.as_secs_f64(),
         "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth, "sah_cost": b.sah_cost}));
-    let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
+    let setup = peer_setup((lo, hi), args);
     let np = args.width as usize * args.height as usize;
     let mut primary = vec![PrimaryResult::default(); np];
     for &n in &threads {
@@ -281,12 +281,21 @@ fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
 fn load(path: &Path, args: &BenchArgs) -> Result<(Scene, (Vec3, Vec3), Duration), Failure> {
     let start = Instant::now();
     let no_geometry = || Failure::input(format!("{}: no geometry", path.display()));
+    let no_view = || {
+        Failure::input(format!(
+            "{}: the bounding box is a single point (or overflows): expected vertices spread \
+             in space, for the peer's camera to look at",
+            path.display()
+        ))
+    };
     let is_scene = path.extension().is_some_and(|e| e == "toml");
     let (scene, bounds) = if is_scene {
         let mut scene = Scene::load(path)?;
         let bounds = scene.bvh.geometry().bounds().ok_or_else(no_geometry)?;
         (scene.camera, scene.lights) = {
-            let (camera, light) = peer_view(bounds, args);
+            let (camera, light) = peer_setup(bounds, args)
+                .camera_and_light()
+                .ok_or_else(no_view)?;
             (camera, vec![light])
         };
         (scene, bounds)
@@ -295,45 +304,16 @@ fn load(path: &Path, args: &BenchArgs) -> Result<(Scene, (Vec3, Vec3), Duration)
         let bounds = obj_vertex_bounds(path).ok_or_else(no_geometry)?;
         let mut g = SceneGeometry::new();
         g.add("mesh", &obj.mesh, 0);
-        (mesh_scene(path, g, peer_view(bounds, args), args)?, bounds)
+        let bvh = Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?;
+        let scene = peer_setup(bounds, args).scene(path, bvh);
+        (scene.ok_or_else(no_view)?, bounds)
     };
     Ok((scene, bounds, start.elapsed()))
 }
 
-/// The peer's camera and point light for the bounds `(lo, hi)`.
-fn peer_view((lo, hi): (Vec3, Vec3), args: &BenchArgs) -> (Camera, SceneLight) {
-    let setup = PeerSetup::from_bounds(lo, hi, args.width, args.height);
-    let camera = Camera::look_at(setup.eye, (lo + hi) * 0.5, Vec3::Y, 40.0).expect("valid camera");
-    let light = Light::point("light", setup.light, Vec3::ONE, RadialAttenuation::NONE)
-        .expect("valid light");
-    (
-        camera,
-        SceneLight {
-            light,
-            shadows: true,
-        },
-    )
-}
-
-/// A scene around a bare mesh: the peer's camera and light, a grey material, one sample.
-fn mesh_scene(
-    path: &Path,
-    g: SceneGeometry,
-    (camera, light): (Camera, SceneLight),
-    args: &BenchArgs,
-) -> Result<Scene, Failure> {
-    Ok(Scene {
-        path: path.to_path_buf(),
-        camera,
-        settings: Settings::frame(args.width, args.height),
-        ambient: Vec3::splat(0.1),
-        materials: vec![Material::default()],
-        material_names: vec!["default".into()],
-        lights: vec![light],
-        bvh: Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?,
-        warnings: Vec::new(),
-        load_time: Duration::ZERO,
-    })
+/// The peer's camera, light and rays for the bounds `(lo, hi)` at the requested size.
+fn peer_setup((lo, hi): (Vec3, Vec3), args: &BenchArgs) -> PeerSetup {
+    PeerSetup::from_bounds(lo, hi, args.width, args.height)
 }
 
 /// Bounds over every `v` line of an OBJ (including vertices no face uses).

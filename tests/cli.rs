@@ -279,3 +279,15 @@ fn absurd_settings_and_usage_errors_exit_2() {
         assert!(stderr(&o).contains(flag), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn bench_on_a_mesh_that_is_one_point_exits_2_naming_the_file() {
+    // Every vertex in one place: the peer's camera would sit on the box centre.
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("point.obj");
+    std::fs::write(&obj, "v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n").unwrap();
+    let o = penumbra(&["bench", obj.to_str().unwrap(), "--repeats", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("point.obj"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("single point"), "{}", stderr(&o));
+}

@@ -11,9 +11,14 @@
 //! - **random**: W·H rays with origins uniform in the bounding box enlarged by 5 % + 1e-3 per side
 //!   and directions uniform on the sphere, from SplitMix64 seeded with 1234.
 
+use crate::camera::Camera;
+use crate::scene::{Scene, SceneLight, Settings};
 use geometry::{Bvh, PACKET, Ray};
 use glam::{DVec3, Vec3};
+use lighting::{Light, Material, RadialAttenuation};
 use rayon::prelude::*;
+use std::path::Path;
+use std::time::Duration;
 
 /// The peer's seed for random rays.
 pub const PEER_SEED: u64 = 1234;
@@ -80,6 +85,39 @@ impl PeerSetup {
             lo,
             hi,
         }
+    }
+
+    /// The peer's view as a camera (from the eye towards the box centre, +y up, 40° vertically)
+    /// and its point light (white, unattenuated, casting shadows); `None` when the box is a
+    /// single point (the eye would sit on the centre) or so large that the eye or light overflow.
+    pub fn camera_and_light(&self) -> Option<(Camera, SceneLight)> {
+        let target = (self.lo.as_vec3() + self.hi.as_vec3()) * 0.5;
+        let camera = Camera::look_at(self.eye, target, Vec3::Y, 40.0)?;
+        let light = Light::point("light", self.light, Vec3::ONE, RadialAttenuation::NONE).ok()?;
+        let light = SceneLight {
+            light,
+            shadows: true,
+        };
+        Some((camera, light))
+    }
+
+    /// The scene the `render` workload shades around `bvh` (read from `path`): the peer's camera
+    /// and light, one grey matte material, ambient 0.1, one sample per pixel at the setup's size
+    /// (`None` without a camera and light, see [`PeerSetup::camera_and_light`]).
+    pub fn scene(&self, path: &Path, bvh: Bvh) -> Option<Scene> {
+        let (camera, light) = self.camera_and_light()?;
+        Some(Scene {
+            path: path.to_path_buf(),
+            camera,
+            settings: Settings::frame(self.width, self.height),
+            ambient: Vec3::splat(0.1),
+            materials: vec![Material::default()],
+            material_names: vec!["default".into()],
+            lights: vec![light],
+            bvh,
+            warnings: Vec::new(),
+            load_time: Duration::ZERO,
+        })
     }
 
     /// The unit direction of the primary ray through pixel (x, y), computed as the peer does.
@@ -250,6 +288,23 @@ mod tests {
         // Row 0 is at the top; x runs along forward × up.
         assert!(s.primary_direction(32, 0).y > s.primary_direction(32, 31).y);
         assert!(s.primary_direction(63, 16).x > s.primary_direction(0, 16).x);
+    }
+
+    #[test]
+    fn the_peers_scene_looks_from_its_eye_at_the_box_centre_lit_from_its_light() {
+        let s = PeerSetup::from_bounds(Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), 64, 32);
+        let (camera, light) = s.camera_and_light().unwrap();
+        // The image centre's ray leaves the eye along the peer's forward direction.
+        let centre = camera.ray(32.0, 16.0, 64, 32);
+        assert!((centre.origin - s.eye).length() < 1e-6);
+        assert!((centre.direction - s.forward).length() < 1e-6);
+        let p = Vec3::new(1.0, 0.0, 0.0);
+        let lit = light.light.illuminate(p).unwrap();
+        assert!((lit.l - (s.light - p).normalize()).length() < 1e-6);
+        assert_eq!(lit.intensity, Vec3::ONE);
+        // A box that is one point has no view: the eye would sit on its centre.
+        let point = PeerSetup::from_bounds(Vec3::ONE, Vec3::ONE, 8, 8);
+        assert!(point.camera_and_light().is_none());
     }
 
     #[test]
