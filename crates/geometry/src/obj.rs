@@ -70,6 +70,14 @@ pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, Ob
             message: "the file has no faces: expected `v` vertex lines and `f` face lines".into(),
         });
     }
+    let finite = |xs: &[f32]| xs.iter().all(|x| x.is_finite());
+    let attributes_finite = models.iter().all(|m| {
+        let m = &m.mesh;
+        finite(&m.positions) && finite(&m.normals) && finite(&m.texcoords)
+    });
+    if !attributes_finite {
+        return Err(locate_non_finite(text, path));
+    }
     let mesh = merge_models(&models, &mut materials, &mut warnings, path);
     Ok(LoadedObj {
         mesh,
@@ -101,6 +109,27 @@ fn load_mtl(
         ));
         tobj::LoadError::OpenFileFailed
     })
+}
+
+/// The first `v`, `vn` or `vt` line holding a number that is not finite (`nan`, `inf`, or one too
+/// large for f32, all of which parse): tobj reads them, but no point or direction is made of them.
+fn locate_non_finite(text: &str, path: &Path) -> ObjError {
+    let found = text.lines().enumerate().find_map(|(i, line)| {
+        let mut words = line.split_whitespace();
+        let keyword = words.next().filter(|k| matches!(*k, "v" | "vn" | "vt"))?;
+        let bad = words.find(|w| w.parse::<f32>().is_ok_and(|x| !x.is_finite()))?;
+        Some((
+            i + 1,
+            format!("`{keyword}` expects finite numbers, found `{bad}`"),
+        ))
+    });
+    let (line, message) =
+        found.unwrap_or_else(|| (0, "a vertex attribute is not a finite number".into()));
+    ObjError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    }
 }
 
 /// Concatenates tobj's models into one mesh, giving every triangle a valid material index.

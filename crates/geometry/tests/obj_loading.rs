@@ -148,6 +148,21 @@ fn bad_input_names_the_file_and_the_line() {
     assert_eq!(line, 2, "{msg}");
     assert!(msg.contains("`zero`"), "{msg}");
 
+    // Numbers that parse but make no point or direction.
+    for (text, at, bad) in [
+        ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", 2, "`nan`"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1e39 0\nf 1 2 3\n", 3, "`1e39`"),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 -inf 1\nvn 0 0 1\nf 1//1 2//2 3//3\n",
+            5,
+            "`-inf`",
+        ),
+    ] {
+        let (line, msg) = parse_error(text);
+        assert_eq!(line, at, "{msg}");
+        assert!(msg.contains(bad) && msg.contains("finite"), "{msg}");
+    }
+
     let (line, msg) = parse_error("# nothing here\n");
     assert_eq!(line, 1);
     assert!(msg.contains("no faces"), "{msg}");
