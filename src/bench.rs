@@ -6,7 +6,6 @@
 use crate::Failure;
 use clap::{Args, ValueEnum};
 use geometry::{BuildPreset, Bvh, SceneGeometry, Vec3};
-
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -29,11 +29,10 @@ pub const MAX_THREADS: usize = 1024;
 
 /// A `--threads` value: 0 (one per core) to [`MAX_THREADS`].
 pub fn thread_count(s: &str) -> Result<usize, String> {
-    let expected = format!("expected 0 (one per core) to {MAX_THREADS} threads");
-    match s.parse::<usize>() {
-        Ok(n) if n <= MAX_THREADS => Ok(n),
-        _ => Err(expected),
-    }
+    s.parse::<usize>()
+        .ok()
+        .filter(|&n| n <= MAX_THREADS)
+        .ok_or_else(|| format!("expected 0 (one per core) to {MAX_THREADS} threads"))
 }
 
 /// Settings shared by `render` and `compare`.
