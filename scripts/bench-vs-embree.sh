@@ -22,6 +22,8 @@ for m in "${meshes[@]}"; do
   target/peers/embree_native "$shared/data/$m" --threads 2 --packets 16 --repeats "$repeats" --build-repeats "$repeats" > "$out/$name.embree2.jsonl"
   target/release/penumbra bench "$shared/data/$m" --threads 2 --repeats "$repeats" --json > "$out/$name.penumbra2.jsonl"
   target/release/penumbra bench "$shared/data/$m" --workload build --bvh-preset fastest --repeats "$repeats" --json > "$out/$name.fastest.jsonl"
+  # Scaling: 1 and 2 threads taking turns round by round in one process, twice the repeats.
+  target/release/penumbra bench "$shared/data/$m" --threads 1,2 --repeats $((2 * repeats)) --json > "$out/$name.scaling.jsonl"
 done
 python3 - "$out" "${meshes[@]}" <<'PY'
 import json, sys, os
@@ -72,4 +74,19 @@ for m in meshes:
     print(f"| {name} | {eb['best_commit_s']:.3f} | {pb['best_s']:.3f} | {pb['binary_bvh_s']:.3f} | {pb['sah_cost']:.2f} | "
           f"{pf['best_s']:.3f} | {pf['sah_cost']:.2f} | {pf['best_s'] / eb['best_commit_s']:.2f}× | "
           f"{pm['bytes_per_triangle']:.0f} | {em['peak_rss_kb'] / 1024:.0f} | {pm['peak_rss_kb'] / 1024:.0f} |")
+print()
+print("| mesh | workload | penumbra 2 threads / 1, taking turns in one process | penumbra, the table's separate runs | Embree, the table's separate runs |")
+print("|---|---|---|---|---|")
+for m in meshes:
+    name = os.path.basename(m).replace(".obj.gz", "")
+    sc = {r["kind"]: r["vs_one_thread"] for r in load(f"{out}/{name}.scaling.jsonl") if r["event"] == "scaling"}
+    runs = {t: load(f"{out}/{name}.penumbra{t}.jsonl") for t in (1, 2)}
+    peer = {t: load(f"{out}/{name}.embree{t}.jsonl") for t in (1, 2)}
+    def best(rows, kind, api=None):
+        r = next(r for r in rows if r["event"] == "rays" and r["kind"] == kind and r.get("api") == api)
+        return r["mrays_per_s_best"] if api else r["mrays_best"]
+    for kind, api in (("primary", "rtcIntersect1"), ("shadow", "rtcOccluded1"), ("random", "rtcIntersect1"), ("render", None)):
+        ours = best(runs[2], kind) / best(runs[1], kind)
+        theirs = f"{best(peer[2], kind, api) / best(peer[1], kind, api):.2f}×" if api else "–"
+        print(f"| {name} | {kind} | {sc[kind]:.2f}× | {ours:.2f}× | {theirs} |")
 PY

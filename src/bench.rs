@@ -1,7 +1,10 @@
 //! `penumbra bench`: rays per second on the Embree peer's workloads (`tracer::PeerSetup`), one
-//! warm-up then the best and median of several timed runs, for each thread count. Only the
-//! traversal loop is timed, as in the peer; `render` times a whole shaded frame with a shadow ray
-//! per hit. Output is a table, or with `--json` one JSON object per line like the peer's.
+//! warm-up then the best and median of several timed runs, for each thread count. Thread counts
+//! take turns round by round, and with 1 among them each other count's speed-up over it is
+//! reported (`scaling`), both sides measured through the same slow and fast spells of the
+//! machine. Only the traversal loop is timed, as in the peer; `render` times a whole shaded frame
+//! with a shadow ray per hit. Output is a table, or with `--json` one JSON object per line like
+//! the peer's.
 
 use crate::Failure;
 use clap::{Args, ValueEnum};
@@ -66,14 +69,32 @@ struct Timing {
     binary: Duration,
 }
 
-/// Runs `f` once to warm up, then `repeats` times, timing each run (the warm-up alone when
-/// `repeats` is 0).
-fn measure(repeats: usize, mut f: impl FnMut() -> Duration) -> Timing {
-    let warm_up = f();
-    if repeats == 0 {
-        return Timing::of(vec![warm_up]);
+/// Runs `f` on every pool once to warm up, then `repeats` rounds in which every pool runs it once
+/// (the warm-up alone when `repeats` is 0); the timings per pool, in the pools' order. Thread
+/// counts take turns within each round, so that a slow spell of the machine weighs on them
+/// alike and their ratio (the scaling lines) is measured in the same run.
+fn measure_each(
+    pools: &[(usize, rayon::ThreadPool)],
+    repeats: usize,
+    mut f: impl FnMut(&rayon::ThreadPool) -> Duration,
+) -> Vec<Timing> {
+    let mut runs = vec![Vec::new(); pools.len()];
+    for round in 0..=repeats {
+        for i in round_order(round, pools.len()) {
+            let t = f(&pools[i].1);
+            if round > 0 || repeats == 0 {
+                runs[i].push(t);
+            }
+        }
     }
-    Timing::of((0..repeats).map(|_| f()).collect())
+    runs.into_iter().map(Timing::of).collect()
+}
+
+/// The order in which `n` thread counts take their turn in a round: forwards, then backwards in
+/// the next round, so that none always runs just after another.
+fn round_order(round: usize, n: usize) -> impl Iterator<Item = usize> {
+    let backwards = round % 2 == 1;
+    (0..n).map(move |k| if backwards { n - 1 - k } else { k })
 }
 
 impl Timing {
@@ -130,123 +151,132 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth, "sah_cost": b.sah_cost}));
     let setup = peer_setup((lo, hi), args);
     let np = args.width as usize * args.height as usize;
-    let mut primary = vec![PrimaryResult::default(); np];
-    for &n in &threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Failure {
+    let pools = threads
+        .iter()
+        .map(|&n| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build();
+            pool.map(|p| (n, p)).map_err(|e| Failure {
                 code: 1,
                 message: e.to_string(),
-            })?;
-        let want = |w: Workload| args.workload == w || args.workload == Workload::All;
-        // Primary rays also produce the shadow rays, so they run whenever shadows are wanted.
-        // Timed only when reported: otherwise one run gives the shadow rays (the render workload
-        // times its own rounds of these kernels).
-        if want(Workload::Primary) || want(Workload::Shadow) || want(Workload::Render) {
-            let repeats = if want(Workload::Primary) {
-                args.repeats
-            } else {
-                0
-            };
-            let t = measure(repeats, || {
-                pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)))
-            });
-            let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
-            if want(Workload::Primary) {
-                report.rays(
-                    "primary",
-                    n,
-                    np,
-                    &t,
-                    json!({"hits": hits, "hit_fraction": hits as f64 / np as f64}),
-                );
-            }
-        }
-        let shadow_rays = if want(Workload::Shadow) || want(Workload::Render) {
-            setup.shadow_rays(&primary)
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let want = |w: Workload| args.workload == w || args.workload == Workload::All;
+    // Each workload's best time per thread count, for the scaling lines.
+    let mut bests: Vec<(&str, Vec<Duration>)> = Vec::new();
+    let mut primary = vec![PrimaryResult::default(); np];
+    // Primary rays also produce the shadow rays, so they run whenever shadows are wanted. Timed
+    // only when reported: otherwise one run gives the shadow rays (the render workload times its
+    // own rounds of these kernels).
+    if want(Workload::Primary) || want(Workload::Shadow) || want(Workload::Render) {
+        let repeats = if want(Workload::Primary) {
+            args.repeats
         } else {
-            Vec::new()
+            0
         };
-        if want(Workload::Shadow) {
-            let mut occluded = vec![false; shadow_rays.len()];
-            let t = measure(args.repeats, || {
-                pool.install(|| {
-                    timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
-                })
-            });
-            let occ = occluded.iter().filter(|&&o| o).count();
-            report.rays(
-                "shadow",
-                n,
-                shadow_rays.len(),
-                &t,
-                json!({"occluded": occ,
-                "occluded_fraction": occ as f64 / shadow_rays.len().max(1) as f64}),
-            );
+        let t = measure_each(&pools, repeats, |pool| {
+            pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)))
+        });
+        let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
+        if want(Workload::Primary) {
+            for ((n, _), t) in pools.iter().zip(&t) {
+                let extra = json!({"hits": hits, "hit_fraction": hits as f64 / np as f64});
+                report.rays("primary", *n, np, t, extra);
+            }
+            bests.push(("primary", t.iter().map(|t| t.best).collect()));
         }
-        if want(Workload::Random) {
-            let rays = setup.random_rays(tracer::PEER_SEED);
-            let mut hit = vec![0u32; rays.len()];
-            let t = measure(args.repeats, || {
-                pool.install(|| timed(|| tracer::trace_closest(&scene.bvh, &rays, &mut hit)))
-            });
-            let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
-            // The same rays one after another, as the peer's rtcIntersect1 takes them.
-            let mut single = vec![0u32; rays.len()];
-            let one = measure(args.repeats, || {
-                pool.install(|| {
-                    timed(|| tracer::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
-                })
-            });
+    }
+    let shadow_rays = if want(Workload::Shadow) || want(Workload::Render) {
+        setup.shadow_rays(&primary)
+    } else {
+        Vec::new()
+    };
+    if want(Workload::Shadow) {
+        let mut occluded = vec![false; shadow_rays.len()];
+        let t = measure_each(&pools, args.repeats, |pool| {
+            pool.install(|| timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded)))
+        });
+        let occ = occluded.iter().filter(|&&o| o).count();
+        for ((n, _), t) in pools.iter().zip(&t) {
+            let extra = json!({"occluded": occ,
+                "occluded_fraction": occ as f64 / shadow_rays.len().max(1) as f64});
+            report.rays("shadow", *n, shadow_rays.len(), t, extra);
+        }
+        bests.push(("shadow", t.iter().map(|t| t.best).collect()));
+    }
+    if want(Workload::Random) {
+        let rays = setup.random_rays(tracer::PEER_SEED);
+        let mut hit = vec![0u32; rays.len()];
+        let t = measure_each(&pools, args.repeats, |pool| {
+            pool.install(|| timed(|| tracer::trace_closest(&scene.bvh, &rays, &mut hit)))
+        });
+        let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
+        // The same rays one after another, as the peer's rtcIntersect1 takes them.
+        let mut single = vec![0u32; rays.len()];
+        let one = measure_each(&pools, args.repeats, |pool| {
+            pool.install(|| {
+                timed(|| tracer::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
+            })
+        });
+        for (((n, _), t), one) in pools.iter().zip(&t).zip(&one) {
             let one_by_one = rays.len() as f64 / one.best.as_secs_f64() / 1e6;
-            report.rays(
-                "random",
-                n,
-                rays.len(),
-                &t,
-                json!({"hit_fraction": hits as f64 / rays.len() as f64,
-                    "one_by_one_mrays_best": one_by_one}),
-            );
+            let extra = json!({"hit_fraction": hits as f64 / rays.len() as f64,
+                "one_by_one_mrays_best": one_by_one});
+            report.rays("random", *n, rays.len(), t, extra);
         }
-        if want(Workload::Render) {
-            let settings = Settings::frame(args.width, args.height);
-            let options = RenderOptions {
-                settings: &settings,
-                threads: n,
-                shadows: true,
-                layers: tracer::Layers::Image,
-                progress: None,
-            };
-            // The frame and the trace-only kernels it is compared with run in turn, round after
-            // round, so that a slow spell of the machine weighs on both sides of the ratio.
-            let mut occluded = vec![false; shadow_rays.len()];
-            let mut rays = 0;
-            let mut rounds = Vec::new();
-            for round in 0..=args.repeats {
+        bests.push(("random", t.iter().map(|t| t.best).collect()));
+    }
+    if want(Workload::Render) {
+        let settings = Settings::frame(args.width, args.height);
+        // The frame and the trace-only kernels it is compared with run in turn, round after
+        // round (and thread count after thread count), so that a slow spell of the machine
+        // weighs on both sides of the ratio.
+        let mut occluded = vec![false; shadow_rays.len()];
+        let mut rays = vec![0; pools.len()];
+        let mut rounds = vec![Vec::new(); pools.len()];
+        for round in 0..=args.repeats {
+            for i in round_order(round, pools.len()) {
+                let (n, pool) = &pools[i];
                 let p = pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)));
                 let s = pool.install(|| {
                     timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
                 });
+                let options = RenderOptions {
+                    settings: &settings,
+                    threads: *n,
+                    shadows: true,
+                    layers: tracer::Layers::Image,
+                    progress: None,
+                };
                 let (_, stats) = tracer::render(&scene, &options).expect("valid settings");
-                rays = stats.rays.primary + stats.rays.shadow;
+                rays[i] = stats.rays.primary + stats.rays.shadow;
                 if round > 0 {
-                    rounds.push((stats.render_time, p + s));
+                    rounds[i].push((stats.render_time, p + s));
                 }
             }
-            let trace_rays = (np + shadow_rays.len()) as f64;
+        }
+        let trace_rays = (np + shadow_rays.len()) as f64;
+        let mut frames = Vec::new();
+        for (((n, _), rounds), &rays) in pools.iter().zip(&rounds).zip(&rays) {
             let best_trace = rounds.iter().map(|r| r.1).min().unwrap_or_default();
             let t = Timing::of(rounds.iter().map(|r| r.0).collect());
             let trace_only = trace_rays / best_trace.as_secs_f64();
             let render = rays as f64 / t.best.as_secs_f64();
-            report.rays(
-                "render",
-                n,
-                rays as usize,
-                &t,
-                json!({"vs_trace_only": render / trace_only,
-                "trace_only_mrays": trace_only / 1e6}),
-            );
+            let extra = json!({"vs_trace_only": render / trace_only,
+                "trace_only_mrays": trace_only / 1e6});
+            report.rays("render", *n, rays as usize, &t, extra);
+            frames.push(t.best);
+        }
+        bests.push(("render", frames));
+    }
+    // Two or more thread counts, one of them 1: how many times faster each other one ran.
+    if let Some(one) = threads.iter().position(|&n| n == 1) {
+        for (kind, best) in &bests {
+            for (&n, b) in threads.iter().zip(best).filter(|(n, _)| **n != 1) {
+                let x = best[one].as_secs_f64() / b.as_secs_f64();
+                report.line(json!({"event": "scaling", "kind": kind, "threads": n,
+                    "vs_one_thread": x}));
+            }
         }
     }
     report.line(

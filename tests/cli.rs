@@ -291,3 +291,57 @@ fn bench_on_a_mesh_that_is_one_point_exits_2_naming_the_file() {
     assert!(stderr(&o).contains("point.obj"), "{}", stderr(&o));
     assert!(stderr(&o).contains("single point"), "{}", stderr(&o));
 }
+
+#[test]
+fn bench_measures_each_thread_count_on_the_same_rays_and_reports_their_scaling() {
+    // The thread counts take turns in each round; every count must find the same hits.
+    let o = penumbra(&[
+        "bench",
+        &cornell(),
+        "--threads",
+        "1,2",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--repeats",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .collect();
+    let of = |event: &str, kind: &str| -> Vec<&serde_json::Value> {
+        lines
+            .iter()
+            .filter(|v| v["event"] == event && v["kind"] == kind)
+            .collect()
+    };
+    for (kind, counted) in [
+        ("primary", "hits"),
+        ("shadow", "occluded"),
+        ("random", "hit_fraction"),
+        ("render", "rays"),
+    ] {
+        let rays = of("rays", kind);
+        let threads: Vec<u64> = rays
+            .iter()
+            .map(|v| v["threads"].as_u64().unwrap())
+            .collect();
+        assert_eq!(threads, [1, 2], "{kind}: one line per thread count");
+        assert_eq!(rays[0][counted], rays[1][counted], "{kind}: {counted}");
+        assert!(rays.iter().all(|v| v["mrays_best"].as_f64().unwrap() > 0.0));
+        let scaling = of("scaling", kind);
+        assert_eq!(scaling.len(), 1, "{kind}: one scaling line, for 2 threads");
+        assert_eq!(scaling[0]["threads"], 2);
+        // Best one-thread time over best two-thread time, from the lines above.
+        let best = |v: &serde_json::Value| v["best_s"].as_f64().unwrap();
+        let x = scaling[0]["vs_one_thread"].as_f64().unwrap();
+        assert!(
+            (x - best(rays[0]) / best(rays[1])).abs() < 1e-9 * x,
+            "{kind}: {x}"
+        );
+    }
+}
