@@ -125,6 +125,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if args.repeats == 0 {
         return Err(Failure::input("--repeats: expected at least 1 timed run"));
     }
+    use crate::commands::memory::{self, Job};
+    let frame = Settings::frame(args.width, args.height);
+    memory::check(&frame, Job::Bench, 1, memory::available())?;
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = if args.threads.is_empty() {
         if all > 1 { vec![1, all] } else { vec![1] }

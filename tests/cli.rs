@@ -345,3 +345,41 @@ fn bench_measures_each_thread_count_on_the_same_rays_and_reports_their_scaling()
         );
     }
 }
+
+#[test]
+fn a_render_bigger_than_the_memory_available_exits_2_before_rendering() {
+    // Every layer of the largest image allowed takes about 50 GiB; it used to be killed part-way.
+    let available_gib = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|m| {
+            let line = m
+                .lines()
+                .find(|l| l.starts_with("MemAvailable:"))?
+                .to_string();
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        })
+        .map(|kib| kib >> 20);
+    let Some(gib) = available_gib.filter(|&g| g < 40) else {
+        eprintln!("skipped: this machine has {available_gib:?} GiB available, enough to render it");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("huge.exr");
+    let o = penumbra(&[
+        "render",
+        &cornell(),
+        "--width",
+        "16384",
+        "--height",
+        "16384",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("16384×16384 EXR") && e.contains("GiB"),
+        "{gib} GiB: {e}"
+    );
+    assert!(!out.exists());
+}

@@ -1,6 +1,7 @@
 //! The `render`, `compare` and `info` subcommands.
 
 mod info;
+pub mod memory;
 mod render;
 
 pub use info::info;

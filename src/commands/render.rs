@@ -1,6 +1,7 @@
 //! `penumbra render` and `penumbra compare`: load, render with a progress bar, write atomically,
 //! summarise.
 
+use super::memory::{self, Job};
 use crate::Failure;
 use crate::cli::{CompareArgs, RenderArgs, RenderSettings};
 use crate::progress;
@@ -32,7 +33,12 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         Format::Png => Layers::Image,
         Format::Exr => Layers::All,
     };
-    let (scene, settings, film, stats) = load_and_render(&args.common, !args.no_shadows, layers)?;
+    let job = match format {
+        Format::Png => Job::Png,
+        Format::Exr => Job::Exr,
+    };
+    let (scene, settings, film, stats) =
+        load_and_render(&args.common, !args.no_shadows, layers, job)?;
     match format {
         Format::Png => {
             let picture = tracer::Picture::from_linear(
@@ -62,7 +68,8 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         )));
     }
     check_output_dir(&out)?;
-    let (scene, settings, film, stats) = load_and_render(&args.common, true, Layers::All)?;
+    let (scene, settings, film, stats) =
+        load_and_render(&args.common, true, Layers::All, Job::Compare)?;
     let picture = tracer::compare_picture(&film, settings.exposure, settings.tone);
     tracer::write_png(&picture, &out)?;
     println!("{:<20} {:>16} {:>16}", "light", "in shadow", "light taken");
@@ -130,6 +137,7 @@ fn load_and_render(
     a: &RenderSettings,
     shadows: bool,
     layers: Layers,
+    job: Job,
 ) -> Result<(Scene, Settings, Film, RenderStats), Failure> {
     let scene = Scene::load(&a.scene)?;
     if !a.quiet {
@@ -138,6 +146,7 @@ fn load_and_render(
         }
     }
     let settings = settings(&scene, a)?;
+    memory::check(&settings, job, scene.lights.len(), memory::available())?;
     let bar = progress::bar(
         settings.width as u64 * settings.height as u64,
         settings.spp,
