@@ -99,7 +99,7 @@ mod tests {
             "{}",
             e.message
         );
-        // The largest image with every layer is more than a 24 GiB machine holds (it was killed);
+        // The largest image with every layer is more than a 24 GiB machine holds;
         // its PNG fits. Unknown availability never refuses.
         let largest = Settings::frame(16384, 16384);
         assert!(check(&largest, Job::Exr, 1, Some(24 << 30)).is_err());
