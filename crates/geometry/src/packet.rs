@@ -23,6 +23,27 @@ use wide::f32x16;
 /// Rays in a packet.
 pub const PACKET: usize = 16;
 
+/// Up to [`PACKET`] rays from one origin with their directions in structure-of-arrays form, as a
+/// camera makes them for a tile (Embree's `RTCRay16` layout): traced without first being
+/// gathered from one [`Ray`] each. Lanes from `len` on are unused.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraPacket {
+    /// The origin all rays share.
+    pub origin: Vec3,
+    /// x, y and z of each lane's direction.
+    pub directions: [[f32; PACKET]; 3],
+    /// How many lanes hold rays.
+    pub len: usize,
+}
+
+impl CameraPacket {
+    /// Lane `i`'s ray.
+    pub fn ray(&self, i: usize) -> Ray {
+        let [x, y, z] = self.directions.map(|d| d[i]);
+        Ray::new(self.origin, Vec3::new(x, y, z))
+    }
+}
+
 /// Sixteen rays in structure-of-arrays form with their intervals.
 struct Packet {
     o: [f32x16; 3],
@@ -58,6 +79,39 @@ impl Packet {
             }
             lanes[6][i] = t_max(i);
         }
+        Self::from_rows::<RANGE>(bvh, &lanes, rays.len(), t_min)
+    }
+
+    /// [`Packet::new`] for the rays of a [`CameraPacket`], all with t in [t_min, t_max]: the
+    /// same rows, so the same packet bit for bit, without gathering them ray by ray.
+    fn of_camera<const RANGE: bool>(
+        bvh: &Bvh,
+        rays: &CameraPacket,
+        t_min: f32,
+        t_max: f32,
+    ) -> Self {
+        let o = rays.origin;
+        let [dx, dy, dz] = rays.directions;
+        let lanes = [
+            [o.x; PACKET],
+            [o.y; PACKET],
+            [o.z; PACKET],
+            dx,
+            dy,
+            dz,
+            [t_max; PACKET],
+        ];
+        Self::from_rows::<RANGE>(bvh, &lanes, rays.len, t_min)
+    }
+
+    /// The packet of the first `len` lanes of `lanes` (origin, direction, t_max rows).
+    #[inline(always)]
+    fn from_rows<const RANGE: bool>(
+        bvh: &Bvh,
+        lanes: &[[f32; PACKET]; 7],
+        len: usize,
+        t_min: f32,
+    ) -> Self {
         let v = |k: usize| f32x16::new(lanes[k]);
         let (o, d, t_max) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)], v(6));
         // Bvh::query, sixteen at a time: a finite origin and direction, a direction that is
@@ -69,7 +123,7 @@ impl Packet {
                 | d[2].simd_ne(f32x16::ZERO))
             & t_max.simd_ge(f32x16::splat(t_min));
         let valid = if t_min >= 0.0 && !bvh.wide().groups.is_empty() {
-            ok.to_bitmask() & ((1 << rays.len()) - 1)
+            ok.to_bitmask() & ((1 << len) - 1)
         } else {
             0
         };
@@ -281,6 +335,44 @@ impl Bvh {
         });
     }
 
+    /// [`Bvh::intersect_packet`] for the rays of a camera tile, handed over in
+    /// structure-of-arrays form: the same answers, bit for bit, for each lane below `rays.len`.
+    pub fn intersect_camera(
+        &self,
+        rays: &CameraPacket,
+        t_min: f32,
+        t_max: f32,
+        out: &mut [Option<RayHit>],
+    ) {
+        assert!(
+            rays.len <= PACKET && out.len() == rays.len,
+            "one result per ray"
+        );
+        let p = Packet::of_camera::<true>(self, rays, t_min, t_max);
+        self.packed_found(p, t_min, rays.len, |i, f| {
+            out[i] = f.map(|f| self.ray_hit(&f))
+        });
+    }
+
+    /// [`Bvh::closest_hit_packet`] for the rays of a camera tile, handed over in
+    /// structure-of-arrays form: the same answers, bit for bit, for each lane below `rays.len`.
+    pub fn closest_hit_camera(
+        &self,
+        rays: &CameraPacket,
+        t_min: f32,
+        t_max: f32,
+        out: &mut [Option<Hit>],
+    ) {
+        assert!(
+            rays.len <= PACKET && out.len() == rays.len,
+            "one result per ray"
+        );
+        let p = Packet::of_camera::<true>(self, rays, t_min, t_max);
+        self.packed_found(p, t_min, rays.len, |i, f| {
+            out[i] = f.map(|f| self.describe_hit(&rays.ray(i), &f))
+        });
+    }
+
     /// Whether each ray meets a triangle with t in [0, `t_max[i]`], into `out`, traced [`PACKET`]
     /// rays at a time: for every ray exactly what [`Bvh::occluded`] returns.
     pub fn occluded_packet(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
@@ -318,9 +410,21 @@ impl Bvh {
         rays: &[Ray],
         t_min: f32,
         t_max: f32,
+        each: impl FnMut(usize, Option<Found>),
+    ) {
+        let p = Packet::new::<true>(self, rays, t_min, |_| t_max);
+        self.packed_found(p, t_min, rays.len(), each);
+    }
+
+    /// Traces a closest-hit packet of `len` lanes and hands each lane's result to `each`.
+    #[inline(always)]
+    fn packed_found(
+        &self,
+        mut p: Packet,
+        t_min: f32,
+        len: usize,
         mut each: impl FnMut(usize, Option<Found>),
     ) {
-        let mut p = Packet::new::<true>(self, rays, t_min, |_| t_max);
         let mut best = Nearest {
             b1: f32x16::ZERO,
             b2: f32x16::ZERO,
@@ -336,7 +440,7 @@ impl Bvh {
         let t = p.t_max.to_array();
         let (b1, b2) = (best.b1.to_array(), best.b2.to_array());
         let found = !best.fresh.to_bitmask();
-        for i in 0..rays.len() {
+        for i in 0..len {
             let f = (found & (1 << i) != 0).then(|| Found {
                 t: t[i],
                 group: best.slot[i] as usize / 4,

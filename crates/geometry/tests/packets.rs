@@ -4,7 +4,7 @@
 mod common;
 
 use common::{Rng, bvh_of, bvh_of_obj};
-use geometry::{Bvh, PACKET, Ray, primitives};
+use geometry::{Bvh, CameraPacket, PACKET, Ray, primitives};
 use glam::Vec3;
 
 /// Traces `rays` in packets and one by one and asserts the same answers.
@@ -123,4 +123,66 @@ fn incoherent_partial_and_invalid_packets_agree_with_single_rays() {
     for (ray, &o) in rays.iter().zip(&occ) {
         assert_eq!(o, bvh.occluded(ray.origin, ray.direction, 0.5));
     }
+}
+
+/// Traces `rays` (each run of up to [`PACKET`] sharing its first ray's origin) through the camera
+/// API, directions handed over in structure-of-arrays form with the unused lanes NaN, and asserts
+/// the packet API's answers for the same rays, field by field as `Debug` prints them (so −0 and
+/// +0 differ); the number of hits.
+fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> usize {
+    let mut hits = 0;
+    for chunk in rays.chunks(len) {
+        let mut camera = CameraPacket {
+            origin: chunk[0].origin,
+            directions: [[f32::NAN; PACKET]; 3],
+            len: chunk.len(),
+        };
+        for (k, r) in chunk.iter().enumerate() {
+            assert_eq!(r.origin, camera.origin);
+            for a in 0..3 {
+                camera.directions[a][k] = r.direction[a];
+            }
+            assert_eq!(format!("{:?}", camera.ray(k)), format!("{r:?}"));
+        }
+        let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);
+        bvh.closest_hit_packet(chunk, t_min, t_max, &mut packet);
+        bvh.closest_hit_camera(&camera, t_min, t_max, &mut soa);
+        assert_eq!(format!("{packet:?}"), format!("{soa:?}"));
+        let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);
+        bvh.intersect_packet(chunk, t_min, t_max, &mut packet);
+        bvh.intersect_camera(&camera, t_min, t_max, &mut soa);
+        assert_eq!(format!("{packet:?}"), format!("{soa:?}"));
+        hits += soa.iter().flatten().count();
+    }
+    hits
+}
+
+#[test]
+fn camera_packets_in_structure_of_arrays_answer_as_packets_of_rays() {
+    let bvh = bvh_of_obj("bunny/stanford-bunny.obj.gz");
+    let (lo, hi) = bvh.geometry().bounds().unwrap();
+    let mut rays = camera_tiles(lo, hi, 48);
+    let all = check_camera(&bvh, &rays, PACKET, 0.0, f32::INFINITY);
+    assert!(all > 300, "{all} hits");
+    // Partial packets, a clipped interval, an empty one, and a negative start (invalid).
+    for len in [1, 5, 13] {
+        assert_eq!(check_camera(&bvh, &rays, len, 0.0, f32::INFINITY), all);
+    }
+    let eye_to_centre = ((lo + hi) * 0.5 - rays[0].origin).length();
+    let near = check_camera(&bvh, &rays, PACKET, 0.0, eye_to_centre);
+    assert!(near > 0 && near < all, "{near} of {all}");
+    assert_eq!(check_camera(&bvh, &rays, PACKET, 1.0, 0.5), 0);
+    assert_eq!(check_camera(&bvh, &rays, PACKET, -1.0, f32::INFINITY), 0);
+    // Invalid lanes (NaN, infinite or zero directions) hit nothing and disturb no other lane; a
+    // −0 component takes the packet off the frustum path.
+    for (k, d) in [
+        (3, Vec3::ZERO),
+        (17, Vec3::new(f32::NAN, 0.0, -1.0)),
+        (40, Vec3::new(0.0, -0.0, -1.0)),
+        (41, Vec3::new(f32::INFINITY, 0.0, -1.0)),
+    ] {
+        rays[k * 7].direction = d;
+    }
+    let broken = check_camera(&bvh, &rays, PACKET, 0.0, f32::INFINITY);
+    assert!(broken > 300 && broken < all + 4, "{broken}");
 }

@@ -2,7 +2,7 @@
 //! height is tan(fov/2). Image rows run top to bottom and x runs to the right of the view
 //! direction (along forward × up), as in OpenGL's gluLookAt and gluPerspective.
 
-use geometry::Ray;
+use geometry::{CameraPacket, Ray};
 use glam::Vec3;
 use wide::f32x16;
 
@@ -70,10 +70,12 @@ impl Raster {
         Ray::new(self.eye, d * (1.0 / d.length()))
     }
 
-    /// The rays through up to sixteen image positions `(x[k], y[k])` into `out`, worked out
-    /// sixteen lanes at once with the same operations in the same order as [`Raster::ray`], so
-    /// every ray is the same bits (a square root and a division per ray are the cost of `ray`).
-    pub fn rays(&self, x: &[f32; 16], y: &[f32; 16], out: &mut [Ray]) {
+    /// The rays through the first `len` of sixteen image positions `(x[k], y[k])`, as a
+    /// [`CameraPacket`] (directions in structure-of-arrays form, handed to the BVH as they are),
+    /// worked out sixteen lanes at once with the same operations in the same order as
+    /// [`Raster::ray`], so every ray is the same bits (a square root and a division per ray are
+    /// the cost of `ray`).
+    pub fn packet(&self, x: &[f32; 16], y: &[f32; 16], len: usize) -> CameraPacket {
         let (x, y) = (f32x16::new(*x), f32x16::new(*y));
         let axis = |a: usize| {
             let s = f32x16::splat;
@@ -81,9 +83,10 @@ impl Raster {
         };
         let d = [axis(0), axis(1), axis(2)];
         let inv = f32x16::ONE / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let [dx, dy, dz] = d.map(|c| (c * inv).to_array());
-        for (k, ray) in out.iter_mut().enumerate().take(16) {
-            *ray = Ray::new(self.eye, Vec3::new(dx[k], dy[k], dz[k]));
+        CameraPacket {
+            origin: self.eye,
+            directions: d.map(|c| (c * inv).to_array()),
+            len,
         }
     }
 }
@@ -116,16 +119,16 @@ mod tests {
         )
         .unwrap();
         let raster = c.raster(1023, 517);
-        let mut out = [Ray::new(Vec3::ZERO, Vec3::ZERO); 16];
         for base in [0.0f32, 0.37, 511.5, 1022.99] {
             let x = std::array::from_fn(|k| base + k as f32 * 0.731);
             let y = std::array::from_fn(|k| (base * 0.5 + k as f32 * 3.17) % 517.0);
-            raster.rays(&x, &y, &mut out);
+            let packet = raster.packet(&x, &y, 16);
+            assert_eq!(packet.len, 16);
             for k in 0..16 {
-                let one = raster.ray(x[k], y[k]);
-                assert_eq!(out[k].origin, one.origin);
+                let (one, out) = (raster.ray(x[k], y[k]), packet.ray(k));
+                assert_eq!(out.origin, one.origin);
                 assert_eq!(
-                    out[k].direction.to_array().map(f32::to_bits),
+                    out.direction.to_array().map(f32::to_bits),
                     one.direction.to_array().map(f32::to_bits)
                 );
             }

@@ -13,7 +13,7 @@ use crate::film::{Film, Layers, PixelSum, luminance, shadowed};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use geometry::{Hit, PACKET, Ray, huge_vec, offset_ray_origin};
+use geometry::{CameraPacket, Hit, PACKET, Ray, huge_vec, offset_ray_origin};
 use glam::Vec3;
 use lighting::{LightTerms, Shaded, SurfacePoint, light_terms};
 use rayon::prelude::*;
@@ -175,7 +175,7 @@ fn render_band<const ALL: bool>(
                     let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
-                raster.rays(&sx, &sy, &mut tile.rays[..pixels.len()]);
+                tile.camera = raster.packet(&sx, &sy, n);
                 trace_packet::<ALL>(
                     scene,
                     options,
@@ -218,7 +218,8 @@ pub(crate) fn shadow_reach(distance: f32) -> f32 {
 
 /// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
 struct Tile {
-    rays: [Ray; PACKET],
+    /// The sample's camera rays, one per lane (directions in structure-of-arrays form).
+    camera: CameraPacket,
     hits: [Option<Hit>; PACKET],
     sums: [PixelSum; PACKET],
     shaded: [Shaded; PACKET],
@@ -233,7 +234,11 @@ impl Tile {
     fn new() -> Self {
         let ray = Ray::new(Vec3::ZERO, Vec3::ZERO);
         Tile {
-            rays: [ray; PACKET],
+            camera: CameraPacket {
+                origin: Vec3::ZERO,
+                directions: [[0.0; PACKET]; 3],
+                len: 0,
+            },
             hits: [None; PACKET],
             sums: [PixelSum::default(); PACKET],
             shaded: [Shaded::default(); PACKET],
@@ -274,7 +279,7 @@ fn trace_packet<const ALL: bool>(
     counts.primary += n as u64;
     scene
         .bvh
-        .closest_hit_packet(&tile.rays[..n], 0.0, f32::INFINITY, &mut tile.hits[..n]);
+        .closest_hit_camera(&tile.camera, 0.0, f32::INFINITY, &mut tile.hits[..n]);
     let lights = scene.lights.len();
     let mut hit_lanes = 0u32;
     for (k, &p) in pixels.iter().enumerate() {
@@ -321,7 +326,7 @@ fn trace_packet<const ALL: bool>(
             let surface = SurfacePoint {
                 position: hit.position,
                 normal: hit.shading_normal,
-                view: -tile.rays[k].direction,
+                view: -tile.camera.ray(k).direction,
             };
             let terms = light_terms(&surface, material, &incident);
             let contributes = (terms.diffuse + terms.specular).max_element() > 0.0;

@@ -13,7 +13,7 @@
 
 use crate::camera::Camera;
 use crate::scene::{Scene, SceneLight, Settings};
-use geometry::{Bvh, PACKET, Ray};
+use geometry::{Bvh, CameraPacket, PACKET, Ray};
 use glam::{DVec3, Vec3};
 use lighting::{Light, Material, RadialAttenuation};
 use rayon::prelude::*;
@@ -138,18 +138,26 @@ impl PeerSetup {
             .for_each(|(band, rows)| {
                 let y0 = band * TILE;
                 let h = rows.len() / w;
-                let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); PACKET];
+                let mut rays = CameraPacket {
+                    origin: self.eye,
+                    directions: [[0.0; PACKET]; 3],
+                    len: 0,
+                };
                 let mut hits = [None; PACKET];
                 for x0 in (0..w).step_by(TILE) {
                     let tw = TILE.min(w - x0);
                     let n = tw * h;
                     // Lane k is pixel (x0 + k mod tw, y0 + k div tw), walked without dividing.
                     let lanes = (0..h).flat_map(|dy| (0..tw).map(move |dx| (dx, dy)));
-                    for (ray, (dx, dy)) in rays[..n].iter_mut().zip(lanes.clone()) {
+                    for (k, (dx, dy)) in lanes.clone().enumerate() {
                         let (x, y) = ((x0 + dx) as u32, (y0 + dy) as u32);
-                        *ray = Ray::new(self.eye, self.primary_direction(x, y));
+                        let d = self.primary_direction(x, y);
+                        for a in 0..3 {
+                            rays.directions[a][k] = d[a];
+                        }
                     }
-                    bvh.intersect_packet(&rays[..n], 0.0, f32::INFINITY, &mut hits[..n]);
+                    rays.len = n;
+                    bvh.intersect_camera(&rays, 0.0, f32::INFINITY, &mut hits[..n]);
                     for (hit, (dx, dy)) in hits[..n].iter().zip(lanes) {
                         rows[dy * w + x0 + dx] = match hit {
                             Some(h) => PrimaryResult {
