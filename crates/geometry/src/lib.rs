@@ -39,7 +39,7 @@ pub use mtl::MtlMaterial;
 pub use normals::angle_weighted_normals;
 pub use obj::{LoadedObj, load_obj, load_obj_str};
 pub use offset::offset_ray_origin;
-pub use packet::{CameraPacket, PACKET};
+pub use packet::{PACKET, RayPacket};
 pub use preset::BuildPreset;
 pub use scene::{SceneGeometry, TriangleInfo};
 pub use stats::BvhStats;

@@ -23,24 +23,49 @@ use wide::f32x16;
 /// Rays in a packet.
 pub const PACKET: usize = 16;
 
-/// Up to [`PACKET`] rays from one origin with their directions in structure-of-arrays form, as a
-/// camera makes them for a tile (Embree's `RTCRay16` layout): traced without first being
+/// Up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCRay16` layout), as a renderer
+/// makes them lane by lane (a camera tile, a tile's shadow rays): traced without first being
 /// gathered from one [`Ray`] each. Lanes from `len` on are unused.
 #[derive(Clone, Copy, Debug)]
-pub struct CameraPacket {
-    /// The origin all rays share.
-    pub origin: Vec3,
+pub struct RayPacket {
+    /// x, y and z of each lane's origin.
+    pub origins: [[f32; PACKET]; 3],
     /// x, y and z of each lane's direction.
     pub directions: [[f32; PACKET]; 3],
     /// How many lanes hold rays.
     pub len: usize,
 }
 
-impl CameraPacket {
+impl RayPacket {
+    /// No rays.
+    pub const EMPTY: RayPacket = RayPacket {
+        origins: [[0.0; PACKET]; 3],
+        directions: [[0.0; PACKET]; 3],
+        len: 0,
+    };
+
+    /// `len` rays from one origin along `directions`.
+    pub fn from_origin(origin: Vec3, directions: [[f32; PACKET]; 3], len: usize) -> Self {
+        RayPacket {
+            origins: origin.to_array().map(|c| [c; PACKET]),
+            directions,
+            len,
+        }
+    }
+
     /// Lane `i`'s ray.
     pub fn ray(&self, i: usize) -> Ray {
-        let [x, y, z] = self.directions.map(|d| d[i]);
-        Ray::new(self.origin, Vec3::new(x, y, z))
+        let lane = |rows: &[[f32; PACKET]; 3]| Vec3::new(rows[0][i], rows[1][i], rows[2][i]);
+        Ray::new(lane(&self.origins), lane(&self.directions))
+    }
+
+    /// Writes `ray` into lane `i` (leaving `len` as it is).
+    #[inline]
+    pub fn set(&mut self, i: usize, ray: &Ray) {
+        for a in 0..3 {
+            self.origins[a][i] = ray.origin[a];
+            self.directions[a][i] = ray.direction[a];
+        }
     }
 }
 
@@ -82,25 +107,17 @@ impl Packet {
         Self::from_rows::<RANGE>(bvh, &lanes, rays.len(), t_min)
     }
 
-    /// [`Packet::new`] for the rays of a [`CameraPacket`], all with t in [t_min, t_max]: the
+    /// [`Packet::new`] for the rays of a [`RayPacket`], lane i with t in [t_min, t_max[i]]: the
     /// same rows, so the same packet bit for bit, without gathering them ray by ray.
-    fn of_camera<const RANGE: bool>(
+    fn of_rows<const RANGE: bool>(
         bvh: &Bvh,
-        rays: &CameraPacket,
+        rays: &RayPacket,
         t_min: f32,
-        t_max: f32,
+        t_max: [f32; PACKET],
     ) -> Self {
-        let o = rays.origin;
-        let [dx, dy, dz] = rays.directions;
-        let lanes = [
-            [o.x; PACKET],
-            [o.y; PACKET],
-            [o.z; PACKET],
-            dx,
-            dy,
-            dz,
-            [t_max; PACKET],
-        ];
+        assert!(rays.len <= PACKET, "at most {PACKET} rays in a packet");
+        let ([ox, oy, oz], [dx, dy, dz]) = (rays.origins, rays.directions);
+        let lanes = [ox, oy, oz, dx, dy, dz, t_max];
         Self::from_rows::<RANGE>(bvh, &lanes, rays.len, t_min)
     }
 
@@ -339,7 +356,7 @@ impl Bvh {
     /// structure-of-arrays form: the same answers, bit for bit, for each lane below `rays.len`.
     pub fn intersect_camera(
         &self,
-        rays: &CameraPacket,
+        rays: &RayPacket,
         t_min: f32,
         t_max: f32,
         out: &mut [Option<RayHit>],
@@ -348,7 +365,7 @@ impl Bvh {
             rays.len <= PACKET && out.len() == rays.len,
             "one result per ray"
         );
-        let p = Packet::of_camera::<true>(self, rays, t_min, t_max);
+        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET]);
         self.packed_found(p, t_min, rays.len, |i, f| {
             out[i] = f.map(|f| self.ray_hit(&f))
         });
@@ -358,7 +375,7 @@ impl Bvh {
     /// structure-of-arrays form: the same answers, bit for bit, for each lane below `rays.len`.
     pub fn closest_hit_camera(
         &self,
-        rays: &CameraPacket,
+        rays: &RayPacket,
         t_min: f32,
         t_max: f32,
         out: &mut [Option<Hit>],
@@ -367,7 +384,7 @@ impl Bvh {
             rays.len <= PACKET && out.len() == rays.len,
             "one result per ray"
         );
-        let p = Packet::of_camera::<true>(self, rays, t_min, t_max);
+        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET]);
         self.packed_found(p, t_min, rays.len, |i, f| {
             out[i] = f.map(|f| self.describe_hit(&rays.ray(i), &f))
         });

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{Rng, bvh_of, bvh_of_obj};
-use geometry::{Bvh, CameraPacket, PACKET, Ray, primitives};
+use geometry::{Bvh, PACKET, Ray, RayPacket, primitives};
 use glam::Vec3;
 
 /// Traces `rays` in packets and one by one and asserts the same answers.
@@ -132,16 +132,11 @@ fn incoherent_partial_and_invalid_packets_agree_with_single_rays() {
 fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> usize {
     let mut hits = 0;
     for chunk in rays.chunks(len) {
-        let mut camera = CameraPacket {
-            origin: chunk[0].origin,
-            directions: [[f32::NAN; PACKET]; 3],
-            len: chunk.len(),
-        };
+        let mut camera = RayPacket::from_origin(chunk[0].origin, [[f32::NAN; PACKET]; 3], 0);
+        camera.len = chunk.len();
         for (k, r) in chunk.iter().enumerate() {
-            assert_eq!(r.origin, camera.origin);
-            for a in 0..3 {
-                camera.directions[a][k] = r.direction[a];
-            }
+            assert_eq!(r.origin, chunk[0].origin);
+            camera.set(k, r);
             assert_eq!(format!("{:?}", camera.ray(k)), format!("{r:?}"));
         }
         let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);

@@ -2,7 +2,7 @@
 //! height is tan(fov/2). Image rows run top to bottom and x runs to the right of the view
 //! direction (along forward × up), as in OpenGL's gluLookAt and gluPerspective.
 
-use geometry::{CameraPacket, Ray};
+use geometry::{Ray, RayPacket};
 use glam::Vec3;
 use wide::f32x16;
 
@@ -71,11 +71,11 @@ impl Raster {
     }
 
     /// The rays through the first `len` of sixteen image positions `(x[k], y[k])`, as a
-    /// [`CameraPacket`] (directions in structure-of-arrays form, handed to the BVH as they are),
+    /// [`RayPacket`] (in structure-of-arrays form, handed to the BVH as they are),
     /// worked out sixteen lanes at once with the same operations in the same order as
     /// [`Raster::ray`], so every ray is the same bits (a square root and a division per ray are
     /// the cost of `ray`).
-    pub fn packet(&self, x: &[f32; 16], y: &[f32; 16], len: usize) -> CameraPacket {
+    pub fn packet(&self, x: &[f32; 16], y: &[f32; 16], len: usize) -> RayPacket {
         let (x, y) = (f32x16::new(*x), f32x16::new(*y));
         let axis = |a: usize| {
             let s = f32x16::splat;
@@ -83,11 +83,7 @@ impl Raster {
         };
         let d = [axis(0), axis(1), axis(2)];
         let inv = f32x16::ONE / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        CameraPacket {
-            origin: self.eye,
-            directions: d.map(|c| (c * inv).to_array()),
-            len,
-        }
+        RayPacket::from_origin(self.eye, d.map(|c| (c * inv).to_array()), len)
     }
 }
 

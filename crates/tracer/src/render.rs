@@ -13,7 +13,7 @@ use crate::film::{Film, Layers, PixelSum, luminance, shadowed};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use geometry::{CameraPacket, Hit, PACKET, Ray, huge_vec, offset_ray_origin};
+use geometry::{Hit, PACKET, Ray, RayPacket, huge_vec, offset_ray_origin};
 use glam::Vec3;
 use lighting::{LightTerms, Shaded, SurfacePoint, light_terms};
 use rayon::prelude::*;
@@ -218,8 +218,8 @@ pub(crate) fn shadow_reach(distance: f32) -> f32 {
 
 /// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
 struct Tile {
-    /// The sample's camera rays, one per lane (directions in structure-of-arrays form).
-    camera: CameraPacket,
+    /// The sample's camera rays, one per lane (in structure-of-arrays form).
+    camera: RayPacket,
     hits: [Option<Hit>; PACKET],
     sums: [PixelSum; PACKET],
     shaded: [Shaded; PACKET],
@@ -234,11 +234,7 @@ impl Tile {
     fn new() -> Self {
         let ray = Ray::new(Vec3::ZERO, Vec3::ZERO);
         Tile {
-            camera: CameraPacket {
-                origin: Vec3::ZERO,
-                directions: [[0.0; PACKET]; 3],
-                len: 0,
-            },
+            camera: RayPacket::EMPTY,
             hits: [None; PACKET],
             sums: [PixelSum::default(); PACKET],
             shaded: [Shaded::default(); PACKET],

@@ -13,7 +13,7 @@
 
 use crate::camera::Camera;
 use crate::scene::{Scene, SceneLight, Settings};
-use geometry::{Bvh, CameraPacket, PACKET, Ray};
+use geometry::{Bvh, PACKET, Ray, RayPacket};
 use glam::{DVec3, Vec3};
 use lighting::{Light, Material, RadialAttenuation};
 use rayon::prelude::*;
@@ -138,11 +138,7 @@ impl PeerSetup {
             .for_each(|(band, rows)| {
                 let y0 = band * TILE;
                 let h = rows.len() / w;
-                let mut rays = CameraPacket {
-                    origin: self.eye,
-                    directions: [[0.0; PACKET]; 3],
-                    len: 0,
-                };
+                let mut rays = RayPacket::from_origin(self.eye, [[0.0; PACKET]; 3], 0);
                 let mut hits = [None; PACKET];
                 for x0 in (0..w).step_by(TILE) {
                     let tw = TILE.min(w - x0);
