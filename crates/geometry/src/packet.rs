@@ -207,9 +207,30 @@ fn lanes_max(v: f32x16) -> f32 {
     lanes_extreme::<true>(v)
 }
 
+/// The largest (`MAX`) or smallest of the sixteen lanes (never NaN here). With AVX-512, the
+/// instruction set's own reduction; of −0 and +0 it may return either, as the portable halving
+/// below may too (its callers that care look for the first zero themselves).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+#[inline(always)]
+fn lanes_extreme<const MAX: bool>(v: f32x16) -> f32 {
+    use std::arch::x86_64::{_mm512_loadu_ps, _mm512_reduce_max_ps, _mm512_reduce_min_ps};
+    let lanes = v.to_array();
+    // SAFETY: the build targets AVX-512F (this function's cfg), and the load reads the sixteen
+    // floats of a live array.
+    unsafe {
+        let m = _mm512_loadu_ps(lanes.as_ptr());
+        if MAX {
+            _mm512_reduce_max_ps(m)
+        } else {
+            _mm512_reduce_min_ps(m)
+        }
+    }
+}
+
 /// The largest (`MAX`) or smallest of the sixteen lanes (never NaN here), halving the lanes each
 /// step: plain comparisons compile to SIMD maxima, where `f32::max`'s NaN rule kept it lane by
 /// lane (a fifth of a camera packet's traversal time, by the profile).
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
 #[inline(always)]
 fn lanes_extreme<const MAX: bool>(v: f32x16) -> f32 {
     let mut lanes = v.to_array();
