@@ -24,7 +24,8 @@ pub struct BenchArgs {
     #[arg(long, value_enum, default_value_t = Workload::All)]
     pub workload: Workload,
     /// Thread counts to measure, comma-separated, each 0 (every core) to 1024 (default: 1 and
-    /// every core).
+    /// every core); they take turns run by run, and with 1 among them each other count's
+    /// speed-up over it is reported.
     #[arg(long, value_delimiter = ',', value_parser = crate::cli::thread_count)]
     pub threads: Vec<usize>,
     /// Image width (rays per workload = width × height).
