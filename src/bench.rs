@@ -7,6 +7,7 @@
 //! the peer's.
 
 use crate::Failure;
+use crate::commands::memory::{self, Job};
 use clap::{Args, ValueEnum};
 use geometry::{BuildPreset, Bvh, SceneGeometry, Vec3};
 use serde_json::json;
@@ -126,7 +127,6 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if args.repeats == 0 {
         return Err(Failure::input("--repeats: expected at least 1 timed run"));
     }
-    use crate::commands::memory::{self, Job};
     let frame = Settings::frame(args.width, args.height);
     memory::check(&frame, Job::Bench, 1, memory::available())?;
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());

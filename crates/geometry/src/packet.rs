@@ -23,9 +23,9 @@ use wide::f32x16;
 /// Rays in a packet.
 pub const PACKET: usize = 16;
 
-/// Up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCRay16` layout), as a renderer
-/// makes them lane by lane (a camera tile, a tile's shadow rays): traced without first being
-/// gathered from one [`Ray`] each. Lanes from `len` on are unused.
+/// Up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCRay16` layout), as a camera
+/// makes them for a tile sixteen lanes at once: traced without first being gathered from one
+/// [`Ray`] each. Lanes from `len` on are unused.
 #[derive(Clone, Copy, Debug)]
 pub struct RayPacket {
     /// x, y and z of each lane's origin.
@@ -57,15 +57,6 @@ impl RayPacket {
     pub fn ray(&self, i: usize) -> Ray {
         let lane = |rows: &[[f32; PACKET]; 3]| Vec3::new(rows[0][i], rows[1][i], rows[2][i]);
         Ray::new(lane(&self.origins), lane(&self.directions))
-    }
-
-    /// Writes `ray` into lane `i` (leaving `len` as it is).
-    #[inline]
-    pub fn set(&mut self, i: usize, ray: &Ray) {
-        for a in 0..3 {
-            self.origins[a][i] = ray.origin[a];
-            self.directions[a][i] = ray.direction[a];
-        }
     }
 }
 

@@ -136,7 +136,9 @@ fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> 
         camera.len = chunk.len();
         for (k, r) in chunk.iter().enumerate() {
             assert_eq!(r.origin, chunk[0].origin);
-            camera.set(k, r);
+            for a in 0..3 {
+                camera.directions[a][k] = r.direction[a];
+            }
             assert_eq!(format!("{:?}", camera.ray(k)), format!("{r:?}"));
         }
         let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);
