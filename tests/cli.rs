@@ -348,7 +348,7 @@ fn bench_measures_each_thread_count_on_the_same_rays_and_reports_their_scaling()
 
 #[test]
 fn a_render_bigger_than_the_memory_available_exits_2_before_rendering() {
-    // Every layer of the largest image allowed takes about 50 GiB: the kernel would kill it part-way.
+    // Every layer of the largest image allowed takes about 47 GiB: the kernel would kill it part-way.
     let available_gib = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|m| {

@@ -11,11 +11,12 @@ use tracer::Settings;
 /// benchmark, for the rays it keeps.
 #[derive(Clone, Copy)]
 pub enum Job {
-    /// A PNG of the picture: the picture copied, its 8-bit pixels twice.
+    /// A PNG of the picture: its 8-bit pixels, and the encoder's slack.
     Png,
-    /// An OpenEXR file of every layer: every channel copied once more.
+    /// An OpenEXR file of every layer: the unshadowed picture, and every channel copied once.
     Exr,
-    /// The side-by-side comparison: both pictures in 8 bits, the loss, a canvas three panels wide.
+    /// The side-by-side comparison: the unshadowed picture, both pictures in 8 bits, the loss,
+    /// a canvas three panels wide.
     Compare,
     /// `penumbra bench`: a primary result, shadow, random ray and two hit records per pixel,
     /// and the render workload's picture.
@@ -40,9 +41,9 @@ pub fn bytes_per_pixel(job: Job, lights: u64) -> u64 {
     let picture = 12;
     let every_layer = picture + 6 * 12 + (2 * 2 * 4u64).saturating_mul(lights);
     match job {
-        Job::Png => picture + 12 + 2 * 3,
-        Job::Exr => (every_layer + 2 * 12 + 6 * 12).saturating_add(4u64.saturating_mul(lights)),
-        Job::Compare => every_layer.saturating_add(2 * 12 + 2 * 3 + 4 + 3 + 2 * 3 * 3),
+        Job::Png => picture + 3 + 3,
+        Job::Exr => (every_layer + 12 + 6 * 12).saturating_add(4u64.saturating_mul(lights)),
+        Job::Compare => every_layer.saturating_add(12 + 2 * 3 + 4 + 3 + 3 * 3),
         Job::Bench => 20 + (24 + 1) + 24 + 2 * 4 + picture,
     }
 }

@@ -41,13 +41,15 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         load_and_render(&args.common, !args.no_shadows, layers, job)?;
     match format {
         Format::Png => {
-            let picture = tracer::Picture::from_linear(
-                settings.width,
-                settings.height,
-                &film.shadowed_image(),
-                settings.exposure,
-                settings.tone,
-            );
+            let picture = on_threads(args.common.threads, || {
+                tracer::Picture::from_linear(
+                    settings.width,
+                    settings.height,
+                    film.shadowed_image(),
+                    settings.exposure,
+                    settings.tone,
+                )
+            })?;
             tracer::write_png(&picture, &out)?;
         }
         Format::Exr => tracer::write_exr(&film, &light_names(&scene), &out)?,
@@ -70,7 +72,9 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
     check_output_dir(&out)?;
     let (scene, settings, film, stats) =
         load_and_render(&args.common, true, Layers::All, Job::Compare)?;
-    let picture = tracer::compare_picture(&film, settings.exposure, settings.tone);
+    let picture = on_threads(args.common.threads, || {
+        tracer::compare_picture(&film, settings.exposure, settings.tone)
+    })?;
     tracer::write_png(&picture, &out)?;
     println!("{:<20} {:>16} {:>16}", "light", "in shadow", "light taken");
     for r in tracer::shadow_reports(&film, &light_names(&scene)) {
@@ -85,6 +89,19 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         summary(&scene, &stats, &out);
     }
     Ok(())
+}
+
+/// Runs `f` on `threads` worker threads (0: one per core), as many as the render had: the
+/// picture's encoding is parallel too.
+fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> Result<R, Failure> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Failure {
+            code: 1,
+            message: e.to_string(),
+        })?;
+    Ok(pool.install(f))
 }
 
 fn light_names(scene: &Scene) -> Vec<String> {

@@ -57,7 +57,7 @@ pub fn hot(t: f32) -> [u8; 3] {
 /// The side-by-side comparison picture.
 pub fn compare_picture(film: &Film, exposure: f32, tone: Tone) -> Picture {
     let (w, h) = (film.width, film.height);
-    let shadowed = Picture::from_linear(w, h, &film.shadowed_image(), exposure, tone);
+    let shadowed = Picture::from_linear(w, h, film.shadowed_image(), exposure, tone);
     let unshadowed = Picture::from_linear(w, h, &film.unshadowed_image(), exposure, tone);
     let diff: Vec<f32> = (0..film.ambient.len())
         .map(|i| (luminance(film.unshadowed(i)) - luminance(film.shadowed(i))).max(0.0))

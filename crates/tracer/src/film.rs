@@ -160,8 +160,8 @@ impl Film {
     }
 
     /// The shadowed image.
-    pub fn shadowed_image(&self) -> Vec<Vec3> {
-        self.image.clone()
+    pub fn shadowed_image(&self) -> &[Vec3] {
+        &self.image
     }
 
     /// The unshadowed image (needs [`Layers::All`]).

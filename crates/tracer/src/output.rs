@@ -2,7 +2,8 @@
 //! folder, which is renamed over the destination only once complete. A failed or interrupted
 //! write leaves no partial file and never clobbers an existing one.
 //!
-//! - PNG: each linear channel through [`crate::tonemap::encode`] (exposure, tone curve, sRGB), 8 bits.
+//! - PNG: each linear channel through [`crate::tonemap::encode`] (exposure, tone curve, sRGB), 8 bits,
+//!   the picture's pixels in parallel.
 //! - OpenEXR (the same bytes for the same film): linear f32, one part with channels `R`, `G`, `B` (the shadowed image);
 //!   `unshadowed.{R,G,B}`, `ambient.{R,G,B}`, `emission.{R,G,B}`, `diffuse.{R,G,B}`,
 //!   `specular.{R,G,B}`; and `shadow.<light name>`, the fraction of each pixel's samples that
@@ -10,8 +11,10 @@
 
 use crate::error::TracerError;
 use crate::film::Film;
-use crate::tonemap::{Tone, encode};
+use crate::tonemap::{Tone, encode_scaled};
 use glam::Vec3;
+use image::ImageEncoder;
+use rayon::prelude::*;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
@@ -26,7 +29,8 @@ pub struct Picture {
 }
 
 impl Picture {
-    /// Encodes linear pixels with an exposure and tone curve.
+    /// Encodes linear pixels with an exposure and tone curve, in parallel on the current rayon
+    /// pool (each byte depends on its own channel alone).
     pub fn from_linear(
         width: u32,
         height: u32,
@@ -34,10 +38,16 @@ impl Picture {
         exposure: f32,
         tone: Tone,
     ) -> Self {
-        let rgb = pixels
-            .iter()
-            .flat_map(|c| c.to_array().map(|v| encode(v, exposure, tone)))
-            .collect();
+        let scale = exposure.exp2();
+        let mut rgb = vec![0u8; pixels.len() * 3];
+        rgb.par_chunks_mut(3)
+            .zip(pixels.par_iter())
+            .with_min_len(4096)
+            .for_each(|(out, c)| {
+                for (o, v) in out.iter_mut().zip(c.to_array()) {
+                    *o = encode_scaled(v, scale, tone);
+                }
+            });
         Picture { width, height, rgb }
     }
 }
@@ -84,9 +94,17 @@ pub fn atomic_write(
 pub fn write_png(picture: &Picture, path: &Path) -> Result<(), TracerError> {
     atomic_write(path, |file| {
         let mut w = BufWriter::new(file);
-        image::RgbImage::from_raw(picture.width, picture.height, picture.rgb.clone())
-            .ok_or("picture buffer has the wrong size")?
-            .write_to(&mut w, image::ImageFormat::Png)
+        if picture.rgb.len() != picture.width as usize * picture.height as usize * 3 {
+            return Err("picture buffer has the wrong size".into());
+        }
+        // Encoded straight from the picture's bytes, without a copy.
+        image::codecs::png::PngEncoder::new(&mut w)
+            .write_image(
+                &picture.rgb,
+                picture.width,
+                picture.height,
+                image::ExtendedColorType::Rgb8,
+            )
             .map_err(|e| e.to_string())?;
         w.flush().map_err(|e| e.to_string())
     })
@@ -109,7 +127,7 @@ pub fn write_exr(film: &Film, lights: &[String], path: &Path) -> Result<(), Trac
             channels.push(AnyChannel::new(name.as_str(), FlatSamples::F32(samples)));
         }
     };
-    rgb("", &shadowed);
+    rgb("", shadowed);
     rgb("unshadowed", &unshadowed);
     rgb("ambient", &film.ambient);
     rgb("emission", &film.emission);

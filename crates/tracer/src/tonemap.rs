@@ -33,7 +33,12 @@ impl FromStr for Tone {
 
 /// One linear channel to an 8-bit sRGB value.
 pub fn encode(linear: f32, exposure: f32, tone: Tone) -> u8 {
-    let v = (linear * exposure.exp2()).max(0.0);
+    encode_scaled(linear, exposure.exp2(), tone)
+}
+
+/// [`encode`] with 2^exposure worked out beforehand (once per picture, not per channel).
+pub fn encode_scaled(linear: f32, scale: f32, tone: Tone) -> u8 {
+    let v = (linear * scale).max(0.0);
     let v = match tone {
         Tone::Clamp => v.min(1.0),
         Tone::Reinhard => v / (1.0 + v),
