@@ -373,12 +373,8 @@ impl Bvh {
         t_max: f32,
         out: &mut [Option<RayHit>],
     ) {
-        assert!(
-            rays.len <= PACKET && out.len() == rays.len,
-            "one result per ray"
-        );
-        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET]);
-        self.packed_found(p, t_min, rays.len, |i, f| {
+        assert_eq!(out.len(), rays.len, "one result per ray");
+        self.camera_found(rays, t_min, t_max, |i, f| {
             out[i] = f.map(|f| self.ray_hit(&f))
         });
     }
@@ -392,12 +388,8 @@ impl Bvh {
         t_max: f32,
         out: &mut [Option<Hit>],
     ) {
-        assert!(
-            rays.len <= PACKET && out.len() == rays.len,
-            "one result per ray"
-        );
-        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET]);
-        self.packed_found(p, t_min, rays.len, |i, f| {
+        assert_eq!(out.len(), rays.len, "one result per ray");
+        self.camera_found(rays, t_min, t_max, |i, f| {
             out[i] = f.map(|f| self.describe_hit(&rays.ray(i), &f))
         });
     }
@@ -443,6 +435,18 @@ impl Bvh {
     ) {
         let p = Packet::new::<true>(self, rays, t_min, |_| t_max);
         self.packed_found(p, t_min, rays.len(), each);
+    }
+
+    /// [`Bvh::one_packet_found`] for the rays of a [`RayPacket`].
+    fn camera_found(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: f32,
+        each: impl FnMut(usize, Option<Found>),
+    ) {
+        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET]);
+        self.packed_found(p, t_min, rays.len, each);
     }
 
     /// Traces a closest-hit packet of `len` lanes and hands each lane's result to `each`.
