@@ -16,12 +16,13 @@
 
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
+use crate::huge::HugeArray;
 use crate::near_far::{NearStack, SLOTS};
 use crate::preset::BuildPreset;
-use crate::scene::SceneGeometry;
+use crate::scene::{SceneGeometry, TriangleInfo};
 use crate::stats::BvhStats;
 use crate::tri4::{Ray4, Tri4};
-use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf};
+use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf, prefetch};
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::triangle::Triangle;
@@ -37,6 +38,8 @@ pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - WIDTH as u32) / (WIDTH as u
 pub struct Bvh {
     geometry: SceneGeometry,
     wide: Wide,
+    /// Each group lane's triangle attributes, copied in the tree's order (see [`Bvh::lane_info`]).
+    lane_info: HugeArray<TriangleInfo>,
     stats: BvhStats,
 }
 
@@ -71,6 +74,7 @@ impl Bvh {
             crate::collapse::collapse(&bvh2, &tris)
         };
         check_depth(wide.depth)?;
+        let lane_info = lane_info(&wide, &geometry);
         let mut bvh = Bvh {
             stats: BvhStats {
                 triangles: geometry.triangles.len(),
@@ -85,10 +89,12 @@ impl Bvh {
             },
             geometry,
             wide,
+            lane_info,
         };
         bvh.stats.bvh_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node8>()
             + bvh.wide.groups.len() * size_of::<Tri4>()
-            + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>();
+            + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>()
+            + bvh.lane_info.len() * size_of::<TriangleInfo>();
         Ok(bvh)
     }
 
@@ -321,7 +327,7 @@ impl Bvh {
         let t = f.t;
         let b = f.barycentrics;
         let triangle = self.wide.group_triangles[f.group][f.lane];
-        let info = &self.geometry.triangles[triangle as usize];
+        let info = &self.lane_info[f.group * 4 + f.lane];
         let w = [1.0 - b.x - b.y, b.x, b.y];
         // Position and normal from the group just intersected (in cache), not from the vertex
         // array: p = v0 + b1·(v1 − v0) + b2·(v2 − v0), the group keeping e1 = v0 − v1 and
@@ -375,6 +381,31 @@ pub(crate) struct Found {
     pub group: usize,
     pub lane: usize,
     pub barycentrics: Vec2,
+}
+
+/// Groups ahead whose triangles' attributes are asked of the cache while one is copied.
+const PREFETCH_AHEAD: usize = 8;
+
+/// The attributes of each group lane's triangle, in the tree's order: the hits of coherent rays
+/// read neighbouring entries (on huge pages), where the scene's triangle order would scatter
+/// them over the array. Empty lanes get their group's first triangle's, never read.
+fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
+    HugeArray::from_fn(wide.group_triangles.len() * 4, |slot| {
+        // Read in the scene's order, so each would miss the cache: ask for one well ahead.
+        if let Some(&t) = wide
+            .group_triangles
+            .get(slot / 4 + PREFETCH_AHEAD)
+            .map(|g| &g[slot % 4])
+        {
+            prefetch(geometry.triangles.as_ptr().wrapping_add(t as usize));
+        }
+        let group = &wide.group_triangles[slot / 4];
+        let t = match group[slot % 4] {
+            u32::MAX => group[0],
+            t => t,
+        };
+        geometry.triangles[t as usize]
+    })
 }
 
 /// Refuses a tree whose traversal could overflow the fixed stack.
