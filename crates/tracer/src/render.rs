@@ -160,18 +160,25 @@ fn render_band<const ALL: bool>(
             // Band-relative pixel index and image coordinates of each lane, row by row.
             let mut pixels = [0usize; PACKET];
             let (mut px, mut py) = ([0u32; PACKET], [0u32; PACKET]);
-            let mut n = 0;
-            for y in ty..ty + th {
-                for x in tx..tx + tw {
-                    (pixels[n], px[n], py[n]) = (y * w + x, x as u32, y0 + y as u32);
-                    n += 1;
+            let n = tw * th;
+            if n == PACKET {
+                // A whole tile (nearly all of them): sixteen lanes in a loop of fixed length.
+                for k in 0..PACKET {
+                    let (x, y) = (tx + k % TILE, ty + k / TILE);
+                    (pixels[k], px[k], py[k]) = (y * w + x, x as u32, y0 + y as u32);
+                }
+            } else {
+                let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| (x, y)));
+                for (k, (x, y)) in lanes.enumerate() {
+                    (pixels[k], px[k], py[k]) = (y * w + x, x as u32, y0 + y as u32);
                 }
             }
             let pixels = &pixels[..n];
             tile.sums = [PixelSum::default(); PACKET];
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
-                for k in 0..n {
+                // Every lane, also those a partial tile leaves unused: a loop of fixed length.
+                for k in 0..PACKET {
                     let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
