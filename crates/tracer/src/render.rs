@@ -161,17 +161,15 @@ fn render_band<const ALL: bool>(
             let mut pixels = [0usize; PACKET];
             let (mut px, mut py) = ([0u32; PACKET], [0u32; PACKET]);
             let n = tw * th;
+            let mut set = |k: usize, (x, y): (usize, usize)| {
+                (pixels[k], px[k], py[k]) = (y * w + x, x as u32, y0 + y as u32);
+            };
             if n == PACKET {
                 // A whole tile (nearly all of them): sixteen lanes in a loop of fixed length.
-                for k in 0..PACKET {
-                    let (x, y) = (tx + k % TILE, ty + k / TILE);
-                    (pixels[k], px[k], py[k]) = (y * w + x, x as u32, y0 + y as u32);
-                }
+                (0..PACKET).for_each(|k| set(k, (tx + k % TILE, ty + k / TILE)));
             } else {
                 let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| (x, y)));
-                for (k, (x, y)) in lanes.enumerate() {
-                    (pixels[k], px[k], py[k]) = (y * w + x, x as u32, y0 + y as u32);
-                }
+                lanes.enumerate().for_each(|(k, xy)| set(k, xy));
             }
             let pixels = &pixels[..n];
             tile.sums = [PixelSum::default(); PACKET];
