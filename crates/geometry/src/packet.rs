@@ -60,6 +60,37 @@ impl RayPacket {
     }
 }
 
+/// The closest hits of up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCHit16`
+/// layout): for each lane of `found`, the [`Hit`] fields a shader reads, one row per axis.
+/// Lanes outside `found` hold no meaning.
+#[derive(Clone, Copy, Debug)]
+pub struct HitRows {
+    /// Bit k set when lane k's ray hit.
+    pub found: u32,
+    /// [`Hit::t`].
+    pub t: [f32; PACKET],
+    /// [`Hit::position`].
+    pub position: [[f32; PACKET]; 3],
+    /// [`Hit::geometric_normal`].
+    pub geometric_normal: [[f32; PACKET]; 3],
+    /// [`Hit::shading_normal`].
+    pub shading_normal: [[f32; PACKET]; 3],
+    /// [`Hit::material`].
+    pub material: [u32; PACKET],
+}
+
+impl HitRows {
+    /// No hits.
+    pub const EMPTY: HitRows = HitRows {
+        found: 0,
+        t: [0.0; PACKET],
+        position: [[0.0; PACKET]; 3],
+        geometric_normal: [[0.0; PACKET]; 3],
+        shading_normal: [[0.0; PACKET]; 3],
+        material: [0; PACKET],
+    };
+}
+
 /// Sixteen rays in structure-of-arrays form with their intervals.
 struct Packet {
     o: [f32x16; 3],
@@ -95,29 +126,31 @@ impl Packet {
             }
             lanes[6][i] = t_max(i);
         }
-        Self::from_rows::<RANGE>(bvh, &lanes, rays.len(), t_min)
+        Self::from_rows::<RANGE>(bvh, &lanes, first(rays.len()), t_min)
     }
 
-    /// [`Packet::new`] for the rays of a [`RayPacket`], lane i with t in [t_min, t_max[i]]: the
-    /// same rows, so the same packet bit for bit, without gathering them ray by ray.
+    /// [`Packet::new`] for the rays of a [`RayPacket`] in the lanes of `used` (below `rays.len`),
+    /// lane i with t in [t_min, t_max[i]]: the same rows, so the same packet bit for bit, without
+    /// gathering them ray by ray.
     fn of_rows<const RANGE: bool>(
         bvh: &Bvh,
         rays: &RayPacket,
         t_min: f32,
         t_max: [f32; PACKET],
+        used: u32,
     ) -> Self {
         assert!(rays.len <= PACKET, "at most {PACKET} rays in a packet");
         let ([ox, oy, oz], [dx, dy, dz]) = (rays.origins, rays.directions);
         let lanes = [ox, oy, oz, dx, dy, dz, t_max];
-        Self::from_rows::<RANGE>(bvh, &lanes, rays.len, t_min)
+        Self::from_rows::<RANGE>(bvh, &lanes, used & first(rays.len), t_min)
     }
 
-    /// The packet of the first `len` lanes of `lanes` (origin, direction, t_max rows).
+    /// The packet of the lanes of `lanes` (origin, direction, t_max rows) set in `used`.
     #[inline(always)]
     fn from_rows<const RANGE: bool>(
         bvh: &Bvh,
         lanes: &[[f32; PACKET]; 7],
-        len: usize,
+        used: u32,
         t_min: f32,
     ) -> Self {
         let v = |k: usize| f32x16::new(lanes[k]);
@@ -131,7 +164,7 @@ impl Packet {
                 | d[2].simd_ne(f32x16::ZERO))
             & t_max.simd_ge(f32x16::splat(t_min));
         let valid = if t_min >= 0.0 && !bvh.wide().groups.is_empty() {
-            ok.to_bitmask() & ((1 << len) - 1)
+            ok.to_bitmask() & used
         } else {
             0
         };
@@ -190,6 +223,11 @@ impl Packet {
         }
         (near.simd_le(far * f32x16::splat(ROBUST)).to_bitmask(), near)
     }
+}
+
+/// The mask of lanes 0 … `len` − 1.
+fn first(len: usize) -> u32 {
+    ((1u64 << len) - 1) as u32
 }
 
 /// The largest of the sixteen lanes (never NaN here).
@@ -394,6 +432,24 @@ impl Bvh {
         });
     }
 
+    /// [`Bvh::closest_hit_camera`] written as rows: lane k of `out` holds the fields of lane k's
+    /// hit, bit for bit, and `out.found` says which lanes hit.
+    pub fn closest_hit_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32, out: &mut HitRows) {
+        out.found = 0;
+        self.camera_found(rays, t_min, t_max, |k, f| {
+            let Some(f) = f else { return };
+            let hit = self.describe_hit(&rays.ray(k), &f);
+            out.found |= 1 << k;
+            out.t[k] = hit.t;
+            for a in 0..3 {
+                out.position[a][k] = hit.position[a];
+                out.geometric_normal[a][k] = hit.geometric_normal[a];
+                out.shading_normal[a][k] = hit.shading_normal[a];
+            }
+            out.material[k] = hit.material;
+        });
+    }
+
     /// Whether each ray meets a triangle with t in [0, `t_max[i]`], into `out`, traced [`PACKET`]
     /// rays at a time: for every ray exactly what [`Bvh::occluded`] returns.
     pub fn occluded_packet(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
@@ -408,6 +464,19 @@ impl Bvh {
             for (i, o) in out.iter_mut().enumerate() {
                 *o = occluded & (1 << i) != 0;
             }
+        }
+    }
+
+    /// Whether the rays of `rays` in the lanes of `used` meet a triangle with t in
+    /// [0, `t_max[i]`]: bit i is set when ray i is occluded, exactly what [`Bvh::occluded`]
+    /// returns for it. Lanes outside `used`, or from `rays.len` on, are not traced and read 0.
+    pub fn occluded_rows(&self, rays: &RayPacket, t_max: [f32; PACKET], used: u32) -> u32 {
+        let p = Packet::of_rows::<false>(self, rays, 0.0, t_max, used);
+        let valid = p.valid;
+        if valid != 0 {
+            self.packet_any(p) & valid
+        } else {
+            0
         }
     }
 
@@ -445,7 +514,7 @@ impl Bvh {
         t_max: f32,
         each: impl FnMut(usize, Option<Found>),
     ) {
-        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET]);
+        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET], u32::MAX);
         self.packed_found(p, t_min, rays.len, each);
     }
 

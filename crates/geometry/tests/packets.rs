@@ -4,7 +4,7 @@
 mod common;
 
 use common::{Rng, bvh_of, bvh_of_obj};
-use geometry::{Bvh, PACKET, Ray, RayPacket, primitives};
+use geometry::{Bvh, HitRows, PACKET, Ray, RayPacket, primitives};
 use glam::Vec3;
 
 /// Traces `rays` in packets and one by one and asserts the same answers.
@@ -123,6 +123,28 @@ fn incoherent_partial_and_invalid_packets_agree_with_single_rays() {
     for (ray, &o) in rays.iter().zip(&occ) {
         assert_eq!(o, bvh.occluded(ray.origin, ray.direction, 0.5));
     }
+    // Occlusion of rows: only the chosen lanes are traced, each as on its own.
+    let mut traced = 0;
+    for (c, chunk) in rays.chunks(PACKET).enumerate() {
+        let mut rows = RayPacket::EMPTY;
+        rows.len = chunk.len();
+        let mut t_max = [0.0; PACKET];
+        for (k, r) in chunk.iter().enumerate() {
+            for a in 0..3 {
+                (rows.origins[a][k], rows.directions[a][k]) = (r.origin[a], r.direction[a]);
+            }
+            t_max[k] = 0.3 + 0.1 * (k % 7) as f32;
+        }
+        let used = (rng.next_u64() as u32 | 1 << 31) ^ (c as u32 & 1);
+        let occluded = bvh.occluded_rows(&rows, t_max, used);
+        for (k, r) in chunk.iter().enumerate() {
+            let expected = used & (1 << k) != 0 && bvh.occluded(r.origin, r.direction, t_max[k]);
+            assert_eq!(occluded & (1 << k) != 0, expected, "packet {c} lane {k}");
+            traced += usize::from(expected);
+        }
+        assert_eq!(occluded >> chunk.len(), 0, "no lane past the rays");
+    }
+    assert!(traced > 100, "{traced} occluded");
 }
 
 /// Traces `rays` (each run of up to [`PACKET`] sharing its first ray's origin) through the camera
@@ -145,6 +167,27 @@ fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> 
         bvh.closest_hit_packet(chunk, t_min, t_max, &mut packet);
         bvh.closest_hit_camera(&camera, t_min, t_max, &mut soa);
         assert_eq!(format!("{packet:?}"), format!("{soa:?}"));
+        // The same hits written as rows, field by field.
+        let mut rows = HitRows::EMPTY;
+        bvh.closest_hit_rows(&camera, t_min, t_max, &mut rows);
+        for (k, hit) in soa.iter().enumerate() {
+            assert_eq!(rows.found & (1 << k) != 0, hit.is_some(), "lane {k}");
+            let Some(hit) = hit else { continue };
+            let lane =
+                |r: &[[f32; PACKET]; 3]| format!("{:?}", Vec3::new(r[0][k], r[1][k], r[2][k]));
+            assert_eq!(format!("{:?}", rows.t[k]), format!("{:?}", hit.t));
+            assert_eq!(lane(&rows.position), format!("{:?}", hit.position));
+            assert_eq!(
+                lane(&rows.geometric_normal),
+                format!("{:?}", hit.geometric_normal)
+            );
+            assert_eq!(
+                lane(&rows.shading_normal),
+                format!("{:?}", hit.shading_normal)
+            );
+            assert_eq!(rows.material[k], hit.material);
+        }
+        assert_eq!(rows.found >> chunk.len(), 0, "no lane past the rays");
         let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);
         bvh.intersect_packet(chunk, t_min, t_max, &mut packet);
         bvh.intersect_camera(&camera, t_min, t_max, &mut soa);
