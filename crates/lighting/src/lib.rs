@@ -12,6 +12,7 @@
 
 mod attenuation;
 mod error;
+mod lanes;
 mod light;
 mod material;
 mod opengl;
@@ -20,6 +21,7 @@ mod validate;
 
 pub use attenuation::{RadialAttenuation, SpotCone, SpotFalloff, angular_attenuation};
 pub use error::LightingError;
+pub use lanes::{IncidentLanes, Rows, SurfaceLanes, TermLanes, light_terms_lanes};
 pub use light::{Incident, Light, LightKind, Prepared};
 pub use material::{Material, MtlParams, SpecularModel};
 pub use opengl::{GlLight, SPOT_CUTOFF_NONE};

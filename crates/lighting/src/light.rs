@@ -228,8 +228,8 @@ impl Light {
 /// a spot's cone again at each point.
 #[derive(Clone, Copy, Debug)]
 pub struct Prepared<'a> {
-    light: &'a Light,
-    cone: Option<SpotCone>,
+    pub(crate) light: &'a Light,
+    pub(crate) cone: Option<SpotCone>,
 }
 
 impl Prepared<'_> {
