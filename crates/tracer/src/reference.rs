@@ -100,6 +100,7 @@ mod tests {
             scene("spotlights.toml", 50, 38, 3),
             scene("colours.toml", 33, 30, 1),
             scene("sun.toml", 45, 29, 2),
+            scene("attenuation.toml", 37, 26, 1),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,

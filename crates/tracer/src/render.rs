@@ -4,6 +4,11 @@
 //! its visibility: towards a local light, stopping short of it, or against an infinite light's
 //! direction, unbounded. The lighting crate turns that into the parts the film keeps.
 //!
+//! A 4×4 tile's sample is one packet: its camera rays are traced together, their hits come back
+//! as rows of sixteen lanes, and each light's incident light, terms, shadow-ray origins and
+//! shadow rays are worked out for all sixteen lanes at once, each lane the same bits as one
+//! point at a time would give.
+//!
 //! Bands of rows are rendered in parallel with rayon, each straight into its own slices of the
 //! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on
 //! its own samples, so the result is the same bits for any number of threads and any schedule.
@@ -13,11 +18,12 @@ use crate::film::{Film, Layers, PixelSum, luminance, shadowed};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use geometry::{Hit, PACKET, Ray, RayPacket, huge_vec, offset_ray_origin};
+use geometry::{HitRows, PACKET, RayPacket, huge_vec, offset_ray_origins};
 use glam::Vec3;
-use lighting::{LightTerms, Shaded, SurfacePoint, light_terms};
+use lighting::{Shaded, SurfaceLanes, light_terms_lanes};
 use rayon::prelude::*;
 use std::time::Instant;
+use wide::f32x16;
 
 /// Rows per band: the unit of parallel work.
 const BAND: u32 = 8;
@@ -225,29 +231,18 @@ pub(crate) fn shadow_reach(distance: f32) -> f32 {
 struct Tile {
     /// The sample's camera rays, one per lane (in structure-of-arrays form).
     camera: RayPacket,
-    hits: [Option<Hit>; PACKET],
+    hits: HitRows,
     sums: [PixelSum; PACKET],
     shaded: [Shaded; PACKET],
-    terms: [LightTerms; PACKET],
-    shadow_rays: [Ray; PACKET],
-    shadow_t: [f32; PACKET],
-    shadow_lane: [u32; PACKET],
-    occluded: [bool; PACKET],
 }
 
 impl Tile {
     fn new() -> Self {
-        let ray = Ray::new(Vec3::ZERO, Vec3::ZERO);
         Tile {
             camera: RayPacket::EMPTY,
-            hits: [None; PACKET],
+            hits: HitRows::EMPTY,
             sums: [PixelSum::default(); PACKET],
             shaded: [Shaded::default(); PACKET],
-            terms: [LightTerms::default(); PACKET],
-            shadow_rays: [ray; PACKET],
-            shadow_t: [0.0; PACKET],
-            shadow_lane: [0; PACKET],
-            occluded: [false; PACKET],
         }
     }
 }
@@ -278,84 +273,74 @@ fn trace_packet<const ALL: bool>(
 ) {
     let n = pixels.len();
     counts.primary += n as u64;
+    let hits = &mut tile.hits;
     scene
         .bvh
-        .closest_hit_camera(&tile.camera, 0.0, f32::INFINITY, &mut tile.hits[..n]);
+        .closest_hit_rows(&tile.camera, 0.0, f32::INFINITY, hits);
     let lights = scene.lights.len();
-    let mut hit_lanes = 0u32;
+    let hit_lanes = hits.found;
+    let mut kd = [[0.0f32; PACKET]; 3];
+    let mut shiny = 0u32;
     for (k, &p) in pixels.iter().enumerate() {
-        match &tile.hits[k] {
-            None => {
-                tile.sums[k].emission += options.settings.background;
-                if ALL {
-                    vis[p * stride..p * stride + lights]
-                        .iter_mut()
-                        .for_each(|v| *v += 1.0);
-                }
+        if hit_lanes & (1 << k) == 0 {
+            tile.sums[k].emission += options.settings.background;
+            if ALL {
+                vis[p * stride..p * stride + lights]
+                    .iter_mut()
+                    .for_each(|v| *v += 1.0);
             }
-            Some(hit) => {
-                hit_lanes |= 1 << k;
-                let material = &scene.materials[hit.material as usize];
-                tile.shaded[k] = Shaded {
-                    ambient: lighting::ambient_term(material, scene.ambient),
-                    emission: material.ke,
-                    ..Shaded::default()
-                };
-            }
+            continue;
         }
+        let material = &scene.materials[hits.material[k] as usize];
+        tile.shaded[k] = Shaded {
+            ambient: lighting::ambient_term(material, scene.ambient),
+            emission: material.ke,
+            ..Shaded::default()
+        };
+        (kd[0][k], kd[1][k], kd[2][k]) = (material.kd.x, material.kd.y, material.kd.z);
+        shiny |= u32::from(material.ks != Vec3::ZERO) << k;
     }
     counts.primary_hits += u64::from(hit_lanes.count_ones());
     if hit_lanes == 0 {
         return;
     }
+    let rows = |r: &[[f32; PACKET]; 3]| r.map(f32x16::new);
+    let (kd, geometric) = (rows(&kd), rows(&hits.geometric_normal));
+    let surface = SurfaceLanes {
+        position: rows(&hits.position),
+        normal: rows(&hits.shading_normal),
+        view: tile.camera.directions.map(|d| -f32x16::new(d)),
+    };
+    let material = |k: usize| &scene.materials[hits.material[k] as usize];
     for (l, sl) in scene.lights.iter().enumerate() {
         let cast = options.shadows && sl.shadows;
         // A spot's cone cosines once per packet, not once per lane.
         let light = sl.light.prepare();
-        // Lanes the light adds something to, and how many shadow rays they cast.
-        let mut lit = 0u32;
-        let mut m = 0;
-        for k in lanes(hit_lanes) {
-            let Some(hit) = &tile.hits[k] else { continue };
-            let Some(incident) = light.illuminate(hit.position) else {
-                if ALL {
-                    vis[pixels[k] * stride + l] += 1.0;
-                }
-                continue;
-            };
-            let material = &scene.materials[hit.material as usize];
-            let surface = SurfacePoint {
-                position: hit.position,
-                normal: hit.shading_normal,
-                view: -tile.camera.ray(k).direction,
-            };
-            let terms = light_terms(&surface, material, &incident);
-            let contributes = (terms.diffuse + terms.specular).max_element() > 0.0;
-            if cast {
-                // Written for every lane and kept where the light adds something: no branch.
-                let origin = offset_ray_origin(hit.position, hit.geometric_normal, incident.l);
-                tile.shadow_t[m] = shadow_reach(incident.distance);
-                tile.shadow_rays[m] = Ray::new(origin, incident.l);
-                tile.shadow_lane[m] = k as u32;
-                m += usize::from(contributes);
+        let incident = light.illuminate_lanes(&surface.position, hit_lanes);
+        // The lanes the light arrives at (`lit`), and those it adds something to (`traced`).
+        let lit = incident.arrives;
+        if ALL {
+            for k in lanes(hit_lanes & !lit) {
+                vis[pixels[k] * stride + l] += 1.0;
             }
-            tile.terms[k] = terms;
-            lit |= 1 << k;
         }
-        counts.shadow += m as u64;
+        let terms = light_terms_lanes(&surface, &kd, &incident, shiny, material);
         let mut blocked_lanes = 0u32;
-        if m > 0 {
-            let occluded = &mut tile.occluded[..m];
-            scene
-                .bvh
-                .occluded_packet(&tile.shadow_rays[..m], &tile.shadow_t[..m], occluded);
-            for (&k, &o) in tile.shadow_lane.iter().zip(occluded.iter()) {
-                blocked_lanes |= u32::from(o) << k;
-            }
+        let traced = if cast { terms.contributes() & lit } else { 0 };
+        if traced != 0 {
+            let origins = offset_ray_origins(&surface.position, &geometric, &incident.l);
+            let rays = RayPacket {
+                origins: origins.map(|o| o.to_array()),
+                directions: incident.l.map(|d| d.to_array()),
+                len: PACKET,
+            };
+            let reach = incident.distance.to_array().map(shadow_reach);
+            blocked_lanes = scene.bvh.occluded_rows(&rays, reach, traced);
         }
+        counts.shadow += u64::from(traced.count_ones());
         counts.shadow_blocked += u64::from(blocked_lanes.count_ones());
         for k in lanes(lit) {
-            let terms = &tile.terms[k];
+            let terms = &terms.lane(k);
             let idx = pixels[k] * stride + l;
             let v = if blocked_lanes & (1 << k) != 0 {
                 if ALL {
