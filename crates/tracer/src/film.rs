@@ -50,7 +50,10 @@ pub struct Film {
     pub blocked: Vec<Vec<f32>>,
 }
 
-/// The sum of one pixel's samples, before division by their number.
+/// The sum of one pixel's samples, before division by their number: the one-ray-at-a-time
+/// oracle's (the render loop keeps a tile's sums as rows of sixteen lanes, with the same
+/// additions in the same order).
+#[cfg(test)]
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct PixelSum {
     pub ambient: Vec3,
@@ -62,8 +65,10 @@ pub(crate) struct PixelSum {
 }
 
 /// A pixel's means, in the order of the film's part layers (ambient … unshadowed specular).
+#[cfg(test)]
 pub(crate) type Parts = [Vec3; 6];
 
+#[cfg(test)]
 impl PixelSum {
     /// Adds one sample's parts.
     pub fn add(&mut self, s: &lighting::Shaded) {
@@ -95,6 +100,7 @@ impl PixelSum {
 }
 
 /// The shadowed colour of a pixel's means.
+#[cfg(test)]
 pub(crate) fn shadowed(parts: &Parts) -> Vec3 {
     parts[0] + parts[1] + parts[2] + parts[3]
 }

@@ -14,13 +14,13 @@
 //! its own samples, so the result is the same bits for any number of threads and any schedule.
 
 use crate::error::TracerError;
-use crate::film::{Film, Layers, PixelSum, luminance, shadowed};
+use crate::film::{Film, Layers, luminance};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
 use geometry::{HitRows, PACKET, RayPacket, huge_vec, offset_ray_origins};
 use glam::Vec3;
-use lighting::{Shaded, SurfaceLanes, light_terms_lanes};
+use lighting::{SurfaceLanes, light_terms_lanes};
 use rayon::prelude::*;
 use std::time::Instant;
 use wide::f32x16;
@@ -178,7 +178,7 @@ fn render_band<const ALL: bool>(
                 lanes.enumerate().for_each(|(k, xy)| set(k, xy));
             }
             let pixels = &pixels[..n];
-            tile.sums = [PixelSum::default(); PACKET];
+            tile.sums = [[f32x16::ZERO; 3]; 6];
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
                 // Every lane, also those a partial tile leaves unused: a loop of fixed length.
@@ -198,14 +198,18 @@ fn render_band<const ALL: bool>(
                     &mut counts,
                 );
             }
-            for (sum, &p) in tile.sums.iter().zip(pixels) {
-                let means = sum.means(inv);
-                image[p] = shadowed(&means);
+            // The means, as PixelSum::means and film::shadowed work them out, lane by lane.
+            let means = tile.sums.map(|part| part.map(|c| c * f32x16::splat(inv)));
+            let picture = std::array::from_fn::<_, 3, _>(|a| {
+                (means[0][a] + means[1][a] + means[2][a] + means[3][a]).to_array()
+            });
+            for (k, &p) in pixels.iter().enumerate() {
+                image[p] = Vec3::new(picture[0][k], picture[1][k], picture[2][k]);
                 if !ALL {
                     continue;
                 }
-                for (layer, &v) in parts.iter_mut().zip(&means) {
-                    layer[p] = v;
+                for (layer, part) in parts.iter_mut().zip(&means) {
+                    layer[p] = lane(part, k);
                 }
                 let l = scene.lights.len();
                 vis[p * stride..p * stride + l]
@@ -232,8 +236,10 @@ struct Tile {
     /// The sample's camera rays, one per lane (in structure-of-arrays form).
     camera: RayPacket,
     hits: HitRows,
-    sums: [PixelSum; PACKET],
-    shaded: [Shaded; PACKET],
+    /// Each pixel's sums over its samples, one lane per pixel: the film's six parts (ambient,
+    /// emission, diffuse, specular, unshadowed diffuse and specular), each as rows of x, y, z.
+    /// A lane takes the same additions in the same order as a pixel's `PixelSum`.
+    sums: [[f32x16; 3]; 6],
 }
 
 impl Tile {
@@ -241,10 +247,60 @@ impl Tile {
         Tile {
             camera: RayPacket::EMPTY,
             hits: HitRows::EMPTY,
-            sums: [PixelSum::default(); PACKET],
-            shaded: [Shaded::default(); PACKET],
+            sums: [[f32x16::ZERO; 3]; 6],
         }
     }
+}
+
+/// The ka, kd and ke of each hit lane's material as rows, and the lanes whose material has a
+/// highlight (ks ≠ 0). Lanes that missed hold no meaning.
+fn materials(scene: &Scene, hits: &HitRows) -> ([[f32x16; 3]; 3], u32) {
+    let colours = |m: &lighting::Material| [m.ka, m.kd, m.ke];
+    let shiny = |m: &lighting::Material| m.ks != Vec3::ZERO;
+    let material = |k: usize| &scene.materials[hits.material[k] as usize];
+    let mut hit = lanes(hits.found);
+    let Some(first) = hit.next() else {
+        return ([[f32x16::ZERO; 3]; 3], 0);
+    };
+    if hit.all(|k| hits.material[k] == hits.material[first]) {
+        // One material for the whole packet (the common case): its colours in every lane.
+        let m = material(first);
+        let rows = colours(m).map(|c| c.to_array().map(f32x16::splat));
+        return (rows, if shiny(m) { hits.found } else { 0 });
+    }
+    let mut rows = [[[0.0f32; PACKET]; 3]; 3];
+    let mut shiny_lanes = 0u32;
+    for k in lanes(hits.found) {
+        for (row, v) in rows.iter_mut().zip(colours(material(k))) {
+            (row[0][k], row[1][k], row[2][k]) = (v.x, v.y, v.z);
+        }
+        shiny_lanes |= u32::from(shiny(material(k))) << k;
+    }
+    (rows.map(|c| c.map(f32x16::new)), shiny_lanes)
+}
+
+/// Adds `x` to `sum` in the lanes of `on` (+0 in the others, which leaves any sum here, never
+/// −0, as it is).
+fn add(sum: &mut [f32x16; 3], x: &[f32x16; 3], on: f32x16) {
+    for (s, x) in sum.iter_mut().zip(x) {
+        *s += on.bitselect(*x, f32x16::ZERO);
+    }
+}
+
+/// All ones in the lanes set in `mask`, zero elsewhere.
+fn lane_mask(mask: u32) -> f32x16 {
+    f32x16::new(std::array::from_fn(|k| {
+        f32::from_bits(if mask & (1 << k) != 0 { u32::MAX } else { 0 })
+    }))
+}
+
+/// Lane `k` of three rows.
+fn lane(rows: &[f32x16; 3], k: usize) -> Vec3 {
+    Vec3::new(
+        rows[0].as_array()[k],
+        rows[1].as_array()[k],
+        rows[2].as_array()[k],
+    )
 }
 
 /// The lanes set in `mask`, lowest first.
@@ -279,39 +335,36 @@ fn trace_packet<const ALL: bool>(
         .closest_hit_rows(&tile.camera, 0.0, f32::INFINITY, hits);
     let lights = scene.lights.len();
     let hit_lanes = hits.found;
-    let mut kd = [[0.0f32; PACKET]; 3];
-    let mut shiny = 0u32;
-    for (k, &p) in pixels.iter().enumerate() {
-        if hit_lanes & (1 << k) == 0 {
-            tile.sums[k].emission += options.settings.background;
-            if ALL {
-                vis[p * stride..p * stride + lights]
-                    .iter_mut()
-                    .for_each(|v| *v += 1.0);
-            }
-            continue;
+    let hit = lane_mask(hit_lanes);
+    let (colours, shiny) = materials(scene, hits);
+    if ALL {
+        for k in lanes(!hit_lanes & ((1 << n) - 1)) {
+            vis[pixels[k] * stride..pixels[k] * stride + lights]
+                .iter_mut()
+                .for_each(|v| *v += 1.0);
         }
-        let material = &scene.materials[hits.material[k] as usize];
-        tile.shaded[k] = Shaded {
-            ambient: lighting::ambient_term(material, scene.ambient),
-            emission: material.ke,
-            ..Shaded::default()
-        };
-        (kd[0][k], kd[1][k], kd[2][k]) = (material.kd.x, material.kd.y, material.kd.z);
-        shiny |= u32::from(material.ks != Vec3::ZERO) << k;
     }
     counts.primary_hits += u64::from(hit_lanes.count_ones());
+    let [ka, kd, ke] = colours;
+    // ka·Ia and ke where a ray hit, the background's emission where it missed.
+    let (ambient, background) = (scene.ambient, options.settings.background);
+    let lit_ambient = std::array::from_fn(|a| ka[a] * f32x16::splat(ambient[a]));
+    add(&mut tile.sums[0], &lit_ambient, hit);
+    let emission = std::array::from_fn(|a| hit.bitselect(ke[a], f32x16::splat(background[a])));
+    add(&mut tile.sums[1], &emission, lane_mask(u32::MAX));
     if hit_lanes == 0 {
         return;
     }
     let rows = |r: &[[f32; PACKET]; 3]| r.map(f32x16::new);
-    let (kd, geometric) = (rows(&kd), rows(&hits.geometric_normal));
+    let geometric = rows(&hits.geometric_normal);
     let surface = SurfaceLanes {
         position: rows(&hits.position),
         normal: rows(&hits.shading_normal),
         view: tile.camera.directions.map(|d| -f32x16::new(d)),
     };
     let material = |k: usize| &scene.materials[hits.material[k] as usize];
+    // This sample's Σ v_l·diffuse_l, Σ v_l·specular_l and (if ALL) Σ diffuse_l, Σ specular_l.
+    let mut shaded = [[f32x16::ZERO; 3]; 4];
     for (l, sl) in scene.lights.iter().enumerate() {
         let cast = options.shadows && sl.shadows;
         // A spot's cone cosines once per packet, not once per lane.
@@ -339,30 +392,29 @@ fn trace_packet<const ALL: bool>(
         }
         counts.shadow += u64::from(traced.count_ones());
         counts.shadow_blocked += u64::from(blocked_lanes.count_ones());
-        for k in lanes(lit) {
-            let terms = &terms.lane(k);
-            let idx = pixels[k] * stride + l;
-            let v = if blocked_lanes & (1 << k) != 0 {
-                if ALL {
-                    blocked[idx] += luminance(terms.diffuse + terms.specular);
+        // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
+        let on = lane_mask(lit);
+        let v = lane_mask(blocked_lanes).bitselect(f32x16::ZERO, f32x16::ONE);
+        add(&mut shaded[0], &terms.diffuse.map(|c| c * v), on);
+        add(&mut shaded[1], &terms.specular.map(|c| c * v), on);
+        if ALL {
+            add(&mut shaded[2], &terms.diffuse, on);
+            add(&mut shaded[3], &terms.specular, on);
+        }
+        if ALL {
+            for k in lanes(lit) {
+                let idx = pixels[k] * stride + l;
+                if blocked_lanes & (1 << k) != 0 {
+                    let t = terms.lane(k);
+                    blocked[idx] += luminance(t.diffuse + t.specular);
+                } else {
+                    vis[idx] += 1.0;
                 }
-                0.0
-            } else {
-                1.0
-            };
-            if ALL {
-                tile.shaded[k].add_light(terms, v);
-                vis[idx] += v;
-            } else {
-                tile.shaded[k].add_shadowed_light(terms, v);
             }
         }
     }
-    for k in lanes(hit_lanes) {
-        if ALL {
-            tile.sums[k].add(&tile.shaded[k]);
-        } else {
-            tile.sums[k].add_shadowed(&tile.shaded[k]);
-        }
+    let parts = if ALL { 4 } else { 2 };
+    for (sum, part) in tile.sums[2..2 + parts].iter_mut().zip(&shaded) {
+        add(sum, part, lane_mask(u32::MAX));
     }
 }
