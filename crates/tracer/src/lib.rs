@@ -18,6 +18,7 @@ mod sampler;
 mod scene;
 mod scene_file;
 mod stats;
+mod tile;
 mod tonemap;
 mod workload;
 

@@ -4,7 +4,7 @@
 //! its visibility: towards a local light, stopping short of it, or against an infinite light's
 //! direction, unbounded. The lighting crate turns that into the parts the film keeps.
 //!
-//! A 4×4 tile's sample is one packet: its camera rays are traced together, their hits come back
+//! A 4×4 tile's sample is one packet (`tile.rs`): its camera rays are traced together, their hits come back
 //! as rows of sixteen lanes, and each light's incident light, terms, shadow-ray origins and
 //! shadow rays are worked out for all sixteen lanes at once, each lane the same bits as one
 //! point at a time would give.
@@ -14,13 +14,13 @@
 //! its own samples, so the result is the same bits for any number of threads and any schedule.
 
 use crate::error::TracerError;
-use crate::film::{Film, Layers, luminance};
+use crate::film::{Film, Layers};
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use geometry::{HitRows, PACKET, RayPacket, huge_vec, offset_ray_origins};
+use crate::tile::{Tile, lane, trace_packet};
+use geometry::{PACKET, huge_vec};
 use glam::Vec3;
-use lighting::{SurfaceLanes, light_terms_lanes};
 use rayon::prelude::*;
 use std::time::Instant;
 use wide::f32x16;
@@ -229,192 +229,4 @@ fn render_band<const ALL: bool>(
 /// being far smaller), without end towards a light at infinity.
 pub(crate) fn shadow_reach(distance: f32) -> f32 {
     distance * (1.0 - SHADOW_SHORTFALL)
-}
-
-/// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
-struct Tile {
-    /// The sample's camera rays, one per lane (in structure-of-arrays form).
-    camera: RayPacket,
-    hits: HitRows,
-    /// Each pixel's sums over its samples, one lane per pixel: the film's six parts (ambient,
-    /// emission, diffuse, specular, unshadowed diffuse and specular), each as rows of x, y, z.
-    /// A lane takes the same additions in the same order as a pixel's `PixelSum`.
-    sums: [[f32x16; 3]; 6],
-}
-
-impl Tile {
-    fn new() -> Self {
-        Tile {
-            camera: RayPacket::EMPTY,
-            hits: HitRows::EMPTY,
-            sums: [[f32x16::ZERO; 3]; 6],
-        }
-    }
-}
-
-/// The ka, kd and ke of each hit lane's material as rows, and the lanes whose material has a
-/// highlight (ks ≠ 0). Lanes that missed hold no meaning.
-fn materials(scene: &Scene, hits: &HitRows) -> ([[f32x16; 3]; 3], u32) {
-    let colours = |m: &lighting::Material| [m.ka, m.kd, m.ke];
-    let shiny = |m: &lighting::Material| m.ks != Vec3::ZERO;
-    let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    let mut hit = lanes(hits.found);
-    let Some(first) = hit.next() else {
-        return ([[f32x16::ZERO; 3]; 3], 0);
-    };
-    if hit.all(|k| hits.material[k] == hits.material[first]) {
-        // One material for the whole packet (the common case): its colours in every lane.
-        let m = material(first);
-        let rows = colours(m).map(|c| c.to_array().map(f32x16::splat));
-        return (rows, if shiny(m) { hits.found } else { 0 });
-    }
-    let mut rows = [[[0.0f32; PACKET]; 3]; 3];
-    let mut shiny_lanes = 0u32;
-    for k in lanes(hits.found) {
-        for (row, v) in rows.iter_mut().zip(colours(material(k))) {
-            (row[0][k], row[1][k], row[2][k]) = (v.x, v.y, v.z);
-        }
-        shiny_lanes |= u32::from(shiny(material(k))) << k;
-    }
-    (rows.map(|c| c.map(f32x16::new)), shiny_lanes)
-}
-
-/// Adds `x` to `sum` in the lanes of `on` (+0 in the others, which leaves any sum here, never
-/// −0, as it is).
-fn add(sum: &mut [f32x16; 3], x: &[f32x16; 3], on: f32x16) {
-    for (s, x) in sum.iter_mut().zip(x) {
-        *s += on.bitselect(*x, f32x16::ZERO);
-    }
-}
-
-/// All ones in the lanes set in `mask`, zero elsewhere.
-fn lane_mask(mask: u32) -> f32x16 {
-    f32x16::new(std::array::from_fn(|k| {
-        f32::from_bits(if mask & (1 << k) != 0 { u32::MAX } else { 0 })
-    }))
-}
-
-/// Lane `k` of three rows.
-fn lane(rows: &[f32x16; 3], k: usize) -> Vec3 {
-    Vec3::new(
-        rows[0].as_array()[k],
-        rows[1].as_array()[k],
-        rows[2].as_array()[k],
-    )
-}
-
-/// The lanes set in `mask`, lowest first.
-fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
-    std::iter::from_fn(move || {
-        (mask != 0).then(|| {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            k
-        })
-    })
-}
-
-/// One sample of every pixel of a tile: adds each lane's parts to its sum, and (if `ALL`) its
-/// per-light visibility to `vis` and the luminance shadows took to `blocked` at the lane's pixel.
-#[allow(clippy::too_many_arguments)]
-fn trace_packet<const ALL: bool>(
-    scene: &Scene,
-    options: &RenderOptions,
-    tile: &mut Tile,
-    pixels: &[usize],
-    stride: usize,
-    vis: &mut [f32],
-    blocked: &mut [f32],
-    counts: &mut RayCounts,
-) {
-    let n = pixels.len();
-    counts.primary += n as u64;
-    let hits = &mut tile.hits;
-    scene
-        .bvh
-        .closest_hit_rows(&tile.camera, 0.0, f32::INFINITY, hits);
-    let lights = scene.lights.len();
-    let hit_lanes = hits.found;
-    let hit = lane_mask(hit_lanes);
-    let (colours, shiny) = materials(scene, hits);
-    if ALL {
-        for k in lanes(!hit_lanes & ((1 << n) - 1)) {
-            vis[pixels[k] * stride..pixels[k] * stride + lights]
-                .iter_mut()
-                .for_each(|v| *v += 1.0);
-        }
-    }
-    counts.primary_hits += u64::from(hit_lanes.count_ones());
-    let [ka, kd, ke] = colours;
-    // ka·Ia and ke where a ray hit, the background's emission where it missed.
-    let (ambient, background) = (scene.ambient, options.settings.background);
-    let lit_ambient = std::array::from_fn(|a| ka[a] * f32x16::splat(ambient[a]));
-    add(&mut tile.sums[0], &lit_ambient, hit);
-    let emission = std::array::from_fn(|a| hit.bitselect(ke[a], f32x16::splat(background[a])));
-    add(&mut tile.sums[1], &emission, lane_mask(u32::MAX));
-    if hit_lanes == 0 {
-        return;
-    }
-    let rows = |r: &[[f32; PACKET]; 3]| r.map(f32x16::new);
-    let geometric = rows(&hits.geometric_normal);
-    let surface = SurfaceLanes {
-        position: rows(&hits.position),
-        normal: rows(&hits.shading_normal),
-        view: tile.camera.directions.map(|d| -f32x16::new(d)),
-    };
-    let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    // This sample's Σ v_l·diffuse_l, Σ v_l·specular_l and (if ALL) Σ diffuse_l, Σ specular_l.
-    let mut shaded = [[f32x16::ZERO; 3]; 4];
-    for (l, sl) in scene.lights.iter().enumerate() {
-        let cast = options.shadows && sl.shadows;
-        // A spot's cone cosines once per packet, not once per lane.
-        let light = sl.light.prepare();
-        let incident = light.illuminate_lanes(&surface.position, hit_lanes);
-        // The lanes the light arrives at (`lit`), and those it adds something to (`traced`).
-        let lit = incident.arrives;
-        if ALL {
-            for k in lanes(hit_lanes & !lit) {
-                vis[pixels[k] * stride + l] += 1.0;
-            }
-        }
-        let terms = light_terms_lanes(&surface, &kd, &incident, shiny, material);
-        let mut blocked_lanes = 0u32;
-        let traced = if cast { terms.contributes() & lit } else { 0 };
-        if traced != 0 {
-            let origins = offset_ray_origins(&surface.position, &geometric, &incident.l);
-            let rays = RayPacket {
-                origins: origins.map(|o| o.to_array()),
-                directions: incident.l.map(|d| d.to_array()),
-                len: PACKET,
-            };
-            let reach = incident.distance.to_array().map(shadow_reach);
-            blocked_lanes = scene.bvh.occluded_rows(&rays, reach, traced);
-        }
-        counts.shadow += u64::from(traced.count_ones());
-        counts.shadow_blocked += u64::from(blocked_lanes.count_ones());
-        // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
-        let on = lane_mask(lit);
-        let v = lane_mask(blocked_lanes).bitselect(f32x16::ZERO, f32x16::ONE);
-        add(&mut shaded[0], &terms.diffuse.map(|c| c * v), on);
-        add(&mut shaded[1], &terms.specular.map(|c| c * v), on);
-        if ALL {
-            add(&mut shaded[2], &terms.diffuse, on);
-            add(&mut shaded[3], &terms.specular, on);
-        }
-        if ALL {
-            for k in lanes(lit) {
-                let idx = pixels[k] * stride + l;
-                if blocked_lanes & (1 << k) != 0 {
-                    let t = terms.lane(k);
-                    blocked[idx] += luminance(t.diffuse + t.specular);
-                } else {
-                    vis[idx] += 1.0;
-                }
-            }
-        }
-    }
-    let parts = if ALL { 4 } else { 2 };
-    for (sum, part) in tile.sums[2..2 + parts].iter_mut().zip(&shaded) {
-        add(sum, part, lane_mask(u32::MAX));
-    }
 }
