@@ -4,10 +4,10 @@
 //! its visibility: towards a local light, stopping short of it, or against an infinite light's
 //! direction, unbounded. The lighting crate turns that into the parts the film keeps.
 //!
-//! A 4×4 tile's sample is one packet (`tile.rs`): its camera rays are traced together, their hits come back
-//! as rows of sixteen lanes, and each light's incident light, terms, shadow-ray origins and
-//! shadow rays are worked out for all sixteen lanes at once, each lane the same bits as one
-//! point at a time would give.
+//! A 4×4 tile's sample is one packet (`tile.rs`): its camera rays are traced together, their
+//! hits come back as rows of sixteen lanes, and each light's incident light, terms, shadow-ray
+//! origins and shadow rays are worked out for all sixteen lanes at once, each lane the same bits
+//! as one point at a time would give.
 //!
 //! Bands of rows are rendered in parallel with rayon, each straight into its own slices of the
 //! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on
