@@ -53,7 +53,7 @@ fn splat(v: Vec3) -> Rows {
 }
 
 /// Lane `k` of `rows`.
-fn lane(rows: &Rows, k: usize) -> Vec3 {
+pub fn lane(rows: &Rows, k: usize) -> Vec3 {
     Vec3::new(
         rows[0].as_array()[k],
         rows[1].as_array()[k],
@@ -67,7 +67,7 @@ fn dot(a: &Rows, b: &Rows) -> f32x16 {
 }
 
 /// The lanes set in `mask`, lowest first.
-fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
+pub fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
     std::iter::from_fn(move || {
         (mask != 0).then(|| {
             let k = mask.trailing_zeros() as usize;
@@ -162,7 +162,7 @@ pub fn light_terms_lanes<'m>(
     let back = dot(&surface.normal, &surface.view).simd_lt(f32x16::ZERO);
     let n: Rows = surface.normal.map(|c| back.bitselect(-c, c));
     let n_dot_l = dot(&n, &incident.l);
-    let front = n_dot_l.simd_gt(f32x16::ZERO) & lanes_mask(incident.arrives);
+    let front = n_dot_l.simd_gt(f32x16::ZERO) & lane_mask(incident.arrives);
     let diffuse = std::array::from_fn(|a| {
         front.bitselect((kd[a] * incident.intensity[a]) * n_dot_l, f32x16::ZERO)
     });
@@ -211,16 +211,11 @@ impl TermLanes {
     }
 }
 
-/// All ones in the lanes of `mask`, zero elsewhere.
-fn lanes_mask(mask: u32) -> f32x16 {
-    let bits = std::array::from_fn(|k| {
-        if mask & (1 << k) != 0 {
-            f32::from_bits(u32::MAX)
-        } else {
-            0.0
-        }
-    });
-    f32x16::new(bits)
+/// All ones in the lanes set in `mask`, zero elsewhere: a lane mask for `bitselect`.
+pub fn lane_mask(mask: u32) -> f32x16 {
+    f32x16::new(std::array::from_fn(|k| {
+        f32::from_bits(if mask & (1 << k) != 0 { u32::MAX } else { 0 })
+    }))
 }
 
 #[cfg(test)]

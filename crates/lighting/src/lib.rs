@@ -21,7 +21,9 @@ mod validate;
 
 pub use attenuation::{RadialAttenuation, SpotCone, SpotFalloff, angular_attenuation};
 pub use error::LightingError;
-pub use lanes::{IncidentLanes, Rows, SurfaceLanes, TermLanes, light_terms_lanes};
+pub use lanes::{
+    IncidentLanes, Rows, SurfaceLanes, TermLanes, lane, lane_mask, lanes, light_terms_lanes,
+};
 pub use light::{Incident, Light, LightKind, Prepared};
 pub use material::{Material, MtlParams, SpecularModel};
 pub use opengl::{GlLight, SPOT_CUTOFF_NONE};

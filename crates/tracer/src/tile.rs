@@ -13,7 +13,7 @@ use crate::scene::Scene;
 use crate::stats::RayCounts;
 use geometry::{HitRows, PACKET, RayPacket, offset_ray_origins};
 use glam::Vec3;
-use lighting::{SurfaceLanes, light_terms_lanes};
+use lighting::{SurfaceLanes, lane_mask, lanes, light_terms_lanes};
 use wide::f32x16;
 
 /// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
@@ -66,39 +66,17 @@ fn materials(scene: &Scene, hits: &HitRows) -> ([[f32x16; 3]; 3], u32) {
     (rows.map(|c| c.map(f32x16::new)), shiny_lanes)
 }
 
-/// Adds `x` to `sum` in the lanes of `on` (+0 in the others, which leaves any sum here, never
-/// −0, as it is).
-fn add(sum: &mut [f32x16; 3], x: &[f32x16; 3], on: f32x16) {
+/// Adds `x` to `sum`, lane by lane.
+fn add(sum: &mut [f32x16; 3], x: &[f32x16; 3]) {
     for (s, x) in sum.iter_mut().zip(x) {
-        *s += on.bitselect(*x, f32x16::ZERO);
+        *s += *x;
     }
 }
 
-/// All ones in the lanes set in `mask`, zero elsewhere.
-fn lane_mask(mask: u32) -> f32x16 {
-    f32x16::new(std::array::from_fn(|k| {
-        f32::from_bits(if mask & (1 << k) != 0 { u32::MAX } else { 0 })
-    }))
-}
-
-/// Lane `k` of three rows.
-pub(crate) fn lane(rows: &[f32x16; 3], k: usize) -> Vec3 {
-    Vec3::new(
-        rows[0].as_array()[k],
-        rows[1].as_array()[k],
-        rows[2].as_array()[k],
-    )
-}
-
-/// The lanes set in `mask`, lowest first.
-fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
-    std::iter::from_fn(move || {
-        (mask != 0).then(|| {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            k
-        })
-    })
+/// `x` in the lanes of `on`, +0 in the others: added to a sum (never −0 here), it leaves the
+/// sum as it is, as a pixel that skips the addition would.
+fn only(on: f32x16, x: &[f32x16; 3]) -> [f32x16; 3] {
+    x.map(|c| on.bitselect(c, f32x16::ZERO))
 }
 
 /// One sample of every pixel of a tile: adds each lane's parts to its sum, and (if `ALL`) its
@@ -136,9 +114,9 @@ pub(crate) fn trace_packet<const ALL: bool>(
     // ka·Ia and ke where a ray hit, the background's emission where it missed.
     let (ambient, background) = (scene.ambient, options.settings.background);
     let lit_ambient = std::array::from_fn(|a| ka[a] * f32x16::splat(ambient[a]));
-    add(&mut tile.sums[0], &lit_ambient, hit);
+    add(&mut tile.sums[0], &only(hit, &lit_ambient));
     let emission = std::array::from_fn(|a| hit.bitselect(ke[a], f32x16::splat(background[a])));
-    add(&mut tile.sums[1], &emission, lane_mask(u32::MAX));
+    add(&mut tile.sums[1], &emission);
     if hit_lanes == 0 {
         return;
     }
@@ -182,13 +160,11 @@ pub(crate) fn trace_packet<const ALL: bool>(
         // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
         let on = lane_mask(lit);
         let v = lane_mask(blocked_lanes).bitselect(f32x16::ZERO, f32x16::ONE);
-        add(&mut shaded[0], &terms.diffuse.map(|c| c * v), on);
-        add(&mut shaded[1], &terms.specular.map(|c| c * v), on);
+        add(&mut shaded[0], &only(on, &terms.diffuse.map(|c| c * v)));
+        add(&mut shaded[1], &only(on, &terms.specular.map(|c| c * v)));
         if ALL {
-            add(&mut shaded[2], &terms.diffuse, on);
-            add(&mut shaded[3], &terms.specular, on);
-        }
-        if ALL {
+            add(&mut shaded[2], &only(on, &terms.diffuse));
+            add(&mut shaded[3], &only(on, &terms.specular));
             for k in lanes(lit) {
                 let idx = pixels[k] * stride + l;
                 if blocked_lanes & (1 << k) != 0 {
@@ -202,6 +178,6 @@ pub(crate) fn trace_packet<const ALL: bool>(
     }
     let parts = if ALL { 4 } else { 2 };
     for (sum, part) in tile.sums[2..2 + parts].iter_mut().zip(&shaded) {
-        add(sum, part, lane_mask(u32::MAX));
+        add(sum, part);
     }
 }
