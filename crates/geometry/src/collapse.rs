@@ -7,6 +7,7 @@
 //! then are the leaves' four-triangle groups packed, in parallel and straight into their final
 //! array, each reading its triangles a few groups after asking for them.
 
+use crate::collapse_plan::Plan;
 use crate::huge::HugeArray;
 use crate::tri4::Tri4;
 use crate::wide::{Node8, Wide};
@@ -20,9 +21,10 @@ pub(crate) const PACK: u32 = 4;
 /// Wide levels collapsed before the rest is split into parallel tasks.
 const TOP_LEVELS: u32 = 2;
 
-/// The binary BVH.
+/// The binary BVH, and the optimal collapse's plan for it when one was asked for.
 struct Source<'a> {
     bvh2: &'a Bvh2,
+    plan: Option<Plan>,
 }
 
 /// A candidate child of a wide node: a bvh2 node, whether it becomes a leaf, its half area.
@@ -66,18 +68,34 @@ impl Source<'_> {
         true
     }
 
+    /// True when node `c` becomes a leaf, by the plan or else by [`Source::is_leaf`].
+    fn becomes_leaf(&self, c: usize) -> bool {
+        match &self.plan {
+            Some(plan) => plan.is_leaf(c),
+            None => self.is_leaf(c),
+        }
+    }
+
     fn kid(&self, node: usize) -> Kid {
         Kid {
             node,
-            leaf: self.is_leaf(node),
+            leaf: self.becomes_leaf(node),
             area: self.bvh2.nodes[node].aabb.half_area(),
         }
     }
 
-    /// Up to eight nodes replacing inner node `b`.
+    /// Up to eight nodes replacing inner node `b`: the plan's, or the greedy choice.
     fn collapse(&self, b: usize) -> ([Kid; 8], usize) {
-        let first = self.bvh2.nodes[b].first_index as usize;
         let mut kids = [Kid::default(); 8];
+        if let Some(plan) = &self.plan {
+            let mut nodes = Vec::with_capacity(8);
+            plan.children(self.bvh2, b, &mut nodes);
+            for (k, &n) in kids.iter_mut().zip(&nodes) {
+                *k = self.kid(n);
+            }
+            return (kids, nodes.len());
+        }
+        let first = self.bvh2.nodes[b].first_index as usize;
         (kids[0], kids[1]) = (self.kid(first), self.kid(first + 1));
         let mut n = 2;
         while n < 8 {
@@ -199,8 +217,9 @@ fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> HugeArray<Tri
     })
 }
 
-/// Collapses a binary BVH over `tris` into the eight-wide hierarchy.
-pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
+/// Collapses a binary BVH over `tris` into the eight-wide hierarchy, greedily or, if `optimal`,
+/// by the least-cost [`Plan`].
+pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle], optimal: bool) -> Wide {
     let empty = || Wide {
         nodes: HugeArray::default(),
         groups: HugeArray::default(),
@@ -211,8 +230,9 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle]) -> Wide {
     if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
         return empty();
     }
-    let src = Source { bvh2 };
-    let mut top = if src.is_leaf(0) {
+    let plan = optimal.then(|| Plan::new(bvh2));
+    let src = Source { bvh2, plan };
+    let mut top = if src.becomes_leaf(0) {
         // A single leaf: one node with one child.
         let mut part = Part::default();
         part.nodes.push(Node8::empty());

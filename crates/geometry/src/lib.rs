@@ -7,6 +7,7 @@
 
 mod bvh;
 mod collapse;
+mod collapse_plan;
 mod error;
 mod frustum;
 mod hit;

@@ -46,6 +46,12 @@ impl BuildPreset {
         }
     }
 
+    /// True when the binary tree is collapsed to eight wide by the least-cost plan
+    /// ([`crate::collapse_plan`]) rather than greedily.
+    pub(crate) fn optimal_collapse(self) -> bool {
+        !matches!(self, Self::Fastest)
+    }
+
     /// obvhs's parameters for this preset, with one triangle per binary leaf: the collapse packs
     /// leaves itself ([`crate::collapse`]), and packs them better than obvhs's leaf collapse (a
     /// lower SAH cost for every preset, in less time).

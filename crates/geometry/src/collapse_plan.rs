@@ -1,0 +1,288 @@
+//! The collapse to eight wide that minimises the SAH cost of [`crate::BvhStats::sah_cost`] for
+//! a given binary tree (Ylitie, Karras and Laine 2017, "Efficient incoherent ray traversal on
+//! GPUs through compressed wide BVHs", §4.1). For each binary node n with area A(n) and each
+//! i ≤ 8, C(n, i) is the least cost of covering n's subtree with at most i children of a wide
+//! node, worked out from the leaves up:
+//!
+//!   C(n, 1) = A(n)                  a leaf, if n holds at most [`PACK`] triangles (one group)
+//!           = A(n) + D(n, 8)        otherwise, a wide node whose children cover n's two halves
+//!   C(n, i) = min(C(n, 1), D(n, i)),    D(n, i) = min over 1 ≤ j < i of C(l, j) + C(r, i − j)
+//!
+//! (1 per node entered, 1 per four-triangle group, each weighted by its box's area). A binary
+//! leaf is a leaf at A(n) per group. The greedy collapse of [`crate::collapse`] opens the
+//! largest child first instead, which is faster to build and costs a few per cent more.
+
+use crate::collapse::PACK;
+use obvhs::bvh2::Bvh2;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A subtree's least costs C(n, i) for i = 1..=8, and its triangles counted up to [`PACK`] + 1.
+#[derive(Clone, Copy)]
+struct Cost {
+    c: [f32; 8],
+    count: u32,
+}
+
+/// Binary levels below the root whose two halves are planned in parallel.
+const PARALLEL_LEVELS: u32 = 10;
+
+/// The choices for one binary node, packed in a word: byte k (k < 7) is the split for at most
+/// i = k + 2 children (0 when the node itself is the one child, else j: the left half gets at
+/// most j children and the right half at most i − j); the last byte holds the j of D(n, 8), how
+/// the node's halves share the eight children of its own wide node, and in its top bit whether
+/// the node, as one child, is a leaf.
+type Packed = u64;
+
+/// The least costs of a binary leaf of `count` triangles with box area `area`, and its choices.
+fn leaf(area: f32, count: u32) -> (Cost, Packed) {
+    let groups = count.div_ceil(4).max(1) as f32;
+    let cost = Cost {
+        c: [area * groups; 8],
+        count: count.min(PACK + 1),
+    };
+    (cost, 1 << 63)
+}
+
+/// The least costs of an inner binary node of box area `area` with halves `l` and `r`, and its
+/// choices.
+fn inner(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
+    let count = (l.count + r.count).min(PACK + 1);
+    let mut d = [f32::INFINITY; 8];
+    let mut dj = [0u8; 8];
+    for i in 2..=8 {
+        for j in 1..i {
+            let c = l.c[j - 1] + r.c[i - j - 1];
+            if c < d[i - 1] {
+                (d[i - 1], dj[i - 1]) = (c, j as u8);
+            }
+        }
+    }
+    let is_leaf = count <= PACK;
+    let one = if is_leaf { area } else { area + d[7] };
+    let mut cost = Cost { c: [one; 8], count };
+    let mut packed = (u64::from(is_leaf) << 63) | (u64::from(dj[7]) << 56);
+    for i in 1..8 {
+        if d[i] < one {
+            cost.c[i] = d[i];
+            packed |= u64::from(dj[i]) << (8 * (i - 1));
+        }
+    }
+    (cost, packed)
+}
+
+/// The optimal collapse's choices for every node of a binary tree.
+pub(crate) struct Plan {
+    choices: Vec<AtomicU64>,
+}
+
+impl Plan {
+    /// Works out the choices of every node of `bvh2`, children before parents, the top levels'
+    /// halves in parallel.
+    pub(crate) fn new(bvh2: &Bvh2) -> Self {
+        let plan = Plan {
+            choices: (0..bvh2.nodes.len()).map(|_| AtomicU64::new(0)).collect(),
+        };
+        if !bvh2.nodes.is_empty() {
+            plan.solve_parallel(bvh2, 0, 0);
+        }
+        plan
+    }
+
+    fn set(&self, n: usize, packed: Packed) {
+        self.choices[n].store(packed, Ordering::Relaxed);
+    }
+
+    fn get(&self, n: usize) -> Packed {
+        self.choices[n].load(Ordering::Relaxed)
+    }
+
+    /// Plans node `n`'s subtree, its two halves in parallel while above [`PARALLEL_LEVELS`].
+    fn solve_parallel(&self, bvh2: &Bvh2, n: usize, level: u32) -> Cost {
+        let node = &bvh2.nodes[n];
+        if node.is_leaf() || level >= PARALLEL_LEVELS {
+            return self.solve(bvh2, n);
+        }
+        let f = node.first_index as usize;
+        let (l, r) = rayon::join(
+            || self.solve_parallel(bvh2, f, level + 1),
+            || self.solve_parallel(bvh2, f + 1, level + 1),
+        );
+        let (cost, packed) = inner(node.aabb.half_area(), &l, &r);
+        self.set(n, packed);
+        cost
+    }
+
+    /// Plans node `n`'s subtree by a post-order walk, its costs kept on a stack as an RPN
+    /// calculator keeps its values: a node pushed again, marked, under its two halves, takes
+    /// their two costs off when it comes back.
+    fn solve(&self, bvh2: &Bvh2, n: usize) -> Cost {
+        let mut walk = vec![(n, false)];
+        let mut costs: Vec<Cost> = Vec::new();
+        while let Some((n, halves_done)) = walk.pop() {
+            let node = &bvh2.nodes[n];
+            let area = node.aabb.half_area();
+            let (cost, packed) = if node.is_leaf() {
+                leaf(area, node.prim_count)
+            } else if halves_done {
+                let r = costs.pop().expect("the right half's cost");
+                let l = costs.pop().expect("the left half's cost");
+                inner(area, &l, &r)
+            } else {
+                let f = node.first_index as usize;
+                walk.extend([(n, true), (f + 1, false), (f, false)]);
+                continue;
+            };
+            self.set(n, packed);
+            costs.push(cost);
+        }
+        costs.pop().expect("the subtree's cost")
+    }
+
+    /// True when binary node `n`, as one child of a wide node, becomes a leaf.
+    pub(crate) fn is_leaf(&self, n: usize) -> bool {
+        self.get(n) >> 63 != 0
+    }
+
+    /// The binary nodes that become the children of the wide node made of inner node `b`.
+    pub(crate) fn children(&self, bvh2: &Bvh2, b: usize, out: &mut Vec<usize>) {
+        out.clear();
+        let f = bvh2.nodes[b].first_index as usize;
+        let j = ((self.get(b) >> 56) & 0x7f) as usize;
+        self.cover(bvh2, f, j, out);
+        self.cover(bvh2, f + 1, 8 - j, out);
+    }
+
+    /// The at most `i` binary nodes that cover node `n`'s subtree at least cost.
+    fn cover(&self, bvh2: &Bvh2, n: usize, i: usize, out: &mut Vec<usize>) {
+        let j = if i == 1 {
+            0
+        } else {
+            ((self.get(n) >> (8 * (i - 2))) & 0xff) as usize
+        };
+        if j == 0 {
+            out.push(n);
+        } else {
+            let f = bvh2.nodes[n].first_index as usize;
+            self.cover(bvh2, f, j, out);
+            self.cover(bvh2, f + 1, i - j, out);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::collapse::{PACK, collapse};
+    use crate::preset::BuildPreset;
+    use crate::test_rng::signed_uniforms;
+    use glam::Vec3A;
+    use obvhs::bvh2::Bvh2;
+    use obvhs::bvh2::builder::build_bvh2_from_tris;
+    use obvhs::triangle::Triangle;
+    use std::time::Duration;
+
+    /// `n` small triangles scattered in a cube, from `seed`.
+    fn soup(n: usize, seed: u64) -> Vec<Triangle> {
+        let mut u = signed_uniforms(seed);
+        let mut p = move |s: f32| Vec3A::new(u() * s, u() * s, u() * s);
+        (0..n)
+            .map(|_| {
+                let c = p(4.0);
+                Triangle {
+                    v0: c + p(0.5),
+                    v1: c + p(0.5),
+                    v2: c + p(0.5),
+                }
+            })
+            .collect()
+    }
+
+    fn bvh2_of(tris: &[Triangle]) -> Bvh2 {
+        build_bvh2_from_tris(tris, BuildPreset::Medium.params(), &mut Duration::default())
+    }
+
+    /// Triangles under binary node `n`.
+    fn count(b: &Bvh2, n: usize) -> u32 {
+        let node = &b.nodes[n];
+        let f = node.first_index as usize;
+        match node.is_leaf() {
+            true => node.prim_count,
+            false => count(b, f) + count(b, f + 1),
+        }
+    }
+
+    /// Every set of at most `k` binary nodes covering node `n`'s subtree.
+    fn covers(b: &Bvh2, n: usize, k: usize) -> Vec<Vec<usize>> {
+        let mut all = vec![vec![n]];
+        let node = &b.nodes[n];
+        if !node.is_leaf() && k >= 2 {
+            let f = node.first_index as usize;
+            for l in covers(b, f, k - 1) {
+                for r in covers(b, f + 1, k - l.len()) {
+                    all.push([l.clone(), r].concat());
+                }
+            }
+        }
+        all
+    }
+
+    /// The least cost of node `n` as one child of a wide node, by trying every cover of its
+    /// halves: a leaf if it holds at most PACK triangles, else a wide node.
+    fn exhaustive(b: &Bvh2, n: usize) -> f64 {
+        let node = &b.nodes[n];
+        let area = f64::from(node.aabb.half_area());
+        if node.is_leaf() {
+            return area * f64::from(node.prim_count.div_ceil(4).max(1));
+        }
+        if count(b, n) <= PACK {
+            return area;
+        }
+        area + wide_children(b, n)
+    }
+
+    /// The least cost of the eight children of a wide node made of inner node `n`.
+    fn wide_children(b: &Bvh2, n: usize) -> f64 {
+        let f = b.nodes[n].first_index as usize;
+        let mut best = f64::INFINITY;
+        for l in covers(b, f, 7) {
+            for r in covers(b, f + 1, 8 - l.len()) {
+                let c: f64 = l.iter().chain(&r).map(|&c| exhaustive(b, c)).sum();
+                best = best.min(c);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_plan_collapses_at_the_least_cost_of_every_cover() {
+        for (n, seed) in [(9, 1), (14, 2), (20, 3), (26, 4), (30, 5)] {
+            let tris = soup(n, seed);
+            let b = bvh2_of(&tris);
+            let root = f64::from(b.nodes[0].aabb.half_area());
+            let least = 1.0 + wide_children(&b, 0) / root;
+            let planned = f64::from(collapse(&b, &tris, true).sah_cost());
+            let greedy = f64::from(collapse(&b, &tris, false).sah_cost());
+            assert!(
+                (planned - least).abs() <= 1e-5 * least,
+                "{n} triangles: planned {planned}, least {least}"
+            );
+            assert!(
+                greedy >= least * (1.0 - 1e-5),
+                "{n}: greedy {greedy} < {least}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_plan_never_costs_more_than_the_greedy_collapse() {
+        let mut strictly_less = 0;
+        for seed in 0..6 {
+            let tris = soup(3000, seed);
+            let b = bvh2_of(&tris);
+            let planned = collapse(&b, &tris, true).sah_cost();
+            let greedy = collapse(&b, &tris, false).sah_cost();
+            assert!(planned <= greedy * (1.0 + 1e-5), "{planned} > {greedy}");
+            strictly_less += usize::from(planned < greedy * 0.999);
+        }
+        assert!(strictly_less > 0, "the plan never did better than greedy");
+    }
+}
