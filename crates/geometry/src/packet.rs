@@ -645,7 +645,8 @@ impl Bvh {
                 None => {
                     let n = &wide.nodes[cur as usize];
                     let (mask, near) = f.hit(n, reach);
-                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), |_| {}) {
+                    let pushed = |c| wide.prefetch(c);
+                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), pushed) {
                         cur = c;
                         continue;
                     }
@@ -672,7 +673,7 @@ impl Bvh {
         let mut nearer = false;
         for g in first..first + count {
             for lane in 0..4 {
-                if wide.group_triangles[g][lane] == u32::MAX {
+                if wide.groups[g].is_empty(lane) {
                     break; // empty lanes come last
                 }
                 let (mask, t, b1, b2) = intersect_lanes(&wide.groups[g].lane(lane), p);
@@ -735,7 +736,7 @@ impl Bvh {
             if let Some((first, count)) = leaf(node) {
                 for g in first..first + count {
                     for lane in 0..4 {
-                        if wide.group_triangles[g][lane] == u32::MAX {
+                        if wide.groups[g].is_empty(lane) {
                             break;
                         }
                         // Only open lanes can hit: the others' intervals are empty.
@@ -759,6 +760,7 @@ impl Bvh {
                 used &= used - 1;
                 let (mask, entry) = p.enter(n, slot);
                 if mask != 0 {
+                    wide.prefetch(n.child_ref(slot));
                     stack_node[sp].write(n.child_ref(slot));
                     stack_near[sp].write(entry);
                     sp += 1;

@@ -62,6 +62,12 @@ impl Tri4 {
         t
     }
 
+    /// True for a lane [`Tri4::pack`] left empty (NaN: every triangle packed is finite).
+    #[inline(always)]
+    pub fn is_empty(&self, lane: usize) -> bool {
+        self.v0[0][lane].is_nan()
+    }
+
     /// The unnormalised geometric normal (v1 − v0) × (v2 − v0) of a lane.
     pub fn normal(&self, lane: usize) -> Vec3 {
         -Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane])
