@@ -1,6 +1,7 @@
 //! Collapsing obvhs's binary BVH into the eight-wide hierarchy of [`crate::wide`]: each wide node
 //! takes an inner node's two children and keeps replacing its largest inner child (by surface
-//! area) with that child's two children until it has eight (Wald et al. 2008). A subtree holding
+//! area) with that child's two children until it has eight (Wald et al. 2008), or takes the
+//! children the least-cost plan of [`crate::collapse_plan`] chose for it. A subtree holding
 //! at most [`PACK`] triangles becomes one leaf, so a BVH built with one triangle per leaf still
 //! fills its four-lane groups. The top of the tree is collapsed first; the subtrees below it are
 //! collapsed in parallel and concatenated, their references shifted by where they land. Only
@@ -88,12 +89,12 @@ impl Source<'_> {
     fn collapse(&self, b: usize) -> ([Kid; 8], usize) {
         let mut kids = [Kid::default(); 8];
         if let Some(plan) = &self.plan {
-            let mut nodes = Vec::with_capacity(8);
-            plan.children(self.bvh2, b, &mut nodes);
-            for (k, &n) in kids.iter_mut().zip(&nodes) {
-                *k = self.kid(n);
+            let mut nodes = [0; 8];
+            let n = plan.children(self.bvh2, b, &mut nodes);
+            for (k, &c) in kids.iter_mut().zip(&nodes[..n]) {
+                *k = self.kid(c);
             }
-            return (kids, nodes.len());
+            return (kids, n);
         }
         let first = self.bvh2.nodes[b].first_index as usize;
         (kids[0], kids[1]) = (self.kid(first), self.kid(first + 1));

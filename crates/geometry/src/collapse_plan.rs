@@ -143,29 +143,30 @@ impl Plan {
         self.get(n) >> 63 != 0
     }
 
-    /// The binary nodes that become the children of the wide node made of inner node `b`.
-    pub(crate) fn children(&self, bvh2: &Bvh2, b: usize, out: &mut Vec<usize>) {
-        out.clear();
+    /// The binary nodes that become the children of the wide node made of inner node `b`, into
+    /// `out`; returns how many.
+    pub(crate) fn children(&self, bvh2: &Bvh2, b: usize, out: &mut [usize; 8]) -> usize {
         let f = bvh2.nodes[b].first_index as usize;
         let j = ((self.get(b) >> 56) & 0x7f) as usize;
-        self.cover(bvh2, f, j, out);
-        self.cover(bvh2, f + 1, 8 - j, out);
+        let n = self.cover(bvh2, f, j, out, 0);
+        self.cover(bvh2, f + 1, 8 - j, out, n)
     }
 
-    /// The at most `i` binary nodes that cover node `n`'s subtree at least cost.
-    fn cover(&self, bvh2: &Bvh2, n: usize, i: usize, out: &mut Vec<usize>) {
+    /// Writes from `out[at]` the at most `i` binary nodes that cover node `n`'s subtree at
+    /// least cost; returns where they end.
+    fn cover(&self, bvh2: &Bvh2, n: usize, i: usize, out: &mut [usize; 8], at: usize) -> usize {
         let j = if i == 1 {
             0
         } else {
             ((self.get(n) >> (8 * (i - 2))) & 0xff) as usize
         };
         if j == 0 {
-            out.push(n);
-        } else {
-            let f = bvh2.nodes[n].first_index as usize;
-            self.cover(bvh2, f, j, out);
-            self.cover(bvh2, f + 1, i - j, out);
+            out[at] = n;
+            return at + 1;
         }
+        let f = bvh2.nodes[n].first_index as usize;
+        let at = self.cover(bvh2, f, j, out, at);
+        self.cover(bvh2, f + 1, i - j, out, at)
     }
 }
 

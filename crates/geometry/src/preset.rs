@@ -8,7 +8,8 @@ use std::str::FromStr;
 /// obvhs's build presets, from fastest build to fastest traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BuildPreset {
-    /// PLOC with the nearest neighbour only, no reinsertion: the fastest build.
+    /// PLOC with the nearest neighbour only, no reinsertion, the greedy collapse: the fastest
+    /// build.
     Fastest,
     /// As fastest, plus a little reinsertion.
     VeryFast,
