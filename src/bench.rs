@@ -139,8 +139,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             .map(|&n| if n == 0 { all } else { n })
             .collect()
     };
-    let (scene, bounds, load) = load(&args.input, args)?;
-    let (lo, hi) = bounds;
+    let (scene, (lo, hi), setup, load) = load(&args.input, args)?;
     let b = scene.bvh.stats();
     let report = Report {
         json: args.json,
@@ -153,7 +152,6 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let builds = build_times(&scene, args);
     report.line(json!({"event": "build", "preset": args.bvh_preset.name(), "best_s": builds.best.as_secs_f64(),
         "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth, "sah_cost": b.sah_cost}));
-    let setup = peer_setup((lo, hi), args);
     let np = args.width as usize * args.height as usize;
     let pools = threads
         .iter()
@@ -308,10 +306,14 @@ fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
     }
 }
 
-/// Loads a mesh or scene. The bounds are those of every `v` line for a mesh, as the peer takes
-/// them; either way the scene gets the peer's camera and light from those bounds, so that the
-/// `render` workload shades exactly the rays the trace workloads time.
-fn load(path: &Path, args: &BenchArgs) -> Result<(Scene, (Vec3, Vec3), Duration), Failure> {
+/// Loads a mesh or scene, with its bounds and the peer's set-up for them. The bounds are those
+/// of every `v` line for a mesh, as the peer takes them; either way the scene gets the peer's
+/// camera and light from those bounds, so that the `render` workload shades exactly the rays
+/// the trace workloads time.
+fn load(
+    path: &Path,
+    args: &BenchArgs,
+) -> Result<(Scene, (Vec3, Vec3), PeerSetup, Duration), Failure> {
     let start = Instant::now();
     let no_geometry = || Failure::input(format!("{}: no geometry", path.display()));
     let no_view = || {
@@ -322,26 +324,25 @@ fn load(path: &Path, args: &BenchArgs) -> Result<(Scene, (Vec3, Vec3), Duration)
         ))
     };
     let is_scene = path.extension().is_some_and(|e| e == "toml");
-    let (scene, bounds) = if is_scene {
+    let (scene, bounds, setup) = if is_scene {
         let mut scene = Scene::load(path)?;
         let bounds = scene.bvh.geometry().bounds().ok_or_else(no_geometry)?;
+        let setup = peer_setup(bounds, args);
         (scene.camera, scene.lights) = {
-            let (camera, light) = peer_setup(bounds, args)
-                .camera_and_light()
-                .ok_or_else(no_view)?;
+            let (camera, light) = setup.camera_and_light().ok_or_else(no_view)?;
             (camera, vec![light])
         };
-        (scene, bounds)
+        (scene, bounds, setup)
     } else {
         let obj = geometry::load_obj(path).map_err(|e| Failure::input(e.to_string()))?;
         let bounds = obj_vertex_bounds(path).ok_or_else(no_geometry)?;
         let mut g = SceneGeometry::new();
         g.add("mesh", &obj.mesh, 0);
         let bvh = Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?;
-        let scene = peer_setup(bounds, args).scene(path, bvh);
-        (scene.ok_or_else(no_view)?, bounds)
+        let setup = peer_setup(bounds, args);
+        (setup.scene(path, bvh).ok_or_else(no_view)?, bounds, setup)
     };
-    Ok((scene, bounds, start.elapsed()))
+    Ok((scene, bounds, setup, start.elapsed()))
 }
 
 /// The peer's camera, light and rays for the bounds `(lo, hi)` at the requested size.
