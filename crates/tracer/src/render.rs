@@ -179,7 +179,7 @@ fn render_band<const ALL: bool>(
                 lanes.enumerate().for_each(|(k, xy)| set(k, xy));
             }
             let pixels = &pixels[..n];
-            tile.sums = [[f32x16::ZERO; 3]; 6];
+            tile.clear_sums();
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
                 // Every lane, also those a partial tile leaves unused: a loop of fixed length.

@@ -31,11 +31,18 @@ pub(crate) struct Tile {
 impl Tile {
     /// A tile with no rays and zero sums.
     pub fn new() -> Self {
-        Tile {
+        let mut tile = Tile {
             camera: RayPacket::EMPTY,
             hits: HitRows::EMPTY,
-            sums: [[f32x16::ZERO; 3]; 6],
-        }
+            sums: Default::default(),
+        };
+        tile.clear_sums();
+        tile
+    }
+
+    /// Sets every pixel's sums to zero, before its first sample.
+    pub fn clear_sums(&mut self) {
+        self.sums = [[f32x16::ZERO; 3]; 6];
     }
 }
 
