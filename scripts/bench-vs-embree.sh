@@ -4,7 +4,7 @@
 # Needs: apt-get install -y libembree-dev (done here if missing), ../shared beside the checkout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-repeats=${1:-5}
+repeats=${1:-10}
 shared=../shared
 out=target/bench-vs-embree
 mkdir -p "$out"
