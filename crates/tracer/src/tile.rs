@@ -28,21 +28,22 @@ pub(crate) struct Tile {
     pub sums: [[f32x16; 3]; 6],
 }
 
+/// Every part of every pixel at zero.
+const NO_SUMS: [[f32x16; 3]; 6] = [[f32x16::ZERO; 3]; 6];
+
 impl Tile {
     /// A tile with no rays and zero sums.
     pub fn new() -> Self {
-        let mut tile = Tile {
+        Tile {
             camera: RayPacket::EMPTY,
             hits: HitRows::EMPTY,
-            sums: Default::default(),
-        };
-        tile.clear_sums();
-        tile
+            sums: NO_SUMS,
+        }
     }
 
     /// Sets every pixel's sums to zero, before its first sample.
     pub fn clear_sums(&mut self) {
-        self.sums = [[f32x16::ZERO; 3]; 6];
+        self.sums = NO_SUMS;
     }
 }
 
