@@ -19,6 +19,7 @@ use lighting::{Light, Material, RadialAttenuation};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Duration;
+use wide::f32x16;
 
 /// The peer's seed for random rays.
 pub const PEER_SEED: u64 = 1234;
@@ -129,6 +130,28 @@ impl PeerSetup {
         d * (1.0 / d.length())
     }
 
+    /// The primary rays of the `tw` × `h` pixels from (x0, y0), lane k being pixel
+    /// (x0 + k mod tw, y0 + k div tw): sixteen lanes at once, with the operations of
+    /// [`PeerSetup::primary_direction`] in its order, so that every direction is the same bits
+    /// (its two divisions, square root and reciprocal are most of a ray's set-up).
+    pub fn primary_tile(&self, x0: usize, y0: usize, tw: usize, h: usize) -> RayPacket {
+        assert!(tw * h <= PACKET, "at most {PACKET} pixels in a tile");
+        let (mut x, mut y) = ([0.0f32; PACKET], [0.0f32; PACKET]);
+        for dy in 0..h {
+            for dx in 0..tw {
+                (x[dy * tw + dx], y[dy * tw + dx]) = ((x0 + dx) as f32, (y0 + dy) as f32);
+            }
+        }
+        let s = f32x16::splat;
+        let (x, y) = (f32x16::new(x), f32x16::new(y));
+        let sx = s(2.0) * (x + s(0.5)) / s(self.width as f32) - s(1.0);
+        let sy = s(1.0) - s(2.0) * (y + s(0.5)) / s(self.height as f32);
+        let axis = |a: usize| s(self.forward[a]) + sx * s(self.right[a]) + sy * s(self.up[a]);
+        let d = [axis(0), axis(1), axis(2)];
+        let inv = s(1.0) / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        RayPacket::from_origin(self.eye, d.map(|c| (c * inv).to_array()), tw * h)
+    }
+
     /// Traces every primary ray into `out` (row-major), on the current rayon pool, as packets
     /// of 4×4 pixels.
     pub fn trace_primary(&self, bvh: &Bvh, out: &mut [PrimaryResult]) {
@@ -138,21 +161,13 @@ impl PeerSetup {
             .for_each(|(band, rows)| {
                 let y0 = band * TILE;
                 let h = rows.len() / w;
-                let mut rays = RayPacket::from_origin(self.eye, [[0.0; PACKET]; 3], 0);
                 let mut hits = [None; PACKET];
                 for x0 in (0..w).step_by(TILE) {
                     let tw = TILE.min(w - x0);
                     let n = tw * h;
                     // Lane k is pixel (x0 + k mod tw, y0 + k div tw), walked without dividing.
                     let lanes = (0..h).flat_map(|dy| (0..tw).map(move |dx| (dx, dy)));
-                    for (k, (dx, dy)) in lanes.clone().enumerate() {
-                        let (x, y) = ((x0 + dx) as u32, (y0 + dy) as u32);
-                        let d = self.primary_direction(x, y);
-                        for a in 0..3 {
-                            rays.directions[a][k] = d[a];
-                        }
-                    }
-                    rays.len = n;
+                    let rays = self.primary_tile(x0, y0, tw, h);
                     bvh.intersect_camera(&rays, 0.0, f32::INFINITY, &mut hits[..n]);
                     for (hit, (dx, dy)) in hits[..n].iter().zip(lanes) {
                         rows[dy * w + x0 + dx] = match hit {
@@ -292,6 +307,32 @@ mod tests {
         // Row 0 is at the top; x runs along forward × up.
         assert!(s.primary_direction(32, 0).y > s.primary_direction(32, 31).y);
         assert!(s.primary_direction(63, 16).x > s.primary_direction(0, 16).x);
+    }
+
+    #[test]
+    fn a_tiles_sixteen_directions_are_the_same_bits_as_one_at_a_time() {
+        // An odd image size, so that the right and bottom tiles are partial.
+        let s = PeerSetup::from_bounds(
+            Vec3::new(-1.0, 0.2, -3.0),
+            Vec3::new(2.0, 0.7, 1.5),
+            1023,
+            517,
+        );
+        for (x0, y0) in [(0, 0), (508, 256), (1020, 512), (1020, 0), (0, 516)] {
+            let (tw, h) = (TILE.min(1023 - x0), TILE.min(517 - y0));
+            let tile = s.primary_tile(x0, y0, tw, h);
+            assert_eq!(tile.len, tw * h);
+            for k in 0..tw * h {
+                let (x, y) = ((x0 + k % tw) as u32, (y0 + k / tw) as u32);
+                let ray = tile.ray(k);
+                assert_eq!(ray.origin, s.eye);
+                assert_eq!(
+                    ray.direction.to_array().map(f32::to_bits),
+                    s.primary_direction(x, y).to_array().map(f32::to_bits),
+                    "pixel ({x}, {y})"
+                );
+            }
+        }
     }
 
     #[test]
