@@ -403,17 +403,17 @@ impl Bvh {
     }
 
     /// [`Bvh::intersect_packet`] for the rays of a camera tile, handed over in
-    /// structure-of-arrays form: the same answers, bit for bit, for each lane below `rays.len`.
+    /// structure-of-arrays form: the same answers, bit for bit, for each lane below `rays.len`,
+    /// handed to `each` with the lane's index (so that they go straight where they are kept).
     pub fn intersect_camera(
         &self,
         rays: &RayPacket,
         t_min: f32,
         t_max: f32,
-        out: &mut [Option<RayHit>],
+        mut each: impl FnMut(usize, Option<RayHit>),
     ) {
-        assert_eq!(out.len(), rays.len, "one result per ray");
         self.camera_found(rays, t_min, t_max, |i, f| {
-            out[i] = f.map(|f| self.ray_hit(&f))
+            each(i, f.map(|f| self.ray_hit(&f)))
         });
     }
 

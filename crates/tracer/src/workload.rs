@@ -161,16 +161,18 @@ impl PeerSetup {
             .for_each(|(band, rows)| {
                 let y0 = band * TILE;
                 let h = rows.len() / w;
-                let mut hits = [None; PACKET];
                 for x0 in (0..w).step_by(TILE) {
                     let tw = TILE.min(w - x0);
-                    let n = tw * h;
-                    // Lane k is pixel (x0 + k mod tw, y0 + k div tw), walked without dividing.
-                    let lanes = (0..h).flat_map(|dy| (0..tw).map(move |dx| (dx, dy)));
                     let rays = self.primary_tile(x0, y0, tw, h);
-                    bvh.intersect_camera(&rays, 0.0, f32::INFINITY, &mut hits[..n]);
-                    for (hit, (dx, dy)) in hits[..n].iter().zip(lanes) {
-                        rows[dy * w + x0 + dx] = match hit {
+                    // Where lane k's result goes: pixel (x0 + k mod tw, y0 + k div tw).
+                    let mut at = [0; PACKET];
+                    for dy in 0..h {
+                        for dx in 0..tw {
+                            at[dy * tw + dx] = dy * w + x0 + dx;
+                        }
+                    }
+                    bvh.intersect_camera(&rays, 0.0, f32::INFINITY, |k, hit| {
+                        rows[at[k]] = match hit {
                             Some(h) => PrimaryResult {
                                 t: h.t,
                                 triangle: h.triangle,
@@ -182,7 +184,7 @@ impl PeerSetup {
                                 normal: Vec3::ZERO,
                             },
                         };
-                    }
+                    });
                 }
             });
     }
