@@ -370,6 +370,39 @@ fn intersect_lanes(tri: &[f32; 12], p: &Packet) -> (f32x16, f32x16, f32x16, f32x
     (inside & within, t, b1, b2)
 }
 
+/// Takes, in lane order, the hits of group `g`'s triangles that are nearer than each ray's
+/// nearest so far; true when some lane took one. `tests` were made against the rays' intervals
+/// before any of them was taken: an interval only shrinks, so checking t against the current
+/// end again gives what testing the triangles one after another gives.
+#[inline(always)]
+fn take_nearest(
+    tests: &[(f32x16, f32x16, f32x16, f32x16)],
+    g: usize,
+    p: &mut Packet,
+    best: &mut Nearest,
+) -> bool {
+    let mut nearer = false;
+    for (lane, &(mask, t, b1, b2)) in tests.iter().enumerate() {
+        // The first hit may lie exactly at t_max; later ones must be nearer.
+        let take = mask & (best.fresh | t.simd_lt(p.t_max));
+        let accept = take.to_bitmask();
+        if accept == 0 {
+            continue;
+        }
+        nearer = true;
+        p.t_max = take.bitselect(t, p.t_max);
+        best.b1 = take.bitselect(b1, best.b1);
+        best.b2 = take.bitselect(b2, best.b2);
+        best.fresh = take.bitselect(f32x16::ZERO, best.fresh);
+        let mut m = accept;
+        while m != 0 {
+            best.slot[m.trailing_zeros() as usize] = (g * 4 + lane) as u32;
+            m &= m - 1;
+        }
+    }
+    nearer
+}
+
 impl Bvh {
     /// The closest hit of each ray with t in [t_min, t_max], into `out` (`None` for a miss or an
     /// invalid ray), traced [`PACKET`] rays at a time: for every ray exactly what
@@ -660,7 +693,10 @@ impl Bvh {
     }
 
     /// Tests a leaf's triangles against the packet, keeping each lane's nearest hit; true when
-    /// some lane took a nearer one.
+    /// some lane took a nearer one. A group's triangles are tested before any hit is taken, so
+    /// that the tests overlap instead of each waiting on the branch after the last; a group of
+    /// one or two triangles is tested twice, a fuller one four times (a padding lane's NaN
+    /// corners hit nothing).
     #[inline(always)]
     fn packet_leaf_closest(
         &self,
@@ -672,28 +708,15 @@ impl Bvh {
         let wide = self.wide();
         let mut nearer = false;
         for g in first..first + count {
-            for lane in 0..4 {
-                if wide.groups[g].is_empty(lane) {
-                    break; // empty lanes come last
-                }
-                let (mask, t, b1, b2) = intersect_lanes(&wide.groups[g].lane(lane), p);
-                // The first hit may lie exactly at t_max; later ones must be nearer.
-                let take = mask & (best.fresh | t.simd_lt(p.t_max));
-                let accept = take.to_bitmask();
-                if accept == 0 {
-                    continue;
-                }
-                nearer = true;
-                p.t_max = take.bitselect(t, p.t_max);
-                best.b1 = take.bitselect(b1, best.b1);
-                best.b2 = take.bitselect(b2, best.b2);
-                best.fresh = take.bitselect(f32x16::ZERO, best.fresh);
-                let mut m = accept;
-                while m != 0 {
-                    best.slot[m.trailing_zeros() as usize] = (g * 4 + lane) as u32;
-                    m &= m - 1;
-                }
-            }
+            let group = &wide.groups[g];
+            let test = |lane: usize| intersect_lanes(&group.lane(lane), p);
+            nearer |= if group.is_empty(2) {
+                let tests = [test(0), test(1)];
+                take_nearest(&tests, g, p, best)
+            } else {
+                let tests = [test(0), test(1), test(2), test(3)];
+                take_nearest(&tests, g, p, best)
+            };
         }
         nearer
     }
@@ -734,21 +757,23 @@ impl Bvh {
                 continue;
             }
             if let Some((first, count)) = leaf(node) {
+                // A group's triangles tested together, as in `packet_leaf_closest`.
                 for g in first..first + count {
-                    for lane in 0..4 {
-                        if wide.groups[g].is_empty(lane) {
-                            break;
+                    let group = &wide.groups[g];
+                    // Only open lanes can hit: the others' intervals are empty.
+                    let test = |lane: usize| intersect_lanes(&group.lane(lane), &p).0;
+                    let mask = if group.is_empty(2) {
+                        test(0) | test(1)
+                    } else {
+                        (test(0) | test(1)) | (test(2) | test(3))
+                    };
+                    let bits = mask.to_bitmask();
+                    if bits != 0 {
+                        occluded |= bits;
+                        if occluded & p.valid == p.valid {
+                            return p.valid;
                         }
-                        // Only open lanes can hit: the others' intervals are empty.
-                        let (mask, ..) = intersect_lanes(&wide.groups[g].lane(lane), &p);
-                        let bits = mask.to_bitmask();
-                        if bits != 0 {
-                            occluded |= bits;
-                            if occluded & p.valid == p.valid {
-                                return p.valid;
-                            }
-                            p.t_max = mask.bitselect(f32x16::NEG_INFINITY, p.t_max);
-                        }
+                        p.t_max = mask.bitselect(f32x16::NEG_INFINITY, p.t_max);
                     }
                 }
                 continue;
