@@ -779,17 +779,21 @@ impl Bvh {
                 continue;
             }
             let n = &wide.nodes[node as usize];
-            let mut used = n.used();
-            while used != 0 {
-                let slot = used.trailing_zeros() as usize;
-                used &= used - 1;
-                let (mask, entry) = p.enter(n, slot);
-                if mask != 0 {
-                    wide.prefetch(n.child_ref(slot));
-                    stack_node[sp].write(n.child_ref(slot));
-                    stack_near[sp].write(entry);
-                    sp += 1;
-                }
+            // All eight boxes tested before any child is pushed, so that the tests overlap
+            // instead of each waiting on the branch after the last (unused slots are masked).
+            let tests: [(u32, f32x16); WIDTH] = std::array::from_fn(|slot| p.enter(n, slot));
+            let mut entered = 0u32;
+            for (slot, (mask, _)) in tests.iter().enumerate() {
+                entered |= u32::from(*mask != 0) << slot;
+            }
+            let mut m = entered & n.used();
+            while m != 0 {
+                let slot = m.trailing_zeros() as usize;
+                m &= m - 1;
+                wide.prefetch(n.child_ref(slot));
+                stack_node[sp].write(n.child_ref(slot));
+                stack_near[sp].write(tests[slot].1);
+                sp += 1;
             }
         }
         occluded & p.valid
