@@ -313,14 +313,17 @@ mod tests {
 
     #[test]
     fn a_tiles_sixteen_directions_are_the_same_bits_as_one_at_a_time() {
-        // An odd image size, so that the right and bottom tiles are partial.
+        // Every tile of an image of odd size, so that the right and bottom tiles are partial.
         let s = PeerSetup::from_bounds(
             Vec3::new(-1.0, 0.2, -3.0),
             Vec3::new(2.0, 0.7, 1.5),
             1023,
             517,
         );
-        for (x0, y0) in [(0, 0), (508, 256), (1020, 512), (1020, 0), (0, 516)] {
+        let tiles = (0..517)
+            .step_by(TILE)
+            .flat_map(|y0| (0..1023).step_by(TILE).map(move |x0| (x0, y0)));
+        for (x0, y0) in tiles {
             let (tw, h) = (TILE.min(1023 - x0), TILE.min(517 - y0));
             let tile = s.primary_tile(x0, y0, tw, h);
             assert_eq!(tile.len, tw * h);
