@@ -332,7 +332,8 @@ struct Nearest {
     b2: f32x16,
     /// Lanes without a hit yet (all bits set).
     fresh: f32x16,
-    slot: [u32; PACKET],
+    /// Per lane, group · 4 + lane as a float's bits (so that it is blended as the other rows).
+    slot: f32x16,
 }
 
 /// A lane mask with every lane set.
@@ -373,7 +374,8 @@ fn intersect_lanes(tri: &[f32; 12], p: &Packet) -> (f32x16, f32x16, f32x16, f32x
 /// Takes, in lane order, the hits of group `g`'s triangles that are nearer than each ray's
 /// nearest so far; true when some lane took one. `tests` were made against the rays' intervals
 /// before any of them was taken: an interval only shrinks, so checking t against the current
-/// end again gives what testing the triangles one after another gives.
+/// end again gives what testing the triangles one after another gives. Branch-free: a triangle
+/// no lane takes blends nothing (a branch on it mispredicted often enough to cost 3–4 %).
 #[inline(always)]
 fn take_nearest(
     tests: &[(f32x16, f32x16, f32x16, f32x16)],
@@ -385,20 +387,13 @@ fn take_nearest(
     for (lane, &(mask, t, b1, b2)) in tests.iter().enumerate() {
         // The first hit may lie exactly at t_max; later ones must be nearer.
         let take = mask & (best.fresh | t.simd_lt(p.t_max));
-        let accept = take.to_bitmask();
-        if accept == 0 {
-            continue;
-        }
-        nearer = true;
+        nearer |= take.to_bitmask() != 0;
         p.t_max = take.bitselect(t, p.t_max);
         best.b1 = take.bitselect(b1, best.b1);
         best.b2 = take.bitselect(b2, best.b2);
         best.fresh = take.bitselect(f32x16::ZERO, best.fresh);
-        let mut m = accept;
-        while m != 0 {
-            best.slot[m.trailing_zeros() as usize] = (g * 4 + lane) as u32;
-            m &= m - 1;
-        }
+        let slot = f32x16::splat(f32::from_bits((g * 4 + lane) as u32));
+        best.slot = take.bitselect(slot, best.slot);
     }
     nearer
 }
@@ -564,7 +559,7 @@ impl Bvh {
             b1: f32x16::ZERO,
             b2: f32x16::ZERO,
             fresh: ALL,
-            slot: [0; PACKET],
+            slot: f32x16::ZERO,
         };
         if p.valid != 0 {
             match Frustum::new(&p.range, t_min, self.wide().coordinate_bound) {
@@ -575,11 +570,12 @@ impl Bvh {
         let t = p.t_max.to_array();
         let (b1, b2) = (best.b1.to_array(), best.b2.to_array());
         let found = !best.fresh.to_bitmask();
+        let slot = best.slot.to_array().map(f32::to_bits);
         for i in 0..len {
             let f = (found & (1 << i) != 0).then(|| Found {
                 t: t[i],
-                group: best.slot[i] as usize / 4,
-                lane: best.slot[i] as usize % 4,
+                group: slot[i] as usize / 4,
+                lane: slot[i] as usize % 4,
                 barycentrics: Vec2::new(b1[i], b2[i]),
             });
             each(i, f);
