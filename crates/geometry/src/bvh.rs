@@ -61,7 +61,7 @@ impl Bvh {
             .collect();
         let mut binary_time = Duration::ZERO;
         let wide = if tris.is_empty() {
-            crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), &tris, false)
+            crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), &tris, None)
         } else {
             let t = Instant::now();
             let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
@@ -71,7 +71,7 @@ impl Bvh {
                     triangles: tris.len(),
                 });
             }
-            crate::collapse::collapse(&bvh2, &tris, preset.optimal_collapse())
+            crate::collapse::collapse(&bvh2, &tris, preset.plan_beam())
         };
         check_depth(wide.depth)?;
         let lane_info = lane_info(&wide, &geometry);

@@ -218,9 +218,9 @@ fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> HugeArray<Tri
     })
 }
 
-/// Collapses a binary BVH over `tris` into the eight-wide hierarchy, greedily or, if `optimal`,
-/// by the least-cost [`Plan`].
-pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle], optimal: bool) -> Wide {
+/// Collapses a binary BVH over `tris` into the eight-wide hierarchy, greedily or, given a beam
+/// width (as a fraction of the root box's diagonal), by the least-cost [`Plan`] for it.
+pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle], optimal: Option<f32>) -> Wide {
     let empty = || Wide {
         nodes: HugeArray::default(),
         groups: HugeArray::default(),
@@ -231,7 +231,7 @@ pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle], optimal: bool) -> Wide {
     if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
         return empty();
     }
-    let plan = optimal.then(|| Plan::new(bvh2));
+    let plan = optimal.map(|beam| Plan::new(bvh2, beam));
     let src = Source { bvh2, plan };
     let mut top = if src.becomes_leaf(0) {
         // A single leaf: one node with one child.

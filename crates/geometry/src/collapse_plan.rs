@@ -11,6 +11,13 @@
 //! (1 per node entered, 1 per four-triangle group, each weighted by its box's area). A binary
 //! leaf is a leaf at A(n) per group. The greedy collapse of [`crate::collapse`] opens the
 //! largest child first instead, which is faster to build and costs a few per cent more.
+//!
+//! The area is that of the box grown by a beam's width w on each axis,
+//! A(n) = (x + w)(y + w) + (y + w)(z + w) + (z + w)(x + w) for a box of sides x, y, z: a packet of
+//! coherent rays, a beam w wide, meets a box when its middle ray meets the box grown by w (their
+//! Minkowski sum), so that is what its chance of visiting the box scales with (w = 0 is the
+//! single-ray heuristic). Boxes much smaller than a beam then pay for being many, and the plan
+//! makes fewer and fuller leaves. w is [`BEAM`] of the root box's diagonal.
 
 use crate::collapse::PACK;
 use obvhs::bvh2::Bvh2;
@@ -21,6 +28,18 @@ use std::sync::atomic::{AtomicU64, Ordering};
 struct Cost {
     c: [f32; 8],
     count: u32,
+}
+
+/// The beam width the plan assumes, as a fraction of the root box's diagonal: about a 4 × 4
+/// tile's footprint on a mesh that fills a third of a 1024² frame. On the full dragon it took
+/// the nodes from 63,600 to 54,400 and camera packets' time down 4 %, random rays' 1.7 %; the
+/// bunny was unchanged, and 0.5–4 % measured alike.
+pub(crate) const BEAM: f32 = 0.01;
+
+/// The half surface area of `aabb` grown by `w` on each axis.
+pub(crate) fn grown_area(aabb: &obvhs::aabb::Aabb, w: f32) -> f32 {
+    let d = aabb.diagonal() + glam::Vec3A::splat(w);
+    d.x * d.y + d.y * d.z + d.z * d.x
 }
 
 /// Binary levels below the root whose two halves are planned in parallel.
@@ -73,14 +92,20 @@ fn inner(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
 /// The optimal collapse's choices for every node of a binary tree.
 pub(crate) struct Plan {
     choices: Vec<AtomicU64>,
+    /// The beam width w, in scene units.
+    w: f32,
 }
 
 impl Plan {
-    /// Works out the choices of every node of `bvh2`, children before parents, the top levels'
-    /// halves in parallel.
-    pub(crate) fn new(bvh2: &Bvh2) -> Self {
+    /// Works out the choices of every node of `bvh2` for a beam of `beam` times the root box's
+    /// diagonal, children before parents, the top levels' halves in parallel.
+    pub(crate) fn new(bvh2: &Bvh2, beam: f32) -> Self {
         let plan = Plan {
             choices: (0..bvh2.nodes.len()).map(|_| AtomicU64::new(0)).collect(),
+            w: bvh2
+                .nodes
+                .first()
+                .map_or(0.0, |root| beam * root.aabb.diagonal().length()),
         };
         if !bvh2.nodes.is_empty() {
             plan.solve_parallel(bvh2, 0, 0);
@@ -107,7 +132,7 @@ impl Plan {
             || self.solve_parallel(bvh2, f, level + 1),
             || self.solve_parallel(bvh2, f + 1, level + 1),
         );
-        let (cost, packed) = inner(node.aabb.half_area(), &l, &r);
+        let (cost, packed) = inner(grown_area(&node.aabb, self.w), &l, &r);
         self.set(n, packed);
         cost
     }
@@ -120,7 +145,7 @@ impl Plan {
         let mut costs: Vec<Cost> = Vec::new();
         while let Some((n, halves_done)) = walk.pop() {
             let node = &bvh2.nodes[n];
-            let area = node.aabb.half_area();
+            let area = grown_area(&node.aabb, self.w);
             let (cost, packed) = if node.is_leaf() {
                 leaf(area, node.prim_count)
             } else if halves_done {
@@ -172,6 +197,7 @@ impl Plan {
 
 #[cfg(test)]
 mod tests {
+    use super::{BEAM, grown_area};
     use crate::collapse::{PACK, collapse};
     use crate::preset::BuildPreset;
     use crate::test_rng::signed_uniforms;
@@ -227,30 +253,37 @@ mod tests {
     }
 
     /// The least cost of node `n` as one child of a wide node, by trying every cover of its
-    /// halves: a leaf if it holds at most PACK triangles, else a wide node.
-    fn exhaustive(b: &Bvh2, n: usize) -> f64 {
+    /// halves: a leaf if it holds at most PACK triangles, else a wide node (boxes grown by `w`).
+    fn exhaustive(b: &Bvh2, n: usize, w: f32) -> f64 {
         let node = &b.nodes[n];
-        let area = f64::from(node.aabb.half_area());
+        let area = f64::from(grown_area(&node.aabb, w));
         if node.is_leaf() {
             return area * f64::from(node.prim_count.div_ceil(4).max(1));
         }
         if count(b, n) <= PACK {
             return area;
         }
-        area + wide_children(b, n)
+        area + wide_children(b, n, w)
     }
 
     /// The least cost of the eight children of a wide node made of inner node `n`.
-    fn wide_children(b: &Bvh2, n: usize) -> f64 {
+    fn wide_children(b: &Bvh2, n: usize, w: f32) -> f64 {
         let f = b.nodes[n].first_index as usize;
         let mut best = f64::INFINITY;
         for l in covers(b, f, 7) {
             for r in covers(b, f + 1, 8 - l.len()) {
-                let c: f64 = l.iter().chain(&r).map(|&c| exhaustive(b, c)).sum();
+                let c: f64 = l.iter().chain(&r).map(|&c| exhaustive(b, c, w)).sum();
                 best = best.min(c);
             }
         }
         best
+    }
+
+    /// The beam widths the tests plan for: none (the single-ray heuristic), the builds' own,
+    /// and a wide one; with each box's growth in scene units for `b`.
+    fn beams(b: &Bvh2) -> [(f32, f32); 3] {
+        let diagonal = b.nodes[0].aabb.diagonal().length();
+        [0.0, BEAM, 0.2].map(|beam| (beam, beam * diagonal))
     }
 
     #[test]
@@ -258,18 +291,20 @@ mod tests {
         for (n, seed) in [(9, 1), (14, 2), (20, 3), (26, 4), (30, 5)] {
             let tris = soup(n, seed);
             let b = bvh2_of(&tris);
-            let root = f64::from(b.nodes[0].aabb.half_area());
-            let least = 1.0 + wide_children(&b, 0) / root;
-            let planned = f64::from(collapse(&b, &tris, true).sah_cost());
-            let greedy = f64::from(collapse(&b, &tris, false).sah_cost());
-            assert!(
-                (planned - least).abs() <= 1e-5 * least,
-                "{n} triangles: planned {planned}, least {least}"
-            );
-            assert!(
-                greedy >= least * (1.0 - 1e-5),
-                "{n}: greedy {greedy} < {least}"
-            );
+            for (beam, w) in beams(&b) {
+                let root = f64::from(grown_area(&b.nodes[0].aabb, w));
+                let least = 1.0 + wide_children(&b, 0, w) / root;
+                let planned = f64::from(collapse(&b, &tris, Some(beam)).sah_cost_grown(w));
+                let greedy = f64::from(collapse(&b, &tris, None).sah_cost_grown(w));
+                assert!(
+                    (planned - least).abs() <= 1e-5 * least,
+                    "{n} triangles, beam {beam}: planned {planned}, least {least}"
+                );
+                assert!(
+                    greedy >= least * (1.0 - 1e-5),
+                    "{n}, beam {beam}: greedy {greedy} < {least}"
+                );
+            }
         }
     }
 
@@ -279,11 +314,28 @@ mod tests {
         for seed in 0..6 {
             let tris = soup(3000, seed);
             let b = bvh2_of(&tris);
-            let planned = collapse(&b, &tris, true).sah_cost();
-            let greedy = collapse(&b, &tris, false).sah_cost();
-            assert!(planned <= greedy * (1.0 + 1e-5), "{planned} > {greedy}");
-            strictly_less += usize::from(planned < greedy * 0.999);
+            for (beam, w) in beams(&b) {
+                let planned = collapse(&b, &tris, Some(beam)).sah_cost_grown(w);
+                let greedy = collapse(&b, &tris, None).sah_cost_grown(w);
+                assert!(planned <= greedy * (1.0 + 1e-5), "{planned} > {greedy}");
+                strictly_less += usize::from(planned < greedy * 0.999);
+            }
         }
-        assert!(strictly_less > 0, "the plan never did better than greedy");
+        assert!(
+            strictly_less >= 6,
+            "the plan did better than greedy {strictly_less} times"
+        );
+    }
+
+    #[test]
+    fn a_wider_beam_makes_fewer_leaves() {
+        // Boxes smaller than the beam pay for being many, so planning for a beam never makes
+        // more groups, and on a soup of small triangles makes fewer.
+        let tris = soup(3000, 9);
+        let b = bvh2_of(&tris);
+        let groups: Vec<usize> = beams(&b)
+            .map(|(beam, _)| collapse(&b, &tris, Some(beam)).groups.len())
+            .to_vec();
+        assert!(groups[0] > groups[1] && groups[1] > groups[2], "{groups:?}");
     }
 }

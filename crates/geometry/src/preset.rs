@@ -47,10 +47,10 @@ impl BuildPreset {
         }
     }
 
-    /// True when the binary tree is collapsed to eight wide by the least-cost plan
-    /// ([`crate::collapse_plan`]) rather than greedily.
-    pub(crate) fn optimal_collapse(self) -> bool {
-        !matches!(self, Self::Fastest)
+    /// The beam width (a fraction of the root box's diagonal) that the least-cost plan of the
+    /// collapse to eight wide assumes ([`crate::collapse_plan`]); `None` to collapse greedily.
+    pub(crate) fn plan_beam(self) -> Option<f32> {
+        (!matches!(self, Self::Fastest)).then_some(crate::collapse_plan::BEAM)
     }
 
     /// obvhs's parameters for this preset, with one triangle per binary leaf: the collapse packs

@@ -204,11 +204,17 @@ impl Wide {
 
     /// The surface area heuristic cost of the tree (see [`crate::BvhStats::sah_cost`]).
     pub fn sah_cost(&self) -> f32 {
+        self.sah_cost_grown(0.0)
+    }
+
+    /// [`Wide::sah_cost`] with every box grown by `w` on each axis (the beam heuristic of
+    /// [`crate::collapse_plan`]).
+    pub fn sah_cost_grown(&self, w: f32) -> f32 {
         let Some(root) = self.nodes.first() else {
             return 0.0;
         };
         let area = |n: &Node8, slot: usize| {
-            let d = [0, 1, 2].map(|a| n.planes[2 * a + 1][slot] - n.planes[2 * a][slot]);
+            let d = [0, 1, 2].map(|a| n.planes[2 * a + 1][slot] - n.planes[2 * a][slot] + w);
             d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
         };
         let slots = |n: &Node8| {
@@ -223,7 +229,7 @@ impl Wide {
                     hi[a] = hi[a].max(root.planes[2 * a + 1][s]);
                 }
             }
-            let d = [0, 1, 2].map(|a| hi[a] - lo[a]);
+            let d = [0, 1, 2].map(|a| hi[a] - lo[a] + w);
             d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
         };
         let mut cost = 1.0f64; // the root is always visited
