@@ -308,8 +308,19 @@ fn range_of(o: &[f32x16; 3], d: &[f32x16; 3], valid: u32, keep: f32x16) -> RayRa
     if valid == 0 {
         return RayRange::EMPTY;
     }
+    // A row whose valid lanes all equal the first (a camera's origin): adding them one by one,
+    // no later lane is ever below or above it, so the first lane's value is both extremes.
+    let first = valid.trailing_zeros() as usize & (PACKET - 1);
+    let span = |r: &f32x16| {
+        let v = r.as_array()[first];
+        if r.simd_eq(f32x16::splat(v)).to_bitmask() & valid == valid {
+            [v, v]
+        } else {
+            [extreme(*r, false), extreme(*r, true)]
+        }
+    };
     RayRange {
-        o: o.map(|r| [extreme(r, false), extreme(r, true)]),
+        o: o.map(|r| span(&r)),
         d: d.map(|r| [extreme(r, false), extreme(r, true)]),
     }
 }
@@ -829,7 +840,12 @@ mod tests {
         for seed in 0..400 {
             let rays = awkward_rays(seed);
             let n = 1 + seed as usize % PACKET;
-            let (rays, t_max): (Vec<Ray>, Vec<f32>) = rays[..n].iter().copied().unzip();
+            let (mut rays, t_max): (Vec<Ray>, Vec<f32>) = rays[..n].iter().copied().unzip();
+            if seed % 3 == 0 {
+                // One origin for the whole packet, as a camera's (its rows take a shortcut).
+                let o = rays[seed as usize / 3 % n].origin;
+                rays.iter_mut().for_each(|r| r.origin = o);
+            }
             for t_min in [0.0, 0.5, -1.0] {
                 let p = Packet::new::<true>(&bvh, &rays, t_min, |i| t_max[i]);
                 let mut want = RayRange::EMPTY;
