@@ -25,6 +25,23 @@ use wide::f32x16;
 pub const PEER_SEED: u64 = 1234;
 /// Side of the square pixel tile traced as one packet.
 const TILE: usize = 4;
+
+/// For a tile `tw` = 1 … [`TILE`] pixels wide, lane k's column and row in it (k mod tw and
+/// k div tw): where [`PeerSetup::primary_tile`] puts each pixel.
+const TILE_LANES: [[[f32; PACKET]; 2]; TILE] = {
+    let mut t = [[[0.0; PACKET]; 2]; TILE];
+    let mut w = 1;
+    while w <= TILE {
+        let mut k = 0;
+        while k < PACKET {
+            t[w - 1][0][k] = (k % w) as f32;
+            t[w - 1][1][k] = (k / w) as f32;
+            k += 1;
+        }
+        w += 1;
+    }
+    t
+};
 /// Rays a worker takes at a time.
 const CHUNK: usize = 1024;
 /// How far short of the light a shadow ray stops, as a fraction of its length.
@@ -136,14 +153,14 @@ impl PeerSetup {
     /// (its two divisions, square root and reciprocal are most of a ray's set-up).
     pub fn primary_tile(&self, x0: usize, y0: usize, tw: usize, h: usize) -> RayPacket {
         assert!(tw * h <= PACKET, "at most {PACKET} pixels in a tile");
-        let (mut x, mut y) = ([0.0f32; PACKET], [0.0f32; PACKET]);
-        for dy in 0..h {
-            for dx in 0..tw {
-                (x[dy * tw + dx], y[dy * tw + dx]) = ((x0 + dx) as f32, (y0 + dy) as f32);
-            }
-        }
         let s = f32x16::splat;
-        let (x, y) = (f32x16::new(x), f32x16::new(y));
+        // Whole numbers below 2²⁴ (the frame is at most 16384 wide), so x0 + dx is exact either
+        // way; built as vectors, not lane by lane (sixteen stores and a wide load stalled).
+        let [dx, dy] = TILE_LANES[tw - 1];
+        let (x, y) = (
+            s(x0 as f32) + f32x16::new(dx),
+            s(y0 as f32) + f32x16::new(dy),
+        );
         let sx = s(2.0) * (x + s(0.5)) / s(self.width as f32) - s(1.0);
         let sy = s(1.0) - s(2.0) * (y + s(0.5)) / s(self.height as f32);
         let axis = |a: usize| s(self.forward[a]) + sx * s(self.right[a]) + sy * s(self.up[a]);
