@@ -45,9 +45,11 @@ impl RayPacket {
     };
 
     /// `len` rays from one origin along `directions`.
+    #[inline(always)]
     pub fn from_origin(origin: Vec3, directions: [[f32; PACKET]; 3], len: usize) -> Self {
         RayPacket {
-            origins: origin.to_array().map(|c| [c; PACKET]),
+            // Written a row at a time: a row stored lane by lane stalls the wide load of it.
+            origins: origin.to_array().map(|c| f32x16::splat(c).to_array()),
             directions,
             len,
         }
@@ -716,6 +718,8 @@ impl Bvh {
         let mut nearer = false;
         for g in first..first + count {
             let group = &wide.groups[g];
+            // Asked for now, in case a lane's nearest hit ends up here (read at the end).
+            wide.prefetch_triangles(g);
             let test = |lane: usize| intersect_lanes(&group.lane(lane), p);
             nearer |= if group.is_empty(2) {
                 let tests = [test(0), test(1)];
