@@ -687,8 +687,14 @@ impl Bvh {
                 None => {
                     let n = &wide.nodes[cur as usize];
                     let (mask, near) = f.hit(n, reach);
-                    let pushed = |c| wide.prefetch(c);
-                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), pushed) {
+                    // Every child let through is asked for before they are ordered, the one
+                    // taken next too: its fetch overlaps the ordering (full dragon −2.4 %).
+                    let mut m = mask;
+                    while m != 0 {
+                        wide.prefetch(n.child_ref(m.trailing_zeros() as usize));
+                        m &= m - 1;
+                    }
+                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), |_| {}) {
                         cur = c;
                         continue;
                     }
