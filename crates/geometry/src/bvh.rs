@@ -103,6 +103,11 @@ impl Bvh {
         &self.wide
     }
 
+    /// The attributes of the triangle in lane `slot` % 4 of group `slot` / 4.
+    pub(crate) fn lane_attributes(&self, slot: usize) -> &TriangleInfo {
+        &self.lane_info[slot]
+    }
+
     /// True when the ray is valid and the interval can hold a hit (see [`Bvh::closest_hit`]):
     /// the rule packets check sixteen lanes at once.
     #[cfg(test)]

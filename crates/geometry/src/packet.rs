@@ -62,37 +62,6 @@ impl RayPacket {
     }
 }
 
-/// The closest hits of up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCHit16`
-/// layout): for each lane of `found`, the [`Hit`] fields a shader reads, one row per axis.
-/// Lanes outside `found` hold no meaning.
-#[derive(Clone, Copy, Debug)]
-pub struct HitRows {
-    /// Bit k set when lane k's ray hit.
-    pub found: u32,
-    /// [`Hit::t`].
-    pub t: [f32; PACKET],
-    /// [`Hit::position`].
-    pub position: [[f32; PACKET]; 3],
-    /// [`Hit::geometric_normal`].
-    pub geometric_normal: [[f32; PACKET]; 3],
-    /// [`Hit::shading_normal`].
-    pub shading_normal: [[f32; PACKET]; 3],
-    /// [`Hit::material`].
-    pub material: [u32; PACKET],
-}
-
-impl HitRows {
-    /// No hits.
-    pub const EMPTY: HitRows = HitRows {
-        found: 0,
-        t: [0.0; PACKET],
-        position: [[0.0; PACKET]; 3],
-        geometric_normal: [[0.0; PACKET]; 3],
-        shading_normal: [[0.0; PACKET]; 3],
-        material: [0; PACKET],
-    };
-}
-
 /// Sixteen rays in structure-of-arrays form with their intervals.
 struct Packet {
     o: [f32x16; 3],
@@ -349,6 +318,19 @@ struct Nearest {
     slot: f32x16,
 }
 
+/// The nearest hits of a packet's lanes, as rows: what [`Found`] holds for each lane of `found`.
+pub(crate) struct FoundRows {
+    /// Bit k set when lane k hit.
+    pub found: u32,
+    /// Per lane, group · 4 + lane of the triangle hit.
+    pub slot: [u32; PACKET],
+    /// Per lane, t of the hit.
+    pub t: f32x16,
+    /// Per lane, the hit's barycentrics b1 and b2.
+    pub b1: f32x16,
+    pub b2: f32x16,
+}
+
 /// A lane mask with every lane set.
 const ALL: f32x16 = f32x16::splat(f32::from_bits(u32::MAX));
 
@@ -473,24 +455,6 @@ impl Bvh {
         });
     }
 
-    /// [`Bvh::closest_hit_camera`] written as rows: lane k of `out` holds the fields of lane k's
-    /// hit, bit for bit, and `out.found` says which lanes hit.
-    pub fn closest_hit_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32, out: &mut HitRows) {
-        out.found = 0;
-        self.camera_found(rays, t_min, t_max, |k, f| {
-            let Some(f) = f else { return };
-            let hit = self.describe_hit(&rays.ray(k), &f);
-            out.found |= 1 << k;
-            out.t[k] = hit.t;
-            for a in 0..3 {
-                out.position[a][k] = hit.position[a];
-                out.geometric_normal[a][k] = hit.geometric_normal[a];
-                out.shading_normal[a][k] = hit.shading_normal[a];
-            }
-            out.material[k] = hit.material;
-        });
-    }
-
     /// Whether each ray meets a triangle with t in [0, `t_max[i]`], into `out`, traced [`PACKET`]
     /// rays at a time: for every ray exactly what [`Bvh::occluded`] returns.
     pub fn occluded_packet(&self, rays: &[Ray], t_max: &[f32], out: &mut [bool]) {
@@ -563,11 +527,36 @@ impl Bvh {
     #[inline(always)]
     fn packed_found(
         &self,
-        mut p: Packet,
+        p: Packet,
         t_min: f32,
         len: usize,
         mut each: impl FnMut(usize, Option<Found>),
     ) {
+        let rows = self.packed_rows(p, t_min);
+        let t = rows.t.to_array();
+        let (b1, b2) = (rows.b1.to_array(), rows.b2.to_array());
+        for i in 0..len {
+            let f = (rows.found & (1 << i) != 0).then(|| Found {
+                t: t[i],
+                group: rows.slot[i] as usize / 4,
+                lane: rows.slot[i] as usize % 4,
+                barycentrics: Vec2::new(b1[i], b2[i]),
+            });
+            each(i, f);
+        }
+    }
+
+    /// The closest hits of a camera tile's lanes below `rays.len`, as rows.
+    pub(crate) fn camera_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32) -> FoundRows {
+        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET], u32::MAX);
+        let mut rows = self.packed_rows(p, t_min);
+        rows.found &= first(rays.len);
+        rows
+    }
+
+    /// Traces a closest-hit packet and gives its lanes' nearest hits as rows.
+    #[inline(always)]
+    fn packed_rows(&self, mut p: Packet, t_min: f32) -> FoundRows {
         let mut best = Nearest {
             b1: f32x16::ZERO,
             b2: f32x16::ZERO,
@@ -580,18 +569,12 @@ impl Bvh {
                 None => self.packet_closest(&mut p, &mut best),
             }
         }
-        let t = p.t_max.to_array();
-        let (b1, b2) = (best.b1.to_array(), best.b2.to_array());
-        let found = !best.fresh.to_bitmask();
-        let slot = best.slot.to_array().map(f32::to_bits);
-        for i in 0..len {
-            let f = (found & (1 << i) != 0).then(|| Found {
-                t: t[i],
-                group: slot[i] as usize / 4,
-                lane: slot[i] as usize % 4,
-                barycentrics: Vec2::new(b1[i], b2[i]),
-            });
-            each(i, f);
+        FoundRows {
+            found: !best.fresh.to_bitmask() & first(PACKET),
+            slot: best.slot.to_array().map(f32::to_bits),
+            t: p.t_max,
+            b1: best.b1,
+            b2: best.b2,
         }
     }
 

@@ -226,3 +226,19 @@ fn camera_packets_in_structure_of_arrays_answer_as_packets_of_rays() {
     let broken = check_camera(&bvh, &rays, PACKET, 0.0, f32::INFINITY);
     assert!(broken > 300 && broken < all + 4, "{broken}");
 }
+
+#[test]
+fn camera_rows_describe_smooth_and_flat_meshes_as_one_ray_does() {
+    // A smooth sphere with a flat box poking through it: the rows' shading normals come from
+    // interpolated vertex normals in some lanes and from the geometric normal in others.
+    let mut g = geometry::SceneGeometry::new();
+    g.add("sphere", &primitives::uv_sphere(1.0, 3), 0);
+    g.add("box", &primitives::cuboid(Vec3::splat(1.5)), 1);
+    assert!(g.triangles.iter().any(|t| t.smooth) && g.triangles.iter().any(|t| !t.smooth));
+    let bvh = Bvh::new(g).unwrap();
+    let (lo, hi) = bvh.geometry().bounds().unwrap();
+    let rays = camera_tiles(lo, hi, 48);
+    let all = check_camera(&bvh, &rays, PACKET, 0.0, f32::INFINITY);
+    assert!(all > 500, "{all} hits");
+    assert_eq!(check_camera(&bvh, &rays, 7, 0.0, f32::INFINITY), all);
+}
