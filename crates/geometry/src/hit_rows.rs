@@ -10,7 +10,7 @@
 //! order, so that every lane holds the same bits: only the loads are lane by lane.
 
 use crate::bvh::Bvh;
-use crate::packet::{PACKET, RayPacket};
+use crate::packet::{PACKET, RayPacket, lane_mask};
 use wide::f32x16;
 
 /// The closest hits of up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCHit16`
@@ -116,11 +116,4 @@ impl Bvh {
             out.shading_normal[a] = shading[a].to_array();
         }
     }
-}
-
-/// A lane bit mask as a SIMD selection mask.
-fn lane_mask(bits: u32) -> f32x16 {
-    f32x16::new(std::array::from_fn(|i| {
-        f32::from_bits(if bits & (1 << i) != 0 { u32::MAX } else { 0 })
-    }))
 }

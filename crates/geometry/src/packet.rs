@@ -302,7 +302,7 @@ const SINGLE_RAY_LANES: u32 = 3;
 
 /// A lane bit mask as a SIMD selection mask.
 #[inline]
-fn lane_mask(bits: u32) -> f32x16 {
+pub(crate) fn lane_mask(bits: u32) -> f32x16 {
     f32x16::new(std::array::from_fn(|i| {
         f32::from_bits(if bits & (1 << i) != 0 { u32::MAX } else { 0 })
     }))
