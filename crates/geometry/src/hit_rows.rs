@@ -14,21 +14,21 @@ use crate::packet::{PACKET, RayPacket, lane_mask};
 use wide::f32x16;
 
 /// The closest hits of up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCHit16`
-/// layout): for each lane of `found`, the [`Hit`] fields a shader reads, one row per axis.
+/// layout): for each lane of `found`, the [`Hit`](crate::Hit) fields a shader reads, one row per axis.
 /// Lanes outside `found` hold no meaning.
 #[derive(Clone, Copy, Debug)]
 pub struct HitRows {
     /// Bit k set when lane k's ray hit.
     pub found: u32,
-    /// [`Hit::t`].
+    /// [`Hit::t`](crate::Hit::t).
     pub t: [f32; PACKET],
-    /// [`Hit::position`].
+    /// [`Hit::position`](crate::Hit::position).
     pub position: [[f32; PACKET]; 3],
-    /// [`Hit::geometric_normal`].
+    /// [`Hit::geometric_normal`](crate::Hit::geometric_normal).
     pub geometric_normal: [[f32; PACKET]; 3],
-    /// [`Hit::shading_normal`].
+    /// [`Hit::shading_normal`](crate::Hit::shading_normal).
     pub shading_normal: [[f32; PACKET]; 3],
-    /// [`Hit::material`].
+    /// [`Hit::material`](crate::Hit::material).
     pub material: [u32; PACKET],
 }
 

@@ -326,8 +326,9 @@ pub(crate) struct FoundRows {
     pub slot: [u32; PACKET],
     /// Per lane, t of the hit.
     pub t: f32x16,
-    /// Per lane, the hit's barycentrics b1 and b2.
+    /// Per lane, the hit's barycentric b1 …
     pub b1: f32x16,
+    /// … and b2.
     pub b2: f32x16,
 }
 
