@@ -101,7 +101,7 @@ impl Packet {
     }
 
     /// [`Packet::new`] for the rays of a [`RayPacket`] in the lanes of `used` (below `rays.len`),
-    /// lane i with t in [t_min, t_max[i]]: the same rows, so the same packet bit for bit, without
+    /// lane i with t in [t_min, `t_max[i]`]: the same rows, so the same packet bit for bit, without
     /// gathering them ray by ray.
     fn of_rows<const RANGE: bool>(
         bvh: &Bvh,

@@ -140,7 +140,7 @@ impl Film {
         }
     }
 
-    /// The six part layers, in the order of [`Parts`].
+    /// The six part layers, ambient … unshadowed specular (the order of `Parts`).
     pub(crate) fn parts_mut(&mut self) -> [&mut Vec<Vec3>; 6] {
         [
             &mut self.ambient,
