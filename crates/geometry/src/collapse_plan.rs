@@ -30,8 +30,9 @@ struct Cost {
     count: u32,
 }
 
-/// The beam width the plan assumes, as a fraction of the root box's diagonal: about a 4 × 4
-/// tile's footprint on a mesh that fills a third of a 1024² frame. On the full dragon it took
+/// The beam width the plan assumes, as a fraction of the root box's diagonal: of the order of a
+/// 4 × 4 tile's footprint on a mesh that fills a 1024² frame (an estimate; the value was chosen
+/// by measurement). On the full dragon it took
 /// the nodes from 63,600 to 54,400 and camera packets' time down 4 %, random rays' 1.7 %; the
 /// bunny was unchanged, and 0.5–4 % measured alike.
 pub(crate) const BEAM: f32 = 0.01;

@@ -332,6 +332,22 @@ pub(crate) struct FoundRows {
     pub b2: f32x16,
 }
 
+/// Hands each of the first `len` lanes' hit in `rows` (or `None`) to `each`, with its index.
+#[inline(always)]
+fn hand_out(rows: &FoundRows, len: usize, mut each: impl FnMut(usize, Option<Found>)) {
+    let t = rows.t.to_array();
+    let (b1, b2) = (rows.b1.to_array(), rows.b2.to_array());
+    for i in 0..len {
+        let f = (rows.found & (1 << i) != 0).then(|| Found {
+            t: t[i],
+            group: rows.slot[i] as usize / 4,
+            lane: rows.slot[i] as usize % 4,
+            barycentrics: Vec2::new(b1[i], b2[i]),
+        });
+        each(i, f);
+    }
+}
+
 /// A lane mask with every lane set.
 const ALL: f32x16 = f32x16::splat(f32::from_bits(u32::MAX));
 
@@ -509,7 +525,7 @@ impl Bvh {
         each: impl FnMut(usize, Option<Found>),
     ) {
         let p = Packet::new::<true>(self, rays, t_min, |_| t_max);
-        self.packed_found(p, t_min, rays.len(), each);
+        hand_out(&self.packed_rows(p, t_min), rays.len(), each);
     }
 
     /// [`Bvh::one_packet_found`] for the rays of a [`RayPacket`].
@@ -520,31 +536,7 @@ impl Bvh {
         t_max: f32,
         each: impl FnMut(usize, Option<Found>),
     ) {
-        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET], u32::MAX);
-        self.packed_found(p, t_min, rays.len, each);
-    }
-
-    /// Traces a closest-hit packet of `len` lanes and hands each lane's result to `each`.
-    #[inline(always)]
-    fn packed_found(
-        &self,
-        p: Packet,
-        t_min: f32,
-        len: usize,
-        mut each: impl FnMut(usize, Option<Found>),
-    ) {
-        let rows = self.packed_rows(p, t_min);
-        let t = rows.t.to_array();
-        let (b1, b2) = (rows.b1.to_array(), rows.b2.to_array());
-        for i in 0..len {
-            let f = (rows.found & (1 << i) != 0).then(|| Found {
-                t: t[i],
-                group: rows.slot[i] as usize / 4,
-                lane: rows.slot[i] as usize % 4,
-                barycentrics: Vec2::new(b1[i], b2[i]),
-            });
-            each(i, f);
-        }
+        hand_out(&self.camera_rows(rays, t_min, t_max), rays.len, each);
     }
 
     /// The closest hits of a camera tile's lanes below `rays.len`, as rows.

@@ -42,6 +42,7 @@ const TILE_LANES: [[[f32; PACKET]; 2]; TILE] = {
     }
     t
 };
+
 /// Rays a worker takes at a time.
 const CHUNK: usize = 1024;
 /// How far short of the light a shadow ray stops, as a fraction of its length.
