@@ -327,42 +327,27 @@ impl Bvh {
         })
     }
 
-    /// Fills in the attributes of a hit found by traversal.
+    /// Fills in the attributes of a hit found by traversal ([`Bvh::describe`] of one lane).
     pub(crate) fn describe_hit(&self, ray: &Ray, f: &Found) -> Hit {
-        let t = f.t;
         let b = f.barycentrics;
-        let triangle = self.wide.group_triangles[f.group][f.lane];
-        let info = &self.lane_info[f.group * 4 + f.lane];
-        let w = [1.0 - b.x - b.y, b.x, b.y];
-        // Position and normal from the group just intersected (in cache), not from the vertex
-        // array: p = v0 + b1·(v1 − v0) + b2·(v2 − v0), the group keeping e1 = v0 − v1 and
-        // e2 = v2 − v0, and (v1 − v0) × (v2 − v0) itself.
-        let group = &self.wide.groups[f.group];
-        let [v0, e1, e2] = group.corner_and_edges(f.lane);
-        let position = v0 - e1 * b.x + e2 * b.y;
-        let geometric_normal = group.normal(f.lane).normalize();
-        let [i0, i1, i2] = info.vertices.map(|v| v as usize);
-        let shading_normal = if info.smooth {
-            let n = &self.geometry.normals;
-            (n[i0] * w[0] + n[i1] * w[1] + n[i2] * w[2])
-                .try_normalize()
-                .unwrap_or(geometric_normal)
-        } else {
-            geometric_normal
-        };
+        let slot = f.group * 4 + f.lane;
+        let d = self.describe::<f32>(1, &[slot as u32; crate::PACKET], b.x, b.y);
+        let info = &self.lane_info[slot];
         let uv = if info.textured {
+            let [i0, i1, i2] = info.vertices.map(|v| v as usize);
             let uvs = &self.geometry.uvs;
-            uvs[i0] * w[0] + uvs[i1] * w[1] + uvs[i2] * w[2]
+            uvs[i0] * (1.0 - b.x - b.y) + uvs[i1] * b.x + uvs[i2] * b.y
         } else {
             Vec2::ZERO
         };
+        let geometric_normal = Vec3::from_array(d.geometric_normal);
         Hit {
-            t,
-            triangle,
+            t: f.t,
+            triangle: self.wide.group_triangles[f.group][f.lane],
             barycentrics: b,
-            position,
+            position: Vec3::from_array(d.position),
             geometric_normal,
-            shading_normal,
+            shading_normal: Vec3::from_array(d.shading_normal),
             uv,
             material: info.material,
             mesh: info.mesh,

@@ -6,11 +6,12 @@
 //!   shading normal = s / |s|,  s = n0·(1 − b1 − b2) + n1·b1 + n2·b2  (vertex normals; smooth
 //!   meshes only, the geometric normal where s has no length),
 //!
-//! each row worked out with the operations of [`Bvh::closest_hit`]'s scalar description in its
-//! order, so that every lane holds the same bits: only the loads are lane by lane.
+//! written once over a lane type ([`Bvh::describe`]): one lane for [`Bvh::closest_hit`], sixteen
+//! for a camera tile; only the loads are lane by lane.
 
 use crate::bvh::Bvh;
-use crate::packet::{PACKET, RayPacket, lane_mask};
+use crate::packet::{PACKET, RayPacket};
+use lanes::{Float, V3, lanes, v3};
 use wide::f32x16;
 
 /// The closest hits of up to [`PACKET`] rays in structure-of-arrays form (Embree's `RTCHit16`
@@ -44,43 +45,42 @@ impl HitRows {
     };
 }
 
-/// Three rows, one per axis.
+/// Three rows of gathered lanes, one per axis.
 type Rows3 = [[f32; PACKET]; 3];
 
-/// `v / |v|` per lane, as glam's `Vec3::normalize` works it out (v · (1 / sqrt(v · v))), and the
-/// reciprocal length.
-#[inline(always)]
-fn normalized(v: &[f32x16; 3]) -> ([f32x16; 3], f32x16) {
-    let dot = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    let rcp = f32x16::ONE / dot.sqrt();
-    (v.map(|c| c * rcp), rcp)
+/// What a shader reads of the hits of one lane or of sixteen: [`Hit`](crate::Hit)'s position
+/// and normals over a lane type, and each lane's material.
+pub(crate) struct Described<F> {
+    pub position: V3<F>,
+    pub geometric_normal: V3<F>,
+    pub shading_normal: V3<F>,
+    pub material: [u32; PACKET],
 }
 
 impl Bvh {
-    /// [`Bvh::closest_hit_camera`] written as rows: lane k of `out` holds the fields of lane k's
-    /// hit, bit for bit, and `out.found` says which lanes hit.
-    pub fn closest_hit_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32, out: &mut HitRows) {
-        let hits = self.camera_rows(rays, t_min, t_max);
-        out.found = hits.found;
-        if hits.found == 0 {
-            return;
-        }
-        out.t = hits.t.to_array();
-        // The lanes' corners, edges and normals, and their vertex normals, gathered lane by lane.
+    /// The module's formulas for the hits in the lanes of `found`, lane k of group · 4 + lane
+    /// `slot[k]` with barycentrics (b1, b2) in lane k: the corners, edges and vertex normals
+    /// gathered lane by lane, the arithmetic done for all lanes at once.
+    #[inline(always)]
+    pub(crate) fn describe<F: Float>(
+        &self,
+        found: u32,
+        slot: &[u32; PACKET],
+        b1: F,
+        b2: F,
+    ) -> Described<F> {
         let (mut v0, mut e1, mut e2, mut n): (Rows3, Rows3, Rows3, Rows3) = Default::default();
         let mut vn: [Rows3; 3] = Default::default();
+        let mut material = [0u32; PACKET];
         let mut smooth = 0u32;
         let normals = &self.geometry().normals;
-        let mut m = hits.found;
-        while m != 0 {
-            let k = m.trailing_zeros() as usize;
-            m &= m - 1;
-            let slot = hits.slot[k] as usize;
+        for k in lanes(found) {
+            let slot = slot[k] as usize;
             let group = &self.wide().groups[slot / 4];
             let [c, a, b] = group.corner_and_edges(slot % 4);
             let g = group.normal(slot % 4);
             let info = self.lane_attributes(slot);
-            out.material[k] = info.material;
+            material[k] = info.material;
             for axis in 0..3 {
                 (v0[axis][k], e1[axis][k], e2[axis][k]) = (c[axis], a[axis], b[axis]);
                 n[axis][k] = g[axis];
@@ -93,27 +93,40 @@ impl Bvh {
                 }
             }
         }
-        let row = |r: &Rows3| r.map(f32x16::new);
-        let (v0, e1, e2, n) = (row(&v0), row(&e1), row(&e2), row(&n));
-        let (b1, b2) = (hits.b1, hits.b2);
-        for a in 0..3 {
-            out.position[a] = (v0[a] - e1[a] * b1 + e2[a] * b2).to_array();
-        }
-        let (geometric, _) = normalized(&n);
+        let row = |r: &Rows3| r.each_ref().map(F::load);
+        let (v0, e1, e2) = (row(&v0), row(&e1), row(&e2));
+        let position = std::array::from_fn(|a| v0[a] - e1[a] * b1 + e2[a] * b2);
+        let geometric = v3::normalize(&row(&n));
         let mut shading = geometric;
         if smooth != 0 {
-            let w0 = f32x16::ONE - b1 - b2;
+            let w0 = F::splat(1.0) - b1 - b2;
             let [n0, n1, n2] = vn.map(|r| row(&r));
-            let s: [f32x16; 3] = std::array::from_fn(|a| n0[a] * w0 + n1[a] * b1 + n2[a] * b2);
-            let (unit, rcp) = normalized(&s);
-            // Vec3::try_normalize: a finite, positive reciprocal length, else the geometric normal.
-            let ok = rcp.simd_lt(f32x16::splat(f32::INFINITY)) & rcp.simd_gt(f32x16::ZERO);
-            let take = ok & lane_mask(smooth);
-            shading = std::array::from_fn(|a| take.bitselect(unit[a], geometric[a]));
+            let s = std::array::from_fn(|a| n0[a] * w0 + n1[a] * b1 + n2[a] * b2);
+            // Vec3::try_normalize, else the geometric normal; flat lanes keep it too.
+            let unit = v3::normalize_or(&s, &geometric);
+            shading = v3::select(F::mask(smooth), &unit, &geometric);
         }
-        for a in 0..3 {
-            out.geometric_normal[a] = geometric[a].to_array();
-            out.shading_normal[a] = shading[a].to_array();
+        Described {
+            position,
+            geometric_normal: geometric,
+            shading_normal: shading,
+            material,
         }
+    }
+
+    /// [`Bvh::closest_hit_camera`] written as rows: lane k of `out` holds the fields of lane k's
+    /// hit, bit for bit, and `out.found` says which lanes hit.
+    pub fn closest_hit_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32, out: &mut HitRows) {
+        let hits = self.camera_rows(rays, t_min, t_max);
+        out.found = hits.found;
+        if hits.found == 0 {
+            return;
+        }
+        out.t = hits.t.to_array();
+        let d = self.describe::<f32x16>(hits.found, &hits.slot, hits.b1, hits.b2);
+        out.material = d.material;
+        out.position = v3::arrays(&d.position);
+        out.geometric_normal = v3::arrays(&d.geometric_normal);
+        out.shading_normal = v3::arrays(&d.shading_normal);
     }
 }

@@ -2,12 +2,12 @@
 //! (the method of Wächter & Binder, *Ray Tracing Gems* ch. 6). The origin is nudged along the
 //! geometric normal by a fixed number of float ULPs, which scales with the position's magnitude;
 //! near the world origin, where ULPs are tiny, a small fixed distance is used instead.
-//! This matters because obvhs's CWBVH node test ignores `ray.tmin`. [`offset_ray_origins`] does
-//! the same for sixteen origins at once, one per SIMD lane, with the same bits.
+//! Our traversal honours a ray's t_min, but a shadow or secondary ray starting exactly on a
+//! surface would still meet it again at t ≈ 0 by rounding: the offset puts its origin past it.
+//! Written once over a lane type ([`offset_ray_origins`]), for one origin or sixteen.
 
 use glam::Vec3;
-use wide::bytemuck::cast;
-use wide::{f32x16, i32x16};
+use lanes::{Float, V3, v3};
 
 /// Below this magnitude a coordinate is offset by a fixed distance instead of by ULPs.
 const ORIGIN_ZONE: f32 = 1.0 / 32.0;
@@ -19,41 +19,25 @@ const INT_STEP: f32 = 256.0;
 /// Offsets `p` along the geometric normal `n`, towards the side `direction` points to.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3, direction: Vec3) -> Vec3 {
-    let n = if n.dot(direction) < 0.0 { -n } else { n };
-    let offset = |p: f32, n: f32| -> f32 {
-        if p.abs() < ORIGIN_ZONE {
-            return p + FLOAT_STEP * n;
-        }
-        let ulps = (INT_STEP * n) as i32;
-        // Moving away from zero grows the bit pattern of a positive float and shrinks a negative one.
-        let step = if p < 0.0 { -ulps } else { ulps };
-        f32::from_bits((p.to_bits() as i32).wrapping_add(step) as u32)
-    };
-    Vec3::new(offset(p.x, n.x), offset(p.y, n.y), offset(p.z, n.z))
+    let o = offset_ray_origins::<f32>(&p.to_array(), &n.to_array(), &direction.to_array());
+    Vec3::from_array(o)
 }
 
-/// [`offset_ray_origin`] for sixteen lanes, one row per axis: lane k of the result is
-/// `offset_ray_origin` of lane k of `p`, `n` and `direction`, bit for bit (the same operations,
-/// each branch a per-lane selection).
-#[inline]
-pub fn offset_ray_origins(
-    p: &[f32x16; 3],
-    n: &[f32x16; 3],
-    direction: &[f32x16; 3],
-) -> [f32x16; 3] {
-    let facing = n[0] * direction[0] + n[1] * direction[1] + n[2] * direction[2];
-    let flip = facing.simd_lt(f32x16::ZERO);
+/// [`offset_ray_origin`] at one point or at sixteen (one per lane): each coordinate moves by
+/// INT_STEP·n ULPs away from zero, or by FLOAT_STEP·n where it lies within ORIGIN_ZONE of zero,
+/// with n turned to the side of the direction.
+#[inline(always)]
+pub fn offset_ray_origins<F: Float>(p: &V3<F>, n: &V3<F>, direction: &V3<F>) -> V3<F> {
+    let zero = F::splat(0.0);
+    let flip = v3::dot(n, direction).lt(zero);
     std::array::from_fn(|a| {
-        let (p, n) = (p[a], flip.bitselect(-n[a], n[a]));
-        let near = p + f32x16::splat(FLOAT_STEP) * n;
-        // `trunc_int` saturates as `as i32` does.
-        let ulps = (f32x16::splat(INT_STEP) * n).trunc_int();
-        let bits: i32x16 = cast(p);
-        let (up, down): (f32x16, f32x16) = (cast(bits + ulps), cast(bits - ulps));
-        let far = p.simd_lt(f32x16::ZERO).bitselect(down, up);
-        p.abs()
-            .simd_lt(f32x16::splat(ORIGIN_ZONE))
-            .bitselect(near, far)
+        let (p, n) = (p[a], F::select(flip, -n[a], n[a]));
+        let near = p + F::splat(FLOAT_STEP) * n;
+        // Moving away from zero grows the bit pattern of a positive float and shrinks a
+        // negative one's.
+        let ulps = F::splat(INT_STEP) * n;
+        let far = F::select(p.lt(zero), p.add_ulps(-ulps), p.add_ulps(ulps));
+        F::select(p.abs().lt(F::splat(ORIGIN_ZONE)), near, far)
     })
 }
 
@@ -62,9 +46,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sixteen_lanes_give_the_bits_of_one_at_a_time() {
+    fn each_lane_moves_by_the_stated_ulps_or_fixed_step() {
+        use wide::f32x16;
         // Coordinates on both sides of zero and of the fixed-step zone, normals on both sides
-        // of the direction, a zero normal component and the zone's own edge.
+        // of the direction.
         let values = [
             -3e4f32,
             -2.5,
@@ -76,37 +61,34 @@ mod tests {
             1.0 / 32.0,
             0.7,
             9e5,
+            1.0,
+            -1.0,
+            3.0,
+            -0.02,
+            0.02,
+            100.0,
         ];
-        let unit =
-            |k: usize| Vec3::new((k as f32 * 0.37).sin(), (k as f32 * 0.91).cos(), 0.3).normalize();
-        for round in 0..values.len() {
-            let lane = |k: usize| {
-                let v = |j: usize| values[(round + k * 3 + j) % values.len()];
-                let n = if k == 5 {
-                    Vec3::new(0.0, 1.0, 0.0)
+        let p = [
+            f32x16::new(values),
+            f32x16::splat(2.0),
+            f32x16::splat(-0.001),
+        ];
+        let n = [f32x16::splat(0.6), f32x16::splat(0.0), f32x16::splat(-0.8)];
+        for side in [1.0f32, -1.0] {
+            let d = [f32x16::splat(side), f32x16::splat(0.0), f32x16::splat(0.0)];
+            let o = offset_ray_origins(&p, &n, &d);
+            for (k, &x) in values.iter().enumerate() {
+                let nx = 0.6 * side;
+                let want = if x.abs() < ORIGIN_ZONE {
+                    x + FLOAT_STEP * nx
                 } else {
-                    unit(k)
+                    let ulps = (INT_STEP * nx) as i32 * if x < 0.0 { -1 } else { 1 };
+                    f32::from_bits((x.to_bits() as i32 + ulps) as u32)
                 };
-                (Vec3::new(v(0), v(1), v(2)), n, unit(k + round + 1))
-            };
-            let rows = |f: &dyn Fn(usize) -> Vec3| {
-                std::array::from_fn(|a| f32x16::new(std::array::from_fn(|k| f(k)[a])))
-            };
-            let wide = offset_ray_origins(
-                &rows(&|k| lane(k).0),
-                &rows(&|k| lane(k).1),
-                &rows(&|k| lane(k).2),
-            );
-            for k in 0..16 {
-                let (p, n, d) = lane(k);
-                let one = offset_ray_origin(p, n, d);
-                for a in 0..3 {
-                    assert_eq!(
-                        wide[a].to_array()[k].to_bits(),
-                        one[a].to_bits(),
-                        "lane {k} axis {a}"
-                    );
-                }
+                assert_eq!(o[0].as_array()[k].to_bits(), want.to_bits(), "lane {k}");
+                assert_eq!(o[1].as_array()[k], 2.0);
+                let z = -0.001 + FLOAT_STEP * (-0.8 * side);
+                assert_eq!(o[2].as_array()[k].to_bits(), z.to_bits());
             }
         }
     }

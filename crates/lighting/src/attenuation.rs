@@ -18,6 +18,7 @@
 
 use crate::error::LightingError;
 use crate::validate::finite;
+use lanes::Float;
 
 /// Radial attenuation coefficients: f_rad(d) = 1 / (a0 + a1·d + a2·d²).
 ///
@@ -77,16 +78,11 @@ impl RadialAttenuation {
         Ok(RadialAttenuation { a0, a1, a2 })
     }
 
-    /// f_rad(d) = 1 / (a0 + a1·d + a2·d²).
-    #[inline]
-    pub fn factor(&self, d: f32) -> f32 {
-        let denominator = self.a0 + self.a1 * d + self.a2 * d * d;
-        // No attenuation (the common case) needs no division: 1/1 is exactly 1.
-        if denominator == 1.0 {
-            1.0
-        } else {
-            1.0 / denominator
-        }
+    /// f_rad(d) = 1 / (a0 + a1·d + a2·d²), at one distance or at sixteen.
+    #[inline(always)]
+    pub fn factor<F: Float>(&self, d: F) -> F {
+        let denominator = F::splat(self.a0) + F::splat(self.a1) * d + F::splat(self.a2) * d * d;
+        F::splat(1.0) / denominator
     }
 }
 
@@ -114,7 +110,7 @@ pub enum SpotFalloff {
 
 /// f_ang for a spot of the given cutoff half-angle, with cos_alpha = V_light·V_obj.
 pub fn angular_attenuation(falloff: &SpotFalloff, cutoff_degrees: f32, cos_alpha: f32) -> f32 {
-    SpotCone::new(*falloff, cutoff_degrees).factor(cos_alpha)
+    SpotCone::new(*falloff, cutoff_degrees).factor::<f32>(cos_alpha)
 }
 
 /// A spotlight's cone with its cosines worked out once, so that f_ang at each of many points
@@ -144,19 +140,19 @@ impl SpotCone {
         }
     }
 
-    /// f_ang with cos_alpha = V_light·V_obj.
-    #[inline]
-    pub fn factor(&self, cos_alpha: f32) -> f32 {
-        if cos_alpha < self.cos_cutoff {
-            return 0.0;
-        }
-        match self.falloff {
-            SpotFalloff::Textbook { exponent } => cos_alpha.powf(exponent),
+    /// f_ang with cos_alpha = V_light·V_obj, at one point or at sixteen.
+    #[inline(always)]
+    pub fn factor<F: Float>(&self, cos_alpha: F) -> F {
+        let cutoff = F::splat(self.cos_cutoff);
+        let inside = !cos_alpha.lt(cutoff);
+        let f = match self.falloff {
+            SpotFalloff::Textbook { exponent } => cos_alpha.powf(F::splat(exponent)),
             SpotFalloff::Smooth { .. } => {
-                let t = ((cos_alpha - self.cos_cutoff) / self.smooth_span).clamp(0.0, 1.0);
+                let t = ((cos_alpha - cutoff) / F::splat(self.smooth_span)).clamp(0.0, 1.0);
                 t * t
             }
-        }
+        };
+        F::select(inside, f, F::splat(0.0))
     }
 }
 

@@ -7,12 +7,15 @@
 //! materials ([`Material`]) say what a surface reflects; [`shade`] combines them and returns each
 //! part separately, so shadowed, unshadowed and per-term images are sums of the same numbers.
 //! Visibility v_l is supplied by the caller: this crate never traces a ray.
+//!
+//! Each formula is written once over a lane type ([`lanes::Float`]): [`Prepared::incidence`] and
+//! [`terms`] light one point (`f32`) or sixteen at once (`f32x16`), with the same bits in each
+//! lane; [`Light::illuminate`] and [`light_terms`] are their one-point forms in glam's types.
 
 #![deny(missing_docs)]
 
 mod attenuation;
 mod error;
-mod lanes;
 mod light;
 mod material;
 mod opengl;
@@ -21,13 +24,12 @@ mod validate;
 
 pub use attenuation::{RadialAttenuation, SpotCone, SpotFalloff, angular_attenuation};
 pub use error::LightingError;
-pub use lanes::{
-    IncidentLanes, Rows, SurfaceLanes, TermLanes, lane, lane_mask, lanes, light_terms_lanes,
-};
-pub use light::{Incident, Light, LightKind, Prepared};
-pub use material::{Material, MtlParams, SpecularModel};
+pub use light::{Incidence, Incident, Light, LightKind, Prepared};
+pub use material::{Material, MtlParams, Reflectance, SpecularModel};
 pub use opengl::{GlLight, SPOT_CUTOFF_NONE};
-pub use shading::{LightTerms, Shaded, SurfacePoint, ambient_term, light_terms, shade};
+pub use shading::{
+    LightTerms, Shaded, Surface, SurfacePoint, Terms, ambient_term, light_terms, shade, terms,
+};
 
 /// A linear RGB colour or intensity (channels may exceed 1).
 pub type Rgb = glam::Vec3;

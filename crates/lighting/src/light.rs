@@ -14,6 +14,7 @@ use crate::attenuation::{RadialAttenuation, SpotCone, SpotFalloff};
 use crate::error::LightingError;
 use crate::validate::{colour, direction, finite, finite3};
 use glam::Vec3;
+use lanes::{Float, V3, v3};
 
 /// The kinds of light, with their geometric parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -232,45 +233,73 @@ pub struct Prepared<'a> {
     pub(crate) cone: Option<SpotCone>,
 }
 
+/// The light arriving at one point or at sixteen (one per lane): [`Incident`] over a lane type,
+/// meaningful in the lanes of `arrives`.
+#[derive(Clone, Copy, Debug)]
+pub struct Incidence<F: Float> {
+    /// Unit vectors towards the light.
+    pub l: V3<F>,
+    /// Distances to the light (∞ for a light at infinity).
+    pub distance: F,
+    /// I_l·f_rad·f_ang per channel.
+    pub intensity: V3<F>,
+    /// Where light arrives: not at the light's own position, nor outside a spot's cone.
+    pub arrives: F::Mask,
+}
+
 impl Prepared<'_> {
     /// The light arriving at `p`, as [`Light::illuminate`] gives it.
     #[inline]
     pub fn illuminate(&self, p: Vec3) -> Option<Incident> {
-        let color = self.light.color;
-        match &self.light.kind {
-            LightKind::Directional { direction } => Some(Incident {
-                l: -*direction,
-                distance: f32::INFINITY,
-                intensity: color,
-            }),
+        let i = self.incidence::<f32>(&p.to_array());
+        i.arrives.then(|| Incident {
+            l: v3::to_vec3(&i.l),
+            distance: i.distance,
+            intensity: v3::to_vec3(&i.intensity),
+        })
+    }
+
+    /// The light arriving at the points `p` (one per lane): the table of the module, with
+    /// L = v·(1/d), v = P − p, d = |v|, light arriving where 0 < d < ∞ and, for a spot, where
+    /// f_ang > 0.
+    #[inline(always)]
+    pub fn incidence<F: Float>(&self, p: &V3<F>) -> Incidence<F> {
+        let color = v3::splat(self.light.color);
+        let (position, attenuation) = match &self.light.kind {
+            LightKind::Directional { direction } => {
+                return Incidence {
+                    l: v3::splat(-*direction),
+                    distance: F::splat(f32::INFINITY),
+                    intensity: color,
+                    arrives: F::mask(u32::MAX),
+                };
+            }
             LightKind::Point {
                 position,
                 attenuation,
-            } => {
-                let (l, d) = towards(*position, p)?;
-                Some(Incident {
-                    l,
-                    distance: d,
-                    intensity: color * attenuation.factor(d),
-                })
             }
-            LightKind::Spot {
+            | LightKind::Spot {
                 position,
-                axis,
                 attenuation,
                 ..
-            } => {
-                let (l, d) = towards(*position, p)?;
-                // `prepare`, the only maker of a `Prepared`, gives every spot its cone.
-                let cone = self.cone?;
-                // V_obj = −L: from the light to the surface point.
-                let f_ang = cone.factor(axis.dot(-l));
-                (f_ang > 0.0).then(|| Incident {
-                    l,
-                    distance: d,
-                    intensity: color * (attenuation.factor(d) * f_ang),
-                })
-            }
+            } => (*position, attenuation),
+        };
+        let v = v3::sub(&v3::splat(position), p);
+        let d = v3::dot(&v, &v).sqrt();
+        let mut arrives = d.gt(F::splat(0.0)) & d.lt(F::splat(f32::INFINITY));
+        let l = v3::scale(&v, F::splat(1.0) / d);
+        let mut factor = attenuation.factor(d);
+        if let (LightKind::Spot { axis, .. }, Some(cone)) = (&self.light.kind, self.cone) {
+            // V_obj = −L: from the light to the surface point.
+            let f_ang = cone.factor(v3::dot(&v3::splat(*axis), &v3::neg(&l)));
+            arrives = arrives & f_ang.gt(F::splat(0.0));
+            factor = factor * f_ang;
+        }
+        Incidence {
+            l,
+            distance: d,
+            intensity: v3::scale(&color, factor),
+            arrives,
         }
     }
 }
@@ -279,14 +308,6 @@ impl Prepared<'_> {
 fn check_local(position: Vec3, a: &RadialAttenuation) -> Result<(), LightingError> {
     finite3("position", position)?;
     RadialAttenuation::new(a.a0, a.a1, a.a2).map(|_| ())
-}
-
-/// Unit vector from `p` to `light` and the distance, or `None` if they coincide.
-#[inline]
-fn towards(light: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
-    let v = light - p;
-    let d = v.length();
-    (d > 0.0 && d.is_finite()).then(|| (v * (1.0 / d), d))
 }
 
 #[cfg(test)]

@@ -19,6 +19,7 @@ use crate::Rgb;
 use crate::error::LightingError;
 use crate::validate::{colour, finite};
 use glam::Vec3;
+use lanes::{Float, V3, v3};
 
 /// Which highlight term the specular reflection uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -255,5 +256,36 @@ mod tests {
             .validated()
             .unwrap_err();
         assert_eq!(e.field, "ks");
+    }
+}
+
+/// What [`crate::terms`] reads of the materials of one point or of sixteen (one per lane): kd,
+/// ks and ns per lane, which lanes use Phong's highlight and which have one at all (ks ≠ 0).
+#[derive(Clone, Copy, Debug)]
+pub struct Reflectance<F: Float> {
+    /// Diffuse reflectance.
+    pub kd: V3<F>,
+    /// Specular reflectance.
+    pub ks: V3<F>,
+    /// Specular exponent.
+    pub ns: F,
+    /// Lanes whose highlight is Phong's V·R (the others Blinn-Phong's N·H).
+    pub phong: F::Mask,
+    /// Lanes with a highlight: ks ≠ 0.
+    pub shiny: F::Mask,
+}
+
+impl<F: Float> Reflectance<F> {
+    /// One material in every lane.
+    #[inline]
+    pub fn of(m: &Material) -> Self {
+        let all = |b: bool| F::mask(if b { u32::MAX } else { 0 });
+        Reflectance {
+            kd: v3::splat(m.kd),
+            ks: v3::splat(m.ks),
+            ns: F::splat(m.ns),
+            phong: all(m.specular_model == SpecularModel::Phong),
+            shiny: all(m.ks != Vec3::ZERO),
+        }
     }
 }

@@ -15,9 +15,10 @@
 //! its front, its shading normal turned towards the viewer.
 
 use crate::Rgb;
-use crate::light::Incident;
-use crate::material::{Material, SpecularModel};
+use crate::light::{Incidence, Incident};
+use crate::material::{Material, Reflectance};
 use glam::Vec3;
+use lanes::{Float, V3, v3};
 
 /// Where and how a surface is seen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,31 +101,114 @@ pub fn ambient_term(material: &Material, ambient: Rgb) -> Rgb {
 /// The diffuse and specular terms of one light at a point, before visibility.
 #[inline]
 pub fn light_terms(surface: &SurfacePoint, material: &Material, incident: &Incident) -> LightTerms {
-    let n = surface.facing_normal();
-    let l = incident.l;
-    let n_dot_l = n.dot(l);
-    // Lit from the front: chosen by a select, not a branch (which way it goes is a coin toss
-    // from one pixel to the next along a silhouette).
-    let front = n_dot_l > 0.0;
-    let diffuse = material.kd * incident.intensity * n_dot_l;
-    let diffuse = Vec3::select(glam::BVec3::splat(front), diffuse, Vec3::ZERO);
-    if material.ks == Vec3::ZERO {
-        // No highlight to weigh: skip the power (the result would be ks·… = 0 anyway).
-        return LightTerms {
+    let t = terms::<f32>(
+        &Surface::from(surface),
+        &Reflectance::of(material),
+        &Incidence {
+            l: incident.l.to_array(),
+            distance: incident.distance,
+            intensity: incident.intensity.to_array(),
+            arrives: true,
+        },
+    );
+    LightTerms {
+        diffuse: v3::to_vec3(&t.diffuse),
+        specular: v3::to_vec3(&t.specular),
+    }
+}
+
+/// Where and how one surface point, or sixteen (one per lane), are seen: [`SurfacePoint`] over
+/// a lane type.
+#[derive(Clone, Copy, Debug)]
+pub struct Surface<F> {
+    /// Positions.
+    pub position: V3<F>,
+    /// Unit shading normals (either side; each is turned towards its viewer).
+    pub normal: V3<F>,
+    /// Unit vectors towards the viewer.
+    pub view: V3<F>,
+}
+
+impl From<&SurfacePoint> for Surface<f32> {
+    fn from(s: &SurfacePoint) -> Self {
+        Surface {
+            position: s.position.to_array(),
+            normal: s.normal.to_array(),
+            view: s.view.to_array(),
+        }
+    }
+}
+
+/// One light's diffuse and specular terms at one point or at sixteen: [`LightTerms`] over a lane
+/// type.
+#[derive(Clone, Copy, Debug)]
+pub struct Terms<F> {
+    /// kd·I·max(N·L, 0).
+    pub diffuse: V3<F>,
+    /// ks·I·(highlight)^ns, zero where N·L ≤ 0.
+    pub specular: V3<F>,
+}
+
+impl<F: Float> Terms<F> {
+    /// Where the light adds something: diffuse + specular > 0 in some channel.
+    #[inline(always)]
+    pub fn contributes(&self) -> F::Mask {
+        let sum = v3::add(&self.diffuse, &self.specular);
+        let zero = F::splat(0.0);
+        sum[0].gt(zero) | sum[1].gt(zero) | sum[2].gt(zero)
+    }
+}
+
+/// The diffuse and specular terms of one light, before visibility, at one point or at sixteen
+/// (the module's formulas, lane by lane): N is the shading normal turned to the viewer;
+/// diffuse = (kd·I)·(N·L) where N·L > 0; the highlight, where N·L > 0 and ks ≠ 0, is
+/// N·unit(L + V) (Blinn-Phong, 0 where L + V = 0) or V·(2(N·L)N − L) (Phong), and
+/// specular = (ks·I)·max(highlight, 0)^ns. Lanes where the light does not arrive hold no meaning.
+#[inline(always)]
+pub fn terms<F: Float>(
+    surface: &Surface<F>,
+    m: &Reflectance<F>,
+    incident: &Incidence<F>,
+) -> Terms<F> {
+    let zero = F::splat(0.0);
+    let back = v3::dot(&surface.normal, &surface.view).lt(zero);
+    let n = v3::select(back, &v3::neg(&surface.normal), &surface.normal);
+    let l = &incident.l;
+    let n_dot_l = v3::dot(&n, l);
+    // Lit from the front: a selection, not a branch (which way it goes is a coin toss from one
+    // pixel to the next along a silhouette).
+    let front = n_dot_l.gt(zero);
+    let kd_i = v3::mul(&m.kd, &incident.intensity);
+    let diffuse = v3::only(front, &v3::scale(&kd_i, n_dot_l));
+    let lit = front & m.shiny;
+    if !F::any(lit) {
+        return Terms {
             diffuse,
-            specular: Vec3::ZERO,
+            specular: [zero; 3],
         };
     }
-    if !front {
-        return LightTerms::default();
-    }
-    let highlight = match material.specular_model {
-        SpecularModel::BlinnPhong => n.dot((l + surface.view).normalize_or_zero()),
-        SpecularModel::Phong => surface.view.dot(2.0 * n_dot_l * n - l),
+    let blinn = || {
+        v3::dot(
+            &n,
+            &v3::normalize_or(&v3::add(l, &surface.view), &[zero; 3]),
+        )
     };
-    LightTerms {
+    let phong = || {
+        let r = v3::sub(&v3::scale(&n, F::splat(2.0) * n_dot_l), l);
+        v3::dot(&surface.view, &r)
+    };
+    let highlight = if !F::any(m.phong) {
+        blinn()
+    } else if !F::any(!m.phong) {
+        phong()
+    } else {
+        F::select(m.phong, phong(), blinn())
+    };
+    let ks_i = v3::mul(&m.ks, &incident.intensity);
+    let power = highlight.max(zero).powf(m.ns);
+    Terms {
         diffuse,
-        specular: material.ks * incident.intensity * highlight.max(0.0).powf(material.ns),
+        specular: v3::only(lit, &v3::scale(&ks_i, power)),
     }
 }
 

@@ -4,6 +4,7 @@
 
 use geometry::{Ray, RayPacket};
 use glam::Vec3;
+use lanes::{Float, V3, v3};
 use wide::f32x16;
 
 /// A pinhole camera.
@@ -63,27 +64,28 @@ pub struct Raster {
 }
 
 impl Raster {
+    /// The unit directions through image positions (x, y) in pixels, one or sixteen at once:
+    /// unit(corner + x·step_x + y·step_y).
+    #[inline(always)]
+    pub fn directions<F: Float>(&self, x: F, y: F) -> V3<F> {
+        let s = F::splat;
+        let d = std::array::from_fn(|a| {
+            s(self.corner[a]) + s(self.step_x[a]) * x + s(self.step_y[a]) * y
+        });
+        v3::normalize(&d)
+    }
+
     /// The ray through image position (x, y) in pixels, unit direction.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
-        let d = self.corner + self.step_x * x + self.step_y * y;
-        Ray::new(self.eye, d * (1.0 / d.length()))
+        Ray::new(self.eye, Vec3::from_array(self.directions(x, y)))
     }
 
     /// The rays through the first `len` of sixteen image positions `(x[k], y[k])`, as a
-    /// [`RayPacket`] (in structure-of-arrays form, handed to the BVH as they are),
-    /// worked out sixteen lanes at once with the same operations in the same order as
-    /// [`Raster::ray`], so every ray is the same bits (a square root and a division per ray are
-    /// the cost of `ray`).
+    /// [`RayPacket`] (in structure-of-arrays form, handed to the BVH as they are).
     pub fn packet(&self, x: &[f32; 16], y: &[f32; 16], len: usize) -> RayPacket {
-        let (x, y) = (f32x16::new(*x), f32x16::new(*y));
-        let axis = |a: usize| {
-            let s = f32x16::splat;
-            s(self.corner[a]) + s(self.step_x[a]) * x + s(self.step_y[a]) * y
-        };
-        let d = [axis(0), axis(1), axis(2)];
-        let inv = f32x16::ONE / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        RayPacket::from_origin(self.eye, d.map(|c| (c * inv).to_array()), len)
+        let d = self.directions(f32x16::new(*x), f32x16::new(*y));
+        RayPacket::from_origin(self.eye, v3::arrays(&d), len)
     }
 }
 
@@ -106,7 +108,7 @@ mod tests {
     }
 
     #[test]
-    fn sixteen_rays_at_once_are_the_same_bits_as_one_at_a_time() {
+    fn a_packets_rays_are_the_unit_directions_through_their_positions() {
         let c = Camera::look_at(
             Vec3::new(1.0, 2.0, 5.0),
             Vec3::new(-0.3, 0.1, 0.0),
@@ -121,12 +123,21 @@ mod tests {
             let packet = raster.packet(&x, &y, 16);
             assert_eq!(packet.len, 16);
             for k in 0..16 {
-                let (one, out) = (raster.ray(x[k], y[k]), packet.ray(k));
-                assert_eq!(out.origin, one.origin);
-                assert_eq!(
-                    out.direction.to_array().map(f32::to_bits),
-                    one.direction.to_array().map(f32::to_bits)
+                // The pinhole in f64: forward + (2x/W − 1)·tan·W/H·right + (1 − 2y/H)·tan·up.
+                let (w, h) = (1023.0f64, 517.0f64);
+                let t = c.tan_half_fov as f64;
+                let sx = (2.0 * x[k] as f64 / w - 1.0) * t * w / h;
+                let sy = (1.0 - 2.0 * y[k] as f64 / h) * t;
+                let want = (c.forward.as_dvec3() + c.right.as_dvec3() * sx + c.up.as_dvec3() * sy)
+                    .normalize();
+                let out = packet.ray(k);
+                assert_eq!(out.origin, c.eye);
+                assert!(
+                    (out.direction.as_dvec3() - want).length() < 1e-6,
+                    "lane {k}"
                 );
+                let one = raster.ray(x[k], y[k]).direction;
+                assert_eq!(one, out.direction);
             }
         }
     }

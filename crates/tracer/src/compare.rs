@@ -29,8 +29,8 @@ pub struct LightShadowReport {
 
 /// Per-light shadow statistics of a film.
 pub fn shadow_reports(film: &Film, names: &[String]) -> Vec<LightShadowReport> {
-    let n = film.ambient.len().max(1) as f64;
-    let total: f64 = (0..film.ambient.len())
+    let n = film.pixels().max(1) as f64;
+    let total: f64 = (0..film.pixels())
         .map(|i| luminance(film.unshadowed(i)) as f64)
         .sum();
     names
@@ -59,7 +59,7 @@ pub fn compare_picture(film: &Film, exposure: f32, tone: Tone) -> Picture {
     let (w, h) = (film.width, film.height);
     let shadowed = Picture::from_linear(w, h, film.shadowed_image(), exposure, tone);
     let unshadowed = Picture::from_linear(w, h, &film.unshadowed_image(), exposure, tone);
-    let diff: Vec<f32> = (0..film.ambient.len())
+    let diff: Vec<f32> = (0..film.pixels())
         .map(|i| (luminance(film.unshadowed(i)) - luminance(film.shadowed(i))).max(0.0))
         .collect();
     let max = diff.iter().copied().fold(0.0f32, f32::max);

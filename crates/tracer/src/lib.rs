@@ -6,11 +6,13 @@
 
 #![deny(missing_docs)]
 
+mod batch;
 mod camera;
 mod compare;
 mod error;
 mod film;
 mod output;
+mod parts;
 #[cfg(test)]
 mod reference;
 mod render;
@@ -27,6 +29,7 @@ pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
 pub use error::TracerError;
 pub use film::{Film, Layers, luminance};
 pub use output::{Picture, atomic_write, write_exr, write_png};
+pub use parts::Part;
 pub use render::{RenderOptions, render};
 pub use sampler::sample_offset;
 pub use scene::{MAX_IMAGE_SIDE, MAX_SPP, Scene, SceneLight, Settings};

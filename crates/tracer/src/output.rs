@@ -11,6 +11,7 @@
 
 use crate::error::TracerError;
 use crate::film::Film;
+use crate::parts::Part;
 use crate::tonemap::{Tone, encode_scaled};
 use glam::Vec3;
 use image::ImageEncoder;
@@ -129,10 +130,11 @@ pub fn write_exr(film: &Film, lights: &[String], path: &Path) -> Result<(), Trac
     };
     rgb("", shadowed);
     rgb("unshadowed", &unshadowed);
-    rgb("ambient", &film.ambient);
-    rgb("emission", &film.emission);
-    rgb("diffuse", &film.diffuse);
-    rgb("specular", &film.specular);
+    for part in Part::ALL {
+        if let Some(name) = part.exr_layer() {
+            rgb(name, film.part(part));
+        }
+    }
     for (name, vis) in lights.iter().zip(&film.visibility) {
         channels.push(AnyChannel::new(
             format!("shadow.{name}").as_str(),

@@ -2,11 +2,13 @@
 //! camera ray and one shadow ray at a time, summed in the same order as the packet renderer.
 //! The tiled packet render must give the same film, bit for bit.
 
-use crate::film::{Film, Layers, PixelSum, luminance};
+use crate::film::{Film, Layers, Parts, luminance};
+use crate::parts::Part;
 use crate::render::shadow_reach;
 use crate::sampler::sample_offset;
 use crate::scene::Scene;
 use geometry::offset_ray_origin;
+use glam::Vec3;
 use lighting::{Shaded, SurfacePoint, light_terms};
 
 /// Renders `scene` pixel by pixel, sample by sample, with shadows.
@@ -20,14 +22,16 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
     let inv = 1.0 / s.spp as f32;
     for i in 0..pixels {
         let (x, y) = (i as u32 % s.width, i as u32 / s.width);
-        let mut sum = PixelSum::default();
+        // The pixel's sums over its samples, one per part.
+        let mut sum: Parts = [Vec3::ZERO; Part::COUNT];
+        let mut add = |part: Part, v: Vec3| sum[part.index()] += v;
         for sample in 0..s.spp {
             let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
             let ray = scene
                 .camera
                 .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
             let Some(hit) = scene.bvh.closest_hit(&ray, 0.0, f32::INFINITY) else {
-                sum.emission += s.background;
+                add(Part::Emission, s.background);
                 film.visibility.iter_mut().for_each(|v| v[i] += 1.0);
                 continue;
             };
@@ -37,11 +41,12 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
                 normal: hit.shading_normal,
                 view: -ray.direction,
             };
-            let mut shaded = Shaded {
-                ambient: lighting::ambient_term(material, scene.ambient),
-                emission: material.ke,
-                ..Shaded::default()
-            };
+            add(
+                Part::Ambient,
+                lighting::ambient_term(material, scene.ambient),
+            );
+            add(Part::Emission, material.ke);
+            let mut shaded = Shaded::default();
             for (l, sl) in scene.lights.iter().enumerate() {
                 let mut v = 1.0;
                 if let Some(incident) = sl.light.illuminate(hit.position) {
@@ -60,9 +65,12 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
                 }
                 film.visibility[l][i] += v;
             }
-            sum.add(&shaded);
+            add(Part::Diffuse, shaded.diffuse);
+            add(Part::Specular, shaded.specular);
+            add(Part::UnshadowedDiffuse, shaded.unshadowed_diffuse);
+            add(Part::UnshadowedSpecular, shaded.unshadowed_specular);
         }
-        film.set(i, &sum.means(inv));
+        film.set(i, &sum.map(|p| p * inv));
         for l in 0..lights {
             film.visibility[l][i] *= inv;
             film.blocked[l][i] *= inv;
@@ -121,9 +129,9 @@ mod tests {
                 layers: Layers::Image,
                 ..options
             };
-            let (mut picture, _) = render(&scene, &image_only).expect("render");
+            let (picture, _) = render(&scene, &image_only).expect("render");
             assert_eq!(picture.image, reference.image);
-            assert!(picture.parts_mut().iter().all(|layer| layer.is_empty()));
+            assert!(picture.parts.iter().all(|layer| layer.is_empty()));
             assert!(picture.visibility.is_empty() && picture.blocked.is_empty());
         }
     }

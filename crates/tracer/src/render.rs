@@ -13,15 +13,17 @@
 //! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on
 //! its own samples, so the result is the same bits for any number of threads and any schedule.
 
+use crate::batch::RayBatch;
 use crate::error::TracerError;
 use crate::film::{Film, Layers};
+use crate::parts::Part;
 use crate::sampler::sample_offset;
 use crate::scene::{Scene, Settings};
 use crate::stats::{RayCounts, RenderStats};
-use crate::tile::{Tile, trace_packet};
+use crate::tile::{Frame, LightLayers, Tile};
 use geometry::{PACKET, huge_vec};
 use glam::Vec3;
-use lighting::lane;
+use lanes::{V3, v3};
 use rayon::prelude::*;
 use std::time::Instant;
 use wide::f32x16;
@@ -48,11 +50,11 @@ pub struct RenderOptions<'a> {
     pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
 }
 
-/// One band's slices of the film: the picture, and (empty unless all layers are kept) the six
-/// part layers and the per-light buffers (pixel-major).
+/// One band's slices of the film: the picture, and (empty unless all layers are kept) the part
+/// layers and the per-light buffers (pixel-major).
 struct Band<'f> {
     image: &'f mut [Vec3],
-    parts: [&'f mut [Vec3]; 6],
+    parts: [&'f mut [Vec3]; Part::COUNT],
     vis: &'f mut [f32],
     blocked: &'f mut [f32],
 }
@@ -84,7 +86,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
         // The picture is taken out while the part layers are borrowed, and put back after.
         let mut image = std::mem::take(&mut film.image);
         // A layer that is not kept is empty: its bands get empty slices (`unwrap_or_default`).
-        let mut parts = film.parts_mut().map(|layer| layer.chunks_mut(n));
+        let mut parts = film.parts.each_mut().map(|layer| layer.chunks_mut(n));
         let mut vis = vis.chunks_mut(n * stride);
         let mut blocked = blocked.chunks_mut(n * stride);
         let bands: Vec<Band> = image
@@ -158,8 +160,10 @@ fn render_band<const ALL: bool>(
     let w = s.width as usize;
     let rows = image.len() / w;
     let inv = 1.0 / s.spp as f32;
+    let lights = scene.lights.len();
     let mut counts = RayCounts::default();
-    let mut tile = Tile::new();
+    let mut tile = Tile::new(lights);
+    let frame = Frame { scene, options };
     let raster = scene.camera.raster(s.width, s.height);
     for ty in (0..rows).step_by(TILE) {
         for tx in (0..w).step_by(TILE) {
@@ -178,7 +182,12 @@ fn render_band<const ALL: bool>(
                 let lanes = (ty..ty + th).flat_map(|y| (tx..tx + tw).map(move |x| (x, y)));
                 lanes.enumerate().for_each(|(k, xy)| set(k, xy));
             }
-            let pixels = &pixels[..n];
+            let mut layers = LightLayers {
+                pixels: &pixels[..n],
+                stride,
+                vis: &mut *vis,
+                blocked: &mut *blocked,
+            };
             tile.clear_sums();
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
@@ -187,42 +196,37 @@ fn render_band<const ALL: bool>(
                     let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
-                tile.camera = raster.packet(&sx, &sy, n);
-                trace_packet::<ALL>(
-                    scene,
-                    options,
-                    &mut tile,
-                    pixels,
-                    stride,
-                    vis,
-                    blocked,
-                    &mut counts,
-                );
+                tile.camera = RayBatch::camera(raster.packet(&sx, &sy, n));
+                tile.trace_sample::<ALL>(&frame, &mut layers, &mut counts);
             }
-            // The means, as PixelSum::means and film::shadowed work them out, lane by lane.
-            let means = tile.sums.map(|part| part.map(|c| c * f32x16::splat(inv)));
-            let picture = std::array::from_fn::<_, 3, _>(|a| {
-                (means[0][a] + means[1][a] + means[2][a] + means[3][a]).to_array()
-            });
-            for (k, &p) in pixels.iter().enumerate() {
+            // The means, as the oracle works them out, lane by lane.
+            let means = tile.sums.map(|part| v3::scale(&part, f32x16::splat(inv)));
+            let picture = v3::arrays(&sum_rows(&means, &Part::SHADOWED));
+            for (k, &p) in pixels[..n].iter().enumerate() {
                 image[p] = Vec3::new(picture[0][k], picture[1][k], picture[2][k]);
                 if !ALL {
                     continue;
                 }
                 for (layer, part) in parts.iter_mut().zip(&means) {
-                    layer[p] = lane(part, k);
+                    layer[p] = v3::lane(part, k);
                 }
-                let l = scene.lights.len();
-                vis[p * stride..p * stride + l]
-                    .iter_mut()
-                    .for_each(|v| *v *= inv);
-                blocked[p * stride..p * stride + l]
-                    .iter_mut()
-                    .for_each(|b| *b *= inv);
+                for buf in [&mut *vis, &mut *blocked] {
+                    buf[p * stride..p * stride + lights]
+                        .iter_mut()
+                        .for_each(|v| *v *= inv);
+                }
             }
         }
     }
     counts
+}
+
+/// The sum of the rows of the parts named by `which`, added in that order (as
+/// [`crate::film::sum_of`] adds one pixel's).
+fn sum_rows(parts: &[V3<f32x16>; Part::COUNT], which: &[Part]) -> V3<f32x16> {
+    let mut it = which.iter();
+    let first = it.next().map_or([f32x16::ZERO; 3], |p| parts[p.index()]);
+    it.fold(first, |s, p| v3::add(&s, &parts[p.index()]))
 }
 
 /// How far a shadow ray towards a light `distance` away goes: short of a local light by

@@ -1,42 +1,132 @@
-//! One sample of a 4×4 tile, its sixteen pixels at once: the camera packet's closest hits come
-//! back as rows (one lane per pixel), and for each light the incident light, the diffuse and
-//! specular terms, the shadow-ray origins and the shadow packet are worked out for all lanes
-//! together ([`lighting::light_terms_lanes`], [`geometry::offset_ray_origins`],
-//! [`geometry::Bvh::occluded_rows`]). Each pixel's sums over its samples are kept the same way,
-//! as rows of the film's six parts, so one SIMD operation adds a part for the whole tile. Every
-//! lane takes the same operations in the same order as one pixel traced on its own, so the film
-//! is the same bits as the one-ray-at-a-time oracle's (tested).
+//! One sample of a 4×4 tile, its sixteen pixels at once, as stages over ray batches
+//! ([`crate::batch`]): the camera batch's closest hits come back as rows (one lane per pixel);
+//! [`Tile::shade`] lights them with the model written over sixteen lanes
+//! ([`lighting::Prepared::incidence`], [`lighting::terms`]) and queues one [`ShadowBatch`] per
+//! light sample; [`Tile::trace_shadows`] traces each ([`geometry::Bvh::occluded_rows`]) and adds
+//! what comes back clear. Each pixel's sums over its samples are rows of the picture's parts
+//! ([`Part`]), so one SIMD operation adds a part for the whole tile. Every lane takes the same
+//! operations in the same order as one pixel traced on its own, so the film is the same bits as
+//! the one-ray-at-a-time oracle's (tested).
 
+use crate::batch::{Purpose, RayBatch, ShadowBatch, ShadowQueue};
 use crate::film::luminance;
+use crate::parts::Part;
 use crate::render::{RenderOptions, shadow_reach};
 use crate::scene::Scene;
 use crate::stats::RayCounts;
-use geometry::{HitRows, PACKET, RayPacket, offset_ray_origins};
+use geometry::{HitRows, PACKET, offset_ray_origins};
 use glam::Vec3;
-use lighting::{SurfaceLanes, lane_mask, lanes, light_terms_lanes};
+use lanes::{Float, V3, lane_mask, lanes, v3};
+use lighting::{Reflectance, Surface, terms};
 use wide::f32x16;
+
+/// Sixteen lanes' sums, one row per channel.
+type Rows = V3<f32x16>;
+
+/// Every part of every pixel at zero.
+const NO_SUMS: [Rows; Part::COUNT] = [[f32x16::ZERO; 3]; Part::COUNT];
+
+/// What every tile of a frame shares: the scene and how it is rendered.
+pub(crate) struct Frame<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The render's options.
+    pub options: &'a RenderOptions<'a>,
+}
+
+/// Where a tile writes its per-light layers: the band's buffers (pixel-major, `stride` values
+/// a pixel), and the band pixel of each of the tile's lanes. Empty unless every layer is kept.
+pub(crate) struct LightLayers<'b> {
+    /// The band pixel of each lane.
+    pub pixels: &'b [usize],
+    /// Values per pixel (the number of lights, at least 1).
+    pub stride: usize,
+    /// Per pixel and light, the samples that reached the light.
+    pub vis: &'b mut [f32],
+    /// Per pixel and light, the luminance its shadows took.
+    pub blocked: &'b mut [f32],
+}
+
+impl LightLayers<'_> {
+    /// The index of lane `k`'s value for light `l`.
+    #[inline]
+    fn at(&self, k: usize, l: usize) -> usize {
+        self.pixels[k] * self.stride + l
+    }
+}
 
 /// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
 pub(crate) struct Tile {
-    /// The sample's camera rays, one per lane (in structure-of-arrays form).
-    pub camera: RayPacket,
+    /// The sample's camera rays, one per lane.
+    pub camera: RayBatch,
     /// Their closest hits.
     hits: HitRows,
-    /// Each pixel's sums over its samples, one lane per pixel: the film's six parts (ambient,
-    /// emission, diffuse, specular, unshadowed diffuse and specular), each as rows of x, y, z.
-    /// A lane takes the same additions in the same order as a pixel's `PixelSum`.
-    pub sums: [[f32x16; 3]; 6],
+    /// This sample's lit parts, summed over the lights in order (the other rows unused).
+    sample: [Rows; Part::COUNT],
+    /// The sample's shadow batches.
+    shadows: ShadowQueue,
+    /// Each pixel's sums over its samples, one lane per pixel and one entry per part. A lane
+    /// takes the same additions in the same order as a pixel traced on its own.
+    pub sums: [Rows; Part::COUNT],
 }
 
-/// Every part of every pixel at zero.
-const NO_SUMS: [[f32x16; 3]; 6] = [[f32x16::ZERO; 3]; 6];
+/// `x` in the lanes of `on`, +0 in the others: added to a sum (never −0 here), it leaves the
+/// sum as it is, as a pixel that skips the addition would.
+#[inline(always)]
+fn only(on: f32x16, x: &Rows) -> Rows {
+    v3::only(on, x)
+}
+
+/// Adds `x` to `sum`, lane by lane.
+#[inline(always)]
+fn add(sum: &mut Rows, x: &Rows) {
+    *sum = v3::add(sum, x);
+}
+
+/// The ka, kd and ke rows and the [`Reflectance`] of each hit lane's material. Lanes that
+/// missed hold no meaning.
+fn materials(scene: &Scene, hits: &HitRows) -> ([Rows; 2], Reflectance<f32x16>) {
+    let material = |k: usize| &scene.materials[hits.material[k] as usize];
+    let mut hit = lanes(hits.found);
+    let Some(first) = hit.next() else {
+        return ([[f32x16::ZERO; 3]; 2], Reflectance::of(&scene.materials[0]));
+    };
+    if hit.all(|k| hits.material[k] == hits.material[first]) {
+        // One material for the whole packet (the common case): its colours in every lane.
+        let m = material(first);
+        return ([v3::splat(m.ka), v3::splat(m.ke)], Reflectance::of(m));
+    }
+    let mut rows = [[[0.0f32; PACKET]; 3]; 4];
+    let mut ns = [0.0f32; PACKET];
+    let (mut phong, mut shiny) = (0u32, 0u32);
+    for k in lanes(hits.found) {
+        let m = material(k);
+        for (row, v) in rows.iter_mut().zip([m.ka, m.ke, m.kd, m.ks]) {
+            (row[0][k], row[1][k], row[2][k]) = (v.x, v.y, v.z);
+        }
+        ns[k] = m.ns;
+        phong |= u32::from(m.specular_model == lighting::SpecularModel::Phong) << k;
+        shiny |= u32::from(m.ks != Vec3::ZERO) << k;
+    }
+    let [ka, ke, kd, ks] = rows.map(|r| v3::rows(&r));
+    let reflectance = Reflectance {
+        kd,
+        ks,
+        ns: f32x16::new(ns),
+        phong: lane_mask(phong),
+        shiny: lane_mask(shiny),
+    };
+    ([ka, ke], reflectance)
+}
 
 impl Tile {
-    /// A tile with no rays and zero sums.
-    pub fn new() -> Self {
+    /// A tile with no rays and zero sums, with room for `lights` shadow batches a sample.
+    pub fn new(lights: usize) -> Self {
         Tile {
-            camera: RayPacket::EMPTY,
+            camera: RayBatch::EMPTY,
             hits: HitRows::EMPTY,
+            sample: NO_SUMS,
+            shadows: ShadowQueue::with_capacity(lights),
             sums: NO_SUMS,
         }
     }
@@ -45,147 +135,165 @@ impl Tile {
     pub fn clear_sums(&mut self) {
         self.sums = NO_SUMS;
     }
-}
 
-/// The ka, kd and ke of each hit lane's material as rows, and the lanes whose material has a
-/// highlight (ks ≠ 0). Lanes that missed hold no meaning.
-fn materials(scene: &Scene, hits: &HitRows) -> ([[f32x16; 3]; 3], u32) {
-    let colours = |m: &lighting::Material| [m.ka, m.kd, m.ke];
-    let shiny = |m: &lighting::Material| m.ks != Vec3::ZERO;
-    let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    let mut hit = lanes(hits.found);
-    let Some(first) = hit.next() else {
-        return ([[f32x16::ZERO; 3]; 3], 0);
-    };
-    if hit.all(|k| hits.material[k] == hits.material[first]) {
-        // One material for the whole packet (the common case): its colours in every lane.
-        let m = material(first);
-        let rows = colours(m).map(|c| c.to_array().map(f32x16::splat));
-        return (rows, if shiny(m) { hits.found } else { 0 });
-    }
-    let mut rows = [[[0.0f32; PACKET]; 3]; 3];
-    let mut shiny_lanes = 0u32;
-    for k in lanes(hits.found) {
-        for (row, v) in rows.iter_mut().zip(colours(material(k))) {
-            (row[0][k], row[1][k], row[2][k]) = (v.x, v.y, v.z);
+    /// One sample of every pixel of the tile: the camera batch traced, shaded and its shadow
+    /// batches traced; each lane's parts added to its sums and (if `ALL`) its per-light
+    /// visibility and the luminance shadows took to `layers`.
+    pub fn trace_sample<const ALL: bool>(
+        &mut self,
+        frame: &Frame,
+        layers: &mut LightLayers,
+        counts: &mut RayCounts,
+    ) {
+        let n = layers.pixels.len();
+        match self.camera.purpose {
+            Purpose::Camera => counts.primary += n as u64,
         }
-        shiny_lanes |= u32::from(shiny(material(k))) << k;
-    }
-    (rows.map(|c| c.map(f32x16::new)), shiny_lanes)
-}
-
-/// Adds `x` to `sum`, lane by lane.
-fn add(sum: &mut [f32x16; 3], x: &[f32x16; 3]) {
-    for (s, x) in sum.iter_mut().zip(x) {
-        *s += *x;
-    }
-}
-
-/// `x` in the lanes of `on`, +0 in the others: added to a sum (never −0 here), it leaves the
-/// sum as it is, as a pixel that skips the addition would.
-fn only(on: f32x16, x: &[f32x16; 3]) -> [f32x16; 3] {
-    x.map(|c| on.bitselect(c, f32x16::ZERO))
-}
-
-/// One sample of every pixel of a tile: adds each lane's parts to its sum, and (if `ALL`) its
-/// per-light visibility to `vis` and the luminance shadows took to `blocked` at the lane's pixel.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn trace_packet<const ALL: bool>(
-    scene: &Scene,
-    options: &RenderOptions,
-    tile: &mut Tile,
-    pixels: &[usize],
-    stride: usize,
-    vis: &mut [f32],
-    blocked: &mut [f32],
-    counts: &mut RayCounts,
-) {
-    let n = pixels.len();
-    counts.primary += n as u64;
-    let hits = &mut tile.hits;
-    scene
-        .bvh
-        .closest_hit_rows(&tile.camera, 0.0, f32::INFINITY, hits);
-    let lights = scene.lights.len();
-    let hit_lanes = hits.found;
-    let hit = lane_mask(hit_lanes);
-    let (colours, shiny) = materials(scene, hits);
-    if ALL {
-        for k in lanes(!hit_lanes & ((1 << n) - 1)) {
-            vis[pixels[k] * stride..pixels[k] * stride + lights]
-                .iter_mut()
-                .for_each(|v| *v += 1.0);
-        }
-    }
-    counts.primary_hits += u64::from(hit_lanes.count_ones());
-    let [ka, kd, ke] = colours;
-    // ka·Ia and ke where a ray hit, the background's emission where it missed.
-    let (ambient, background) = (scene.ambient, options.settings.background);
-    let lit_ambient = std::array::from_fn(|a| ka[a] * f32x16::splat(ambient[a]));
-    add(&mut tile.sums[0], &only(hit, &lit_ambient));
-    let emission = std::array::from_fn(|a| hit.bitselect(ke[a], f32x16::splat(background[a])));
-    add(&mut tile.sums[1], &emission);
-    if hit_lanes == 0 {
-        return;
-    }
-    let rows = |r: &[[f32; PACKET]; 3]| r.map(f32x16::new);
-    let geometric = rows(&hits.geometric_normal);
-    let surface = SurfaceLanes {
-        position: rows(&hits.position),
-        normal: rows(&hits.shading_normal),
-        view: tile.camera.directions.map(|d| -f32x16::new(d)),
-    };
-    let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    // This sample's Σ v_l·diffuse_l, Σ v_l·specular_l and (if ALL) Σ diffuse_l, Σ specular_l.
-    let mut shaded = [[f32x16::ZERO; 3]; 4];
-    for (l, sl) in scene.lights.iter().enumerate() {
-        let cast = options.shadows && sl.shadows;
-        // A spot's cone cosines once per packet, not once per lane.
-        let light = sl.light.prepare();
-        let incident = light.illuminate_lanes(&surface.position, hit_lanes);
-        // The lanes the light arrives at (`lit`), and those it adds something to (`traced`).
-        let lit = incident.arrives;
+        let rays = &self.camera.rays;
+        frame
+            .scene
+            .bvh
+            .closest_hit_rows(rays, 0.0, f32::INFINITY, &mut self.hits);
+        counts.primary_hits += u64::from(self.hits.found.count_ones());
         if ALL {
-            for k in lanes(hit_lanes & !lit) {
-                vis[pixels[k] * stride + l] += 1.0;
+            // A miss sees every light (there is nothing to shadow).
+            let lights = frame.scene.lights.len();
+            for k in lanes(!self.hits.found & lanes::mask::first(n)) {
+                let i = layers.at(k, 0);
+                layers.vis[i..i + lights].iter_mut().for_each(|v| *v += 1.0);
             }
         }
-        let terms = light_terms_lanes(&surface, &kd, &incident, shiny, material);
-        let mut blocked_lanes = 0u32;
-        let traced = if cast { terms.contributes() & lit } else { 0 };
-        if traced != 0 {
-            let origins = offset_ray_origins(&surface.position, &geometric, &incident.l);
-            let rays = RayPacket {
-                origins: origins.map(|o| o.to_array()),
-                directions: incident.l.map(|d| d.to_array()),
-                len: PACKET,
-            };
-            let reach = incident.distance.to_array().map(shadow_reach);
-            blocked_lanes = scene.bvh.occluded_rows(&rays, reach, traced);
+        if self.shade::<ALL>(frame, layers) {
+            self.trace_shadows::<ALL>(frame, layers, counts);
         }
-        counts.shadow += u64::from(traced.count_ones());
-        counts.shadow_blocked += u64::from(blocked_lanes.count_ones());
-        // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
-        let on = lane_mask(lit);
-        let v = lane_mask(blocked_lanes).bitselect(f32x16::ZERO, f32x16::ONE);
-        add(&mut shaded[0], &only(on, &terms.diffuse.map(|c| c * v)));
-        add(&mut shaded[1], &only(on, &terms.specular.map(|c| c * v)));
-        if ALL {
-            add(&mut shaded[2], &only(on, &terms.diffuse));
-            add(&mut shaded[3], &only(on, &terms.specular));
-            for k in lanes(lit) {
-                let idx = pixels[k] * stride + l;
-                if blocked_lanes & (1 << k) != 0 {
-                    let t = terms.lane(k);
-                    blocked[idx] += luminance(t.diffuse + t.specular);
-                } else {
-                    vis[idx] += 1.0;
+    }
+
+    /// The shading stage: ka·Ia and ke (the background where a ray missed) into the sums; for
+    /// each light, its incident light and terms at every hit, the unshadowed parts (if `ALL`)
+    /// into the sample's sums, and a shadow batch queued with the contributions. False when no
+    /// lane hit.
+    fn shade<const ALL: bool>(&mut self, frame: &Frame, layers: &mut LightLayers) -> bool {
+        let (scene, options) = (frame.scene, frame.options);
+        let hits = &self.hits;
+        let hit = lane_mask(hits.found);
+        let weight = &self.camera.weight;
+        let ([ka, ke], reflectance) = materials(scene, hits);
+        let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
+        add(
+            &mut self.sums[Part::Ambient.index()],
+            &only(hit, &lit_ambient),
+        );
+        let background = v3::splat(options.settings.background);
+        let emission = v3::select(hit, &v3::mul(&ke, weight), &v3::mul(&background, weight));
+        add(&mut self.sums[Part::Emission.index()], &emission);
+        if hits.found == 0 {
+            return false;
+        }
+        let surface = Surface {
+            position: v3::rows(&hits.position),
+            normal: v3::rows(&hits.shading_normal),
+            view: v3::neg(&v3::rows(&self.camera.rays.directions)),
+        };
+        let geometric = v3::rows(&hits.geometric_normal);
+        self.sample = NO_SUMS;
+        for (l, sl) in scene.lights.iter().enumerate() {
+            // A spot's cone cosines once per batch, not once per lane.
+            let incident = sl.light.prepare().incidence(&surface.position);
+            let lit = f32x16::bits(incident.arrives) & hits.found;
+            if ALL {
+                for k in lanes(hits.found & !lit) {
+                    layers.vis[layers.at(k, l)] += 1.0;
+                }
+            }
+            let t = terms(&surface, &reflectance, &incident);
+            let (diffuse, specular) = (v3::mul(&t.diffuse, weight), v3::mul(&t.specular, weight));
+            let on = lane_mask(lit);
+            if ALL {
+                add(
+                    &mut self.sample[Part::UnshadowedDiffuse.index()],
+                    &only(on, &diffuse),
+                );
+                add(
+                    &mut self.sample[Part::UnshadowedSpecular.index()],
+                    &only(on, &specular),
+                );
+            }
+            let cast = options.shadows && sl.shadows;
+            let traced = if cast {
+                f32x16::bits(t.contributes()) & lit
+            } else {
+                0
+            };
+            let mut batch = ShadowBatch {
+                rays: self.camera.rays,
+                reach: [0.0; PACKET],
+                light: l,
+                lit,
+                traced,
+                diffuse,
+                specular,
+            };
+            if traced != 0 {
+                let origins = offset_ray_origins(&surface.position, &geometric, &incident.l);
+                batch.rays.origins = v3::arrays(&origins);
+                batch.rays.directions = v3::arrays(&incident.l);
+                batch.reach = incident.distance.to_array().map(shadow_reach);
+            }
+            self.shadows.push(batch);
+        }
+        true
+    }
+
+    /// The shadow stage: each queued batch traced (only its `traced` lanes), its contributions
+    /// added where the ray came back clear, in queue order; then the sample's lit parts into the
+    /// sums.
+    fn trace_shadows<const ALL: bool>(
+        &mut self,
+        frame: &Frame,
+        layers: &mut LightLayers,
+        counts: &mut RayCounts,
+    ) {
+        let bvh = &frame.scene.bvh;
+        for b in self.shadows.drain() {
+            let blocked = if b.traced != 0 {
+                bvh.occluded_rows(&b.rays, b.reach, b.traced)
+            } else {
+                0
+            };
+            counts.shadow += u64::from(b.traced.count_ones());
+            counts.shadow_blocked += u64::from(blocked.count_ones());
+            // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
+            let on = lane_mask(b.lit);
+            let v = lane_mask(blocked).bitselect(f32x16::ZERO, f32x16::ONE);
+            let sample = &mut self.sample;
+            add(
+                &mut sample[Part::Diffuse.index()],
+                &only(on, &v3::scale(&b.diffuse, v)),
+            );
+            add(
+                &mut sample[Part::Specular.index()],
+                &only(on, &v3::scale(&b.specular, v)),
+            );
+            if ALL {
+                for k in lanes(b.lit) {
+                    let i = layers.at(k, b.light);
+                    if blocked & (1 << k) != 0 {
+                        let d = v3::lane(&b.diffuse, k) + v3::lane(&b.specular, k);
+                        layers.blocked[i] += luminance(d);
+                    } else {
+                        layers.vis[i] += 1.0;
+                    }
                 }
             }
         }
-    }
-    let parts = if ALL { 4 } else { 2 };
-    for (sum, part) in tile.sums[2..2 + parts].iter_mut().zip(&shaded) {
-        add(sum, part);
+        let lit_parts: &[Part] = if ALL {
+            &Part::ALL[Part::Diffuse.index()..]
+        } else {
+            &[Part::Diffuse, Part::Specular]
+        };
+        for p in lit_parts {
+            let i = p.index();
+            add(&mut self.sums[i], &self.sample[i]);
+        }
     }
 }

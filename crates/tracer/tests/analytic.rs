@@ -5,7 +5,7 @@
 use geometry::BuildPreset;
 use glam::Vec3;
 use std::path::Path;
-use tracer::{Film, RenderOptions, Scene};
+use tracer::{Film, Part, RenderOptions, Scene};
 
 fn render(text: &str) -> (Scene, Film) {
     let scene = Scene::from_text(text, Path::new("test.toml"), BuildPreset::Medium).expect("scene");
@@ -71,7 +71,7 @@ fn plane_under_a_point_light_matches_the_closed_form_at_every_pixel() {
         Vec3::new(1.5, 1.2, 0.9),
     );
     let mut checked = 0;
-    for i in 0..film.ambient.len() {
+    for i in 0..film.pixels() {
         let ray = pixel_ray(&scene, i);
         if ray.direction.y >= 0.0 {
             continue;
@@ -129,11 +129,11 @@ exponent = 3
     let (scene, film) = render(text);
     let radius = 4.0 * 35f32.to_radians().tan();
     let (mut inside, mut outside) = (0, 0);
-    for i in 0..film.ambient.len() {
+    for i in 0..film.pixels() {
         let ray = pixel_ray(&scene, i);
         let p = ray.at(-ray.origin.y / ray.direction.y);
         let r = (p.x * p.x + p.z * p.z).sqrt();
-        let lit = film.diffuse[i].max_element() > 0.0;
+        let lit = film.part(Part::Diffuse)[i].max_element() > 0.0;
         if r < radius * 0.99 {
             assert!(lit, "pixel {i} at r = {r} should be lit (edge {radius})");
             inside += 1;
@@ -177,7 +177,7 @@ direction = [1, -1, 0]
         0.5f32,
     );
     let (mut shadowed, mut lit) = (0, 0);
-    for i in 0..film.ambient.len() {
+    for i in 0..film.pixels() {
         let ray = pixel_ray(&scene, i);
         // Skip pixels that see the sphere itself (with a margin).
         let oc = ray.origin - c;

@@ -4,7 +4,7 @@
 
 use geometry::BuildPreset;
 use std::path::Path;
-use tracer::{Film, RenderOptions, Scene};
+use tracer::{Film, Part, RenderOptions, Scene};
 
 fn cornell() -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.toml");
@@ -41,7 +41,7 @@ fn shadowed_never_exceeds_unshadowed_and_equals_it_where_nothing_is_blocked() {
     for scene in [cornell(), spots()] {
         let film = render(&scene, 2, true);
         let mut blocked_pixels = 0;
-        for i in 0..film.ambient.len() {
+        for i in 0..film.pixels() {
             let (s, u) = (film.shadowed(i), film.unshadowed(i));
             assert!(s.cmple(u).all(), "pixel {i}: {s} > {u}");
             if film.visibility.iter().all(|v| v[i] == 1.0) {
@@ -62,8 +62,8 @@ fn ambient_and_emission_are_unchanged_by_shadows_and_no_shadows_is_the_unshadowe
     for scene in [cornell(), spots()] {
         let with = render(&scene, 2, true);
         let without = render(&scene, 2, false);
-        assert_eq!(with.ambient, without.ambient);
-        assert_eq!(with.emission, without.emission);
+        assert_eq!(with.part(Part::Ambient), without.part(Part::Ambient));
+        assert_eq!(with.part(Part::Emission), without.part(Part::Emission));
         assert_eq!(without.shadowed_image(), with.unshadowed_image());
         assert!(without.visibility.iter().flatten().all(|&v| v == 1.0));
     }
@@ -80,13 +80,16 @@ fn one_and_two_threads_give_the_same_bits() {
 fn layers_sum_exactly_to_the_images() {
     let scene = spots();
     let film = render(&scene, 2, true);
-    for i in 0..film.ambient.len() {
+    for i in 0..film.pixels() {
         assert_eq!(
             film.shadowed(i),
-            film.ambient[i] + film.emission[i] + film.diffuse[i] + film.specular[i]
+            film.part(Part::Ambient)[i]
+                + film.part(Part::Emission)[i]
+                + film.part(Part::Diffuse)[i]
+                + film.part(Part::Specular)[i]
         );
     }
     // The emissive light panel of the Cornell box shows as emission.
     let film = render(&cornell(), 2, true);
-    assert!(film.emission.iter().any(|e| e.x > 0.5));
+    assert!(film.part(Part::Emission).iter().any(|e| e.x > 0.5));
 }

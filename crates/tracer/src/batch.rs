@@ -1,0 +1,99 @@
+//! Ray batches with payloads, the work items of the render loop (pbrt-v4's wavefront queues, at
+//! the size of one packet). A batch is up to sixteen rays in structure-of-arrays form with what
+//! its stage needs and where its result goes:
+//!
+//! - a [`RayBatch`] (camera rays; later reflected and refracted ones) carries per lane its
+//!   throughput `weight` (RGB), and for the batch its [`Purpose`] (which the statistics count
+//!   by); the sample index it belongs to is the tile's loop index;
+//! - a [`ShadowBatch`] carries one light sample's shadow rays, each with its reach and the
+//!   contribution it adds if nothing blocks it (Ld: the light's diffuse and specular terms,
+//!   already weighted), so shading happens before the visibility test: the unshadowed parts
+//!   take the contribution at once, the shadowed parts when the shadow ray comes back clear.
+//!
+//! Lane k of every batch made from a tile's camera batch stands for the tile's pixel k (the
+//! tile keeps which pixel that is); a batch's `used` mask says which lanes hold rays. Queues are
+//! allocated once per band and cleared per sample: no allocation per ray or per pixel.
+
+use geometry::{PACKET, RayPacket};
+use lanes::V3;
+use wide::f32x16;
+
+/// What a ray batch's rays are for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Purpose {
+    /// Rays from the camera through the tile's sample positions.
+    Camera,
+}
+
+/// Rays whose closest hits are to be shaded.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayBatch {
+    /// The rays, lane k for the tile's pixel k (lanes from `rays.len` on unused).
+    pub rays: RayPacket,
+    /// Per lane, the throughput per channel: what the shaded colour is multiplied by.
+    pub weight: V3<f32x16>,
+    /// What the rays are for.
+    pub purpose: Purpose,
+}
+
+impl RayBatch {
+    /// No rays.
+    pub const EMPTY: RayBatch = RayBatch {
+        rays: RayPacket::EMPTY,
+        weight: [f32x16::ONE; 3],
+        purpose: Purpose::Camera,
+    };
+
+    /// Camera rays, each of weight 1.
+    pub fn camera(rays: RayPacket) -> Self {
+        RayBatch {
+            rays,
+            ..RayBatch::EMPTY
+        }
+    }
+}
+
+/// One light sample's shadow rays from a batch's hits, with what each adds if unblocked.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShadowBatch {
+    /// The shadow rays (origins offset off the surface, unit directions towards the light).
+    pub rays: RayPacket,
+    /// Per lane, how far the ray may go before it reaches the light.
+    pub reach: [f32; PACKET],
+    /// Which of the scene's lights the rays test.
+    pub light: usize,
+    /// Lanes the light arrives at: their contribution counts, shadowed or not.
+    pub lit: u32,
+    /// Lanes whose ray is traced (the light adds something there, and casts shadows).
+    pub traced: u32,
+    /// Per lane, the diffuse contribution if the ray comes back clear.
+    pub diffuse: V3<f32x16>,
+    /// Per lane, the specular contribution if the ray comes back clear.
+    pub specular: V3<f32x16>,
+}
+
+/// The shadow batches of one sample, in the order their contributions are added.
+pub(crate) struct ShadowQueue {
+    batches: Vec<ShadowBatch>,
+}
+
+impl ShadowQueue {
+    /// A queue with room for `capacity` batches (one per light sample), allocated once.
+    pub fn with_capacity(capacity: usize) -> Self {
+        ShadowQueue {
+            batches: Vec::with_capacity(capacity),
+        }
+    }
+
+    /// Adds a batch at the end.
+    #[inline]
+    pub fn push(&mut self, batch: ShadowBatch) {
+        self.batches.push(batch);
+    }
+
+    /// Takes every batch out, in order, leaving the queue empty (its room kept).
+    #[inline]
+    pub fn drain(&mut self) -> impl Iterator<Item = ShadowBatch> + '_ {
+        self.batches.drain(..)
+    }
+}
