@@ -2,14 +2,15 @@
 //! (primary; random, as streams and one by one) and occlusion (shadow) rays per second, and whole
 //! shaded frames (the `render` workload), on the Stanford bunny and the full dragon, with 1
 //! thread and all threads. The rays and the frame's camera and light are the Embree peer's
-//! (`tracer::PeerSetup`).
+//! (`workload::PeerSetup`).
 //! Run with `cargo bench`; compare a change with its parent with `--save-baseline`/`--baseline`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use geometry::{BuildPreset, Bvh, SceneGeometry, load_obj};
 use std::path::Path;
 use std::time::Duration;
-use tracer::{Layers, PeerSetup, PrimaryResult, RenderOptions};
+use tracer::{Layers, RenderOptions};
+use workload::{PeerSetup, PrimaryResult};
 
 const MESHES: [(&str, &str); 2] = [
     ("bunny", "../shared/data/bunny/stanford-bunny.obj.gz"),
@@ -75,7 +76,7 @@ fn rays(c: &mut Criterion) {
         let mut primary = vec![PrimaryResult::default(); (SIDE * SIDE) as usize];
         setup.trace_primary(&bvh, &mut primary);
         let shadow = setup.shadow_rays(&primary);
-        let random = setup.random_rays(tracer::PEER_SEED);
+        let random = setup.random_rays(workload::PEER_SEED);
         let mut group = c.benchmark_group(format!("rays/{name}"));
         group.sample_size(10);
         for (threads, pool) in &pools {
@@ -86,16 +87,16 @@ fn rays(c: &mut Criterion) {
             let mut occluded = vec![false; shadow.len()];
             group.throughput(Throughput::Elements(shadow.len() as u64));
             group.bench_function(BenchmarkId::new("shadow", threads), |b| {
-                b.iter(|| pool.install(|| tracer::trace_shadow(&bvh, &shadow, &mut occluded)))
+                b.iter(|| pool.install(|| workload::trace_shadow(&bvh, &shadow, &mut occluded)))
             });
             let mut hit = vec![0u32; random.len()];
             group.throughput(Throughput::Elements(random.len() as u64));
             group.bench_function(BenchmarkId::new("random", threads), |b| {
-                b.iter(|| pool.install(|| tracer::trace_closest(&bvh, &random, &mut hit)))
+                b.iter(|| pool.install(|| workload::trace_closest(&bvh, &random, &mut hit)))
             });
             group.bench_function(BenchmarkId::new("random-one-by-one", threads), |b| {
                 b.iter(|| {
-                    pool.install(|| tracer::trace_closest_one_by_one(&bvh, &random, &mut hit))
+                    pool.install(|| workload::trace_closest_one_by_one(&bvh, &random, &mut hit))
                 })
             });
         }

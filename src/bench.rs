@@ -1,4 +1,4 @@
-//! `penumbra bench`: rays per second on the Embree peer's workloads (`tracer::PeerSetup`), one
+//! `penumbra bench`: rays per second on the Embree peer's workloads (`workload::PeerSetup`), one
 //! warm-up then the best and median of several timed runs, for each thread count. Thread counts
 //! take turns round by round, and with 1 among them each other count's speed-up over it is
 //! reported (`scaling`), both sides measured through the same slow and fast spells of the
@@ -13,7 +13,8 @@ use geometry::{BuildPreset, Bvh, SceneGeometry, Vec3};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use tracer::{PeerSetup, PrimaryResult, RenderOptions, Scene, Settings};
+use tracer::{MAX_IMAGE_SIDE, RenderOptions, Scene, Settings};
+use workload::{PeerSetup, PrimaryResult};
 
 /// `penumbra bench`.
 #[derive(Args)]
@@ -119,10 +120,11 @@ fn timed(f: impl FnOnce()) -> Duration {
 
 /// Runs the benchmark.
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
-    if !(1..=16_384).contains(&args.width) || !(1..=16_384).contains(&args.height) {
-        return Err(Failure::input(
-            "--width and --height: expected 1 to 16384 pixels",
-        ));
+    let side = 1..=MAX_IMAGE_SIDE;
+    if !side.contains(&args.width) || !side.contains(&args.height) {
+        return Err(Failure::input(format!(
+            "--width and --height: expected 1 to {MAX_IMAGE_SIDE} pixels"
+        )));
     }
     if args.repeats == 0 {
         return Err(Failure::input("--repeats: expected at least 1 timed run"));
@@ -196,7 +198,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if want(Workload::Shadow) {
         let mut occluded = vec![false; shadow_rays.len()];
         let t = measure_each(&pools, args.repeats, |pool| {
-            pool.install(|| timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded)))
+            pool.install(|| {
+                timed(|| workload::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
+            })
         });
         let occ = occluded.iter().filter(|&&o| o).count();
         for ((n, _), t) in pools.iter().zip(&t) {
@@ -207,17 +211,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         bests.push(("shadow", t.iter().map(|t| t.best).collect()));
     }
     if want(Workload::Random) {
-        let rays = setup.random_rays(tracer::PEER_SEED);
+        let rays = setup.random_rays(workload::PEER_SEED);
         let mut hit = vec![0u32; rays.len()];
         let t = measure_each(&pools, args.repeats, |pool| {
-            pool.install(|| timed(|| tracer::trace_closest(&scene.bvh, &rays, &mut hit)))
+            pool.install(|| timed(|| workload::trace_closest(&scene.bvh, &rays, &mut hit)))
         });
         let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
         // The same rays one after another, as the peer's rtcIntersect1 takes them.
         let mut single = vec![0u32; rays.len()];
         let one = measure_each(&pools, args.repeats, |pool| {
             pool.install(|| {
-                timed(|| tracer::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
+                timed(|| workload::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
             })
         });
         for (((n, _), t), one) in pools.iter().zip(&t).zip(&one) {
@@ -241,7 +245,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                 let (n, pool) = &pools[i];
                 let p = pool.install(|| timed(|| setup.trace_primary(&scene.bvh, &mut primary)));
                 let s = pool.install(|| {
-                    timed(|| tracer::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
+                    timed(|| workload::trace_shadow(&scene.bvh, &shadow_rays, &mut occluded))
                 });
                 let options = RenderOptions {
                     settings: &settings,
@@ -307,7 +311,8 @@ fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
 }
 
 /// Loads a mesh or scene, with its bounds and the peer's set-up for them. The bounds are those
-/// of every `v` line for a mesh, as the peer takes them; either way the scene gets the peer's
+/// of the triangles' corners (the peer takes every `v` line: the same box unless the file has
+/// vertices no face uses, as none of the shared meshes has); either way the scene gets the peer's
 /// camera and light from those bounds, so that the `render` workload shades exactly the rays
 /// the trace workloads time.
 fn load(
@@ -315,7 +320,13 @@ fn load(
     args: &BenchArgs,
 ) -> Result<(Scene, (Vec3, Vec3), PeerSetup, Duration), Failure> {
     let start = Instant::now();
-    let no_geometry = || Failure::input(format!("{}: no geometry", path.display()));
+    let no_geometry = || {
+        Failure::input(format!(
+            "{}: no triangle with an area (its vertices lie on a single point or a line): \
+             expected vertices spread in space",
+            path.display()
+        ))
+    };
     let no_view = || {
         Failure::input(format!(
             "{}: the bounding box is a single point (or overflows): expected vertices spread \
@@ -335,9 +346,9 @@ fn load(
         (scene, bounds, setup)
     } else {
         let obj = geometry::load_obj(path).map_err(|e| Failure::input(e.to_string()))?;
-        let bounds = obj_vertex_bounds(path).ok_or_else(no_geometry)?;
         let mut g = SceneGeometry::new();
         g.add("mesh", &obj.mesh, 0);
+        let bounds = g.bounds().ok_or_else(no_geometry)?;
         let bvh = Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?;
         let setup = peer_setup(bounds, args);
         (setup.scene(path, bvh).ok_or_else(no_view)?, bounds, setup)
@@ -348,33 +359,6 @@ fn load(
 /// The peer's camera, light and rays for the bounds `(lo, hi)` at the requested size.
 fn peer_setup((lo, hi): (Vec3, Vec3), args: &BenchArgs) -> PeerSetup {
     PeerSetup::from_bounds(lo, hi, args.width, args.height)
-}
-
-/// Bounds over every `v` line of an OBJ (including vertices no face uses).
-fn obj_vertex_bounds(path: &Path) -> Option<(Vec3, Vec3)> {
-    use std::io::Read;
-    let bytes = std::fs::read(path).ok()?;
-    let mut text = String::new();
-    if bytes.starts_with(&[0x1f, 0x8b]) {
-        flate2::read::GzDecoder::new(&bytes[..])
-            .read_to_string(&mut text)
-            .ok()?;
-    } else {
-        text = String::from_utf8(bytes).ok()?;
-    }
-    let mut b: Option<(Vec3, Vec3)> = None;
-    for line in text.lines() {
-        let mut w = line.split_whitespace();
-        if w.next() != Some("v") {
-            continue;
-        }
-        let p: Vec<f32> = w.take(3).filter_map(|s| s.parse().ok()).collect();
-        if p.len() == 3 {
-            let p = Vec3::from_slice(&p);
-            b = Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
-        }
-    }
-    b
 }
 
 fn label(path: &Path) -> String {

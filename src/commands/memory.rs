@@ -5,7 +5,7 @@
 //! refused with a message naming the size, instead of being killed part-way by the kernel.
 
 use crate::Failure;
-use tracer::Settings;
+use tracer::{Part, Settings};
 
 /// What a render is for: the file it is written as, for the copies its writer makes, or the
 /// benchmark, for the rays it keeps.
@@ -38,11 +38,14 @@ impl Job {
 /// About how many bytes per pixel a render with `lights` lights for `job` holds at its
 /// peak (a little more than is allocated, never less).
 pub fn bytes_per_pixel(job: Job, lights: u64) -> u64 {
+    // An RGB layer of f32: the picture, and each part's layer when every layer is kept.
     let picture = 12;
-    let every_layer = picture + 6 * 12 + (2 * 2 * 4u64).saturating_mul(lights);
+    let parts = Part::COUNT as u64 * picture;
+    let every_layer = picture + parts + (2 * 2 * 4u64).saturating_mul(lights);
     match job {
         Job::Png => picture + 3 + 3,
-        Job::Exr => (every_layer + 12 + 6 * 12).saturating_add(4u64.saturating_mul(lights)),
+        // The EXR writer's copies: the unshadowed picture and each channel's samples.
+        Job::Exr => (every_layer + picture + parts).saturating_add(4u64.saturating_mul(lights)),
         Job::Compare => every_layer.saturating_add(12 + 2 * 3 + 4 + 3 + 3 * 3),
         Job::Bench => 20 + (24 + 1) + 24 + 2 * 4 + picture,
     }
@@ -102,7 +105,7 @@ mod tests {
         );
         // The largest image with every layer is more than a 24 GiB machine holds;
         // its PNG fits. Unknown availability never refuses.
-        let largest = Settings::frame(16384, 16384);
+        let largest = Settings::frame(tracer::MAX_IMAGE_SIDE, tracer::MAX_IMAGE_SIDE);
         assert!(check(&largest, Job::Exr, 1, Some(24 << 30)).is_err());
         assert!(check(&largest, Job::Png, 1, Some(24 << 30)).is_ok());
         assert!(check(&largest, Job::Exr, 1, None).is_ok());

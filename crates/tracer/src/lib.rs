@@ -22,7 +22,6 @@ mod scene_file;
 mod stats;
 mod tile;
 mod tonemap;
-mod workload;
 
 pub use camera::{Camera, Raster};
 pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
@@ -30,11 +29,8 @@ pub use error::TracerError;
 pub use film::{Film, Layers, luminance};
 pub use output::{Picture, atomic_write, write_exr, write_png};
 pub use parts::Part;
-pub use render::{RenderOptions, render};
+pub use render::{RenderOptions, SHADOW_SHORTFALL, TILE, render};
 pub use sampler::sample_offset;
 pub use scene::{MAX_IMAGE_SIDE, MAX_SPP, Scene, SceneLight, Settings};
 pub use stats::{RayCounts, RenderStats};
 pub use tonemap::{Tone, encode};
-pub use workload::{
-    PEER_SEED, PeerSetup, PrimaryResult, trace_closest, trace_closest_one_by_one, trace_shadow,
-};

@@ -31,9 +31,9 @@ use wide::f32x16;
 /// Rows per band: the unit of parallel work.
 const BAND: u32 = 8;
 /// Side of the square pixel tile traced as packets.
-const TILE: usize = 4;
+pub const TILE: usize = 4;
 /// A local light's shadow ray stops this fraction of the distance short of the light.
-pub(crate) const SHADOW_SHORTFALL: f32 = 1e-4;
+pub const SHADOW_SHORTFALL: f32 = 1e-4;
 
 /// How to render, beyond the scene's own settings.
 #[derive(Clone, Copy)]

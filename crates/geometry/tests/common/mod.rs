@@ -30,16 +30,15 @@ pub fn bvh_of_obj_with(rel: &str, preset: BuildPreset) -> Bvh {
     Bvh::build(g, preset).expect("build")
 }
 
-/// A small deterministic generator (SplitMix64) so tests need no RNG crate.
+/// The project's seeded generator (SplitMix64), with the draws the tests use.
 pub struct Rng(pub u64);
 
 impl Rng {
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        let mut g = lanes::SplitMix64(self.0);
+        let x = g.next_u64();
+        self.0 = g.0;
+        x
     }
     /// Uniform in [0, 1).
     pub fn f32(&mut self) -> f32 {

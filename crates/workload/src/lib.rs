@@ -10,21 +10,26 @@
 //!   normal turned to face the camera), direction = light − origin (not normalised), t ∈ [0, 1 − 1e-4];
 //! - **random**: W·H rays with origins uniform in the bounding box enlarged by 5 % + 1e-3 per side
 //!   and directions uniform on the sphere, from SplitMix64 seeded with 1234.
+//!
+//! These rules are the benchmark's, not the renderer's: `penumbra bench` and the criterion
+//! benches use them; the tracer knows nothing of them.
 
-use crate::camera::Camera;
-use crate::scene::{Scene, SceneLight, Settings};
+#![deny(missing_docs)]
+
 use geometry::{Bvh, PACKET, Ray, RayPacket};
 use glam::{DVec3, Vec3};
+use lanes::{Float, SplitMix64, V3, v3};
 use lighting::{Light, Material, RadialAttenuation};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Duration;
+use tracer::{Camera, Scene, SceneLight, Settings};
 use wide::f32x16;
 
 /// The peer's seed for random rays.
 pub const PEER_SEED: u64 = 1234;
 /// Side of the square pixel tile traced as one packet.
-const TILE: usize = 4;
+const TILE: usize = tracer::TILE;
 
 /// For a tile `tw` = 1 … [`TILE`] pixels wide, lane k's column and row in it (k mod tw and
 /// k div tw): where [`PeerSetup::primary_tile`] puts each pixel.
@@ -45,8 +50,9 @@ const TILE_LANES: [[[f32; PACKET]; 2]; TILE] = {
 
 /// Rays a worker takes at a time.
 const CHUNK: usize = 1024;
-/// How far short of the light a shadow ray stops, as a fraction of its length.
-const SHADOW_TFAR: f32 = 1.0 - 1e-4;
+/// How far a shadow ray goes, as a fraction of its length: short of the light by the renderer's
+/// shortfall, which is the peer's too.
+const SHADOW_TFAR: f32 = 1.0 - tracer::SHADOW_SHORTFALL;
 
 /// Camera, light and ray offsets derived from a bounding box, as the peer derives them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,35 +145,37 @@ impl PeerSetup {
         })
     }
 
-    /// The unit direction of the primary ray through pixel (x, y), computed as the peer does.
+    /// The unit directions of the primary rays through pixels (x, y) (whole numbers, one or
+    /// sixteen at once), as the peer computes them: unit(f + sx·r·tw + sy·u·th).
+    #[inline(always)]
+    pub fn primary_directions<F: Float>(&self, x: F, y: F) -> V3<F> {
+        let s = F::splat;
+        let sx = s(2.0) * (x + s(0.5)) / s(self.width as f32) - s(1.0);
+        let sy = s(1.0) - s(2.0) * (y + s(0.5)) / s(self.height as f32);
+        let d = std::array::from_fn(|a| {
+            s(self.forward[a]) + sx * s(self.right[a]) + sy * s(self.up[a])
+        });
+        v3::normalize(&d)
+    }
+
+    /// The unit direction of the primary ray through pixel (x, y).
     #[inline]
     pub fn primary_direction(&self, x: u32, y: u32) -> Vec3 {
-        let sx = 2.0 * (x as f32 + 0.5) / self.width as f32 - 1.0;
-        let sy = 1.0 - 2.0 * (y as f32 + 0.5) / self.height as f32;
-        let d = self.forward + sx * self.right + sy * self.up;
-        d * (1.0 / d.length())
+        Vec3::from_array(self.primary_directions(x as f32, y as f32))
     }
 
     /// The primary rays of the `tw` × `h` pixels from (x0, y0), lane k being pixel
-    /// (x0 + k mod tw, y0 + k div tw): sixteen lanes at once, with the operations of
-    /// [`PeerSetup::primary_direction`] in its order, so that every direction is the same bits
-    /// (its two divisions, square root and reciprocal are most of a ray's set-up).
+    /// (x0 + k mod tw, y0 + k div tw), sixteen lanes at once.
     pub fn primary_tile(&self, x0: usize, y0: usize, tw: usize, h: usize) -> RayPacket {
         assert!(tw * h <= PACKET, "at most {PACKET} pixels in a tile");
         let s = f32x16::splat;
-        // Whole numbers below 2²⁴ (the frame is at most 16384 wide), so x0 + dx is exact either
-        // way; built as vectors, not lane by lane (sixteen stores and a wide load stalled).
+        // Whole numbers below 2²⁴ (the frame is at most MAX_IMAGE_SIDE wide), so x0 + dx is exact;
+        // built as vectors, not lane by lane.
         let [dx, dy] = TILE_LANES[tw - 1];
-        let (x, y) = (
-            s(x0 as f32) + f32x16::new(dx),
-            s(y0 as f32) + f32x16::new(dy),
-        );
-        let sx = s(2.0) * (x + s(0.5)) / s(self.width as f32) - s(1.0);
-        let sy = s(1.0) - s(2.0) * (y + s(0.5)) / s(self.height as f32);
-        let axis = |a: usize| s(self.forward[a]) + sx * s(self.right[a]) + sy * s(self.up[a]);
-        let d = [axis(0), axis(1), axis(2)];
-        let inv = s(1.0) / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        RayPacket::from_origin(self.eye, d.map(|c| (c * inv).to_array()), tw * h)
+        let x = s(x0 as f32) + f32x16::new(dx);
+        let y = s(y0 as f32) + f32x16::new(dy);
+        let d = self.primary_directions(x, y);
+        RayPacket::from_origin(self.eye, v3::arrays(&d), tw * h)
     }
 
     /// Traces every primary ray into `out` (row-major), on the current rayon pool, as packets
@@ -239,14 +247,8 @@ impl PeerSetup {
 
     /// W·H incoherent rays, the peer's random workload.
     pub fn random_rays(&self, seed: u64) -> Vec<Ray> {
-        let mut state = seed;
-        let mut uniform = || {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
-        };
+        let mut rng = SplitMix64(seed);
+        let mut uniform = || rng.next_f64();
         let ext = self.hi - self.lo;
         let n = self.width as usize * self.height as usize;
         (0..n)
@@ -330,7 +332,7 @@ mod tests {
     }
 
     #[test]
-    fn a_tiles_sixteen_directions_are_the_same_bits_as_one_at_a_time() {
+    fn a_tiles_directions_are_the_peers_rule_for_its_pixels() {
         // Every tile of an image of odd size, so that the right and bottom tiles are partial.
         let s = PeerSetup::from_bounds(
             Vec3::new(-1.0, 0.2, -3.0),
@@ -349,11 +351,16 @@ mod tests {
                 let (x, y) = ((x0 + k % tw) as u32, (y0 + k / tw) as u32);
                 let ray = tile.ray(k);
                 assert_eq!(ray.origin, s.eye);
-                assert_eq!(
-                    ray.direction.to_array().map(f32::to_bits),
-                    s.primary_direction(x, y).to_array().map(f32::to_bits),
+                // The peer's rule in f64: unit(f + sx·r·tw + sy·u·th).
+                let sx = 2.0 * (x as f64 + 0.5) / 1023.0 - 1.0;
+                let sy = 1.0 - 2.0 * (y as f64 + 0.5) / 517.0;
+                let want = (s.forward.as_dvec3() + sx * s.right.as_dvec3() + sy * s.up.as_dvec3())
+                    .normalize();
+                assert!(
+                    (ray.direction.as_dvec3() - want).length() < 1e-6,
                     "pixel ({x}, {y})"
                 );
+                assert_eq!(ray.direction, s.primary_direction(x, y));
             }
         }
     }
