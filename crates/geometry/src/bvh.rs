@@ -22,6 +22,7 @@ use crate::preset::BuildPreset;
 use crate::scene::{SceneGeometry, TriangleInfo};
 use crate::stats::BvhStats;
 use crate::tri4::{Ray4, Tri4};
+use crate::walk::{Single, walk};
 use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf, prefetch};
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::bvh2::builder::build_bvh2_from_tris;
@@ -153,9 +154,11 @@ impl Bvh {
 
     /// True when some triangle lies on the ray with t in [0, t_max]; stops at the first found.
     pub fn occluded(&self, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
-        self.occluded_counting(origin, direction, t_max).0
+        self.query(&Ray::new(origin, direction), 0.0, t_max)
+            .is_some_and(|r| self.traverse_any(r).0)
     }
 
+    #[cfg(any(test, feature = "testing"))]
     /// [`Bvh::occluded`] that also reports how many triangle lanes it tested, four per SIMD group
     /// (for tests and statistics).
     pub fn occluded_counting(&self, origin: Vec3, direction: Vec3, t_max: f32) -> (bool, u32) {
@@ -166,75 +169,13 @@ impl Bvh {
         self.traverse_any(r)
     }
 
-    /// Closest-hit traversal: where the nearest triangle was found. Children are taken near to
-    /// far, leaves and inner nodes alike ([`crate::near_far`]); those left pending are prefetched.
+    /// Closest-hit traversal ([`crate::walk`]): where the nearest triangle was found.
     fn traverse_closest(&self, r: Query) -> Option<Found> {
-        let mut slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
-        let ray4 = Ray4::new(r.origin, r.direction);
         let mut slots = SLOTS;
         let mut stack = NearStack::new(&mut slots);
-        let mut best: Option<Found> = None;
-        let mut cur = 0u32;
-        loop {
-            match leaf(cur) {
-                Some((first, count)) => {
-                    self.closest_in_leaf(first, count, &ray4, &r, &mut slab, &mut best)
-                }
-                None => {
-                    let n = &self.wide.nodes[cur as usize];
-                    let (mask, near) = n.hit(&slab);
-                    let pushed = |c| self.wide.prefetch(c);
-                    if let Some(c) = stack.descend(mask, &near, n.child_refs_all(), pushed) {
-                        cur = c;
-                        continue;
-                    }
-                }
-            }
-            match stack.pop_within(slab.t_max) {
-                Some(c) => cur = c,
-                None => return best,
-            }
-        }
-    }
-
-    /// Tests a leaf's triangle groups, keeping the nearest hit.
-    #[inline(always)]
-    pub(crate) fn closest_in_leaf(
-        &self,
-        first: usize,
-        count: usize,
-        ray4: &Ray4,
-        r: &Query,
-        slab: &mut SlabRay,
-        best: &mut Option<Found>,
-    ) {
-        for g in first..first + count {
-            let h = self.wide.groups[g].intersect(ray4, r.tmin, slab.t_max);
-            let mut mask = h.mask;
-            if mask == 0 {
-                continue;
-            }
-            // Lanes read from arrays: a vector indexed by a variable lane compiles to a jump
-            // table, whose indirect jump is a guess.
-            let (ts, b1, b2) = (h.t.to_array(), h.b1.to_array(), h.b2.to_array());
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize & 3;
-                mask &= mask - 1;
-                let t = ts[lane];
-                // The first hit may lie exactly at t_max; later ones must be nearer.
-                if best.is_none() || t < slab.t_max {
-                    slab.t_max = t;
-                    self.wide.prefetch_triangles(g);
-                    let barycentrics = Vec2::new(b1[lane], b2[lane]);
-                    *best = Some(Found {
-                        t,
-                        group: g,
-                        lane,
-                        barycentrics,
-                    });
-                }
-            }
-        }
+        let mut single = Single::new(r);
+        walk::<_, false>(self, &mut single, &mut stack, 0);
+        single.best
     }
 
     /// Any-hit traversal that stops at the first triangle found; also counts lanes tested.
@@ -276,6 +217,7 @@ impl Bvh {
         (false, tests)
     }
 
+    #[cfg(any(test, feature = "testing"))]
     /// The closest hit by testing every triangle: the oracle the BVH is checked against (with
     /// the same triangle test, so distances agree to the bit).
     pub fn closest_hit_brute_force(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
@@ -304,6 +246,7 @@ impl Bvh {
         best.map(|f| self.describe_hit(ray, &f))
     }
 
+    #[cfg(any(test, feature = "testing"))]
     /// Occlusion by testing every triangle.
     pub fn occluded_brute_force(&self, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
         let ray = Ray::new(origin, direction);

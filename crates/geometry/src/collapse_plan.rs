@@ -32,9 +32,7 @@ struct Cost {
 
 /// The beam width the plan assumes, as a fraction of the root box's diagonal: of the order of a
 /// 4 × 4 tile's footprint on a mesh that fills a 1024² frame (an estimate; the value was chosen
-/// by measurement). On the full dragon it took
-/// the nodes from 63,600 to 54,400 and camera packets' time down 4 %, random rays' 1.7 %; the
-/// bunny was unchanged, and 0.5–4 % measured alike.
+/// by measurement, see BENCHMARKS.md).
 pub(crate) const BEAM: f32 = 0.01;
 
 /// The half surface area of `aabb` grown by `w` on each axis.

@@ -9,8 +9,9 @@
 //! written once over a lane type ([`Bvh::describe`]): one lane for [`Bvh::closest_hit`], sixteen
 //! for a camera tile; only the loads are lane by lane.
 
+use crate::PACKET;
 use crate::bvh::Bvh;
-use crate::packet::{PACKET, RayPacket};
+use crate::packet::RayPacket;
 use lanes::{Float, V3, lanes, v3};
 use wide::f32x16;
 
@@ -114,8 +115,9 @@ impl Bvh {
         }
     }
 
-    /// [`Bvh::closest_hit_camera`] written as rows: lane k of `out` holds the fields of lane k's
-    /// hit, bit for bit, and `out.found` says which lanes hit.
+    /// The closest hits of a packet's lanes below `rays.len` with t in [t_min, t_max], described
+    /// as rows: lane k of `out` holds the fields [`Bvh::closest_hit`] gives lane k's ray, bit for
+    /// bit, and `out.found` says which lanes hit.
     pub fn closest_hit_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32, out: &mut HitRows) {
         let hits = self.camera_rows(rays, t_min, t_max);
         out.found = hits.found;

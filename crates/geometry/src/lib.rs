@@ -13,6 +13,7 @@ mod frustum;
 mod hit;
 mod hit_rows;
 mod huge;
+mod lane_reduce;
 mod mesh;
 mod mtl;
 mod near_far;
@@ -20,6 +21,9 @@ mod normals;
 mod obj;
 mod offset;
 mod packet;
+mod packet_leaf;
+mod packet_query;
+mod packet_walk;
 mod preset;
 pub mod primitives;
 mod scene;
@@ -30,6 +34,7 @@ mod test_rng;
 mod transform;
 mod tri4;
 mod triangle;
+mod walk;
 mod wide;
 
 pub use bvh::{Bvh, MAX_TRAVERSAL_DEPTH};
@@ -42,7 +47,7 @@ pub use mtl::MtlMaterial;
 pub use normals::angle_weighted_normals;
 pub use obj::{LoadedObj, load_obj, load_obj_str};
 pub use offset::{offset_ray_origin, offset_ray_origins};
-pub use packet::{PACKET, RayPacket};
+pub use packet::RayPacket;
 pub use preset::BuildPreset;
 pub use scene::{SceneGeometry, TriangleInfo};
 pub use stats::BvhStats;
@@ -51,3 +56,6 @@ pub use transform::Transform;
 
 /// Re-exported so that users of this crate name the same vector types.
 pub use glam::{Vec2, Vec3};
+
+/// Rays in a packet.
+pub const PACKET: usize = lanes::WIDTH;

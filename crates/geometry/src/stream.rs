@@ -5,14 +5,14 @@
 //! rays, which a single traversal must wait for one after another, overlap (the idea of
 //! interleaved or "coroutine" lookups in pointer-chasing structures). Children left on the stack
 //! are prefetched when pushed, so a ray that pops one goes on in the same turn. Each ray's
-//! traversal is the single-ray one of [`Bvh::intersect`], step for step, so each answer is the
-//! same to the bit; only the order in which steps of different rays run changes.
+//! traversal is the single-ray walk of [`Bvh::intersect`] ([`crate::walk`] with `YIELD`), step
+//! for step, so each answer is the same to the bit; only the order in which steps of different
+//! rays run changes.
 
-use crate::bvh::{Bvh, Found, Query};
+use crate::bvh::Bvh;
 use crate::hit::{Ray, RayHit};
 use crate::near_far::{NearStack, SLOTS, Slots};
-use crate::tri4::Ray4;
-use crate::wide::{SlabRay, leaf};
+use crate::walk::{Single, walk};
 
 /// Rays in flight at once: enough steps between two turns of a ray to cover a miss to the last
 /// level cache.
@@ -22,10 +22,7 @@ pub const STREAM: usize = 8;
 struct Flight {
     /// Which ray of the stream this is.
     index: usize,
-    query: Query,
-    slab: SlabRay,
-    ray4: Ray4,
-    best: Option<Found>,
+    ray: Single,
     /// The node or leaf to visit next.
     cur: u32,
     /// Pending children (see [`NearStack`]), `pending` of them.
@@ -56,10 +53,7 @@ impl Bvh {
                     Some(query) => {
                         return Some(Flight {
                             index,
-                            slab: SlabRay::new(query.origin, query.direction, t_min, t_max),
-                            ray4: Ray4::new(query.origin, query.direction),
-                            query,
-                            best: None,
+                            ray: Single::new(query),
                             cur: 0,
                             pending: 0,
                         });
@@ -79,43 +73,25 @@ impl Bvh {
                 if self.step(f, stack) {
                     continue;
                 }
-                out[f.index] = f.best.as_ref().map(|b| self.ray_hit(b));
+                out[f.index] = f.ray.best.as_ref().map(|b| self.ray_hit(b));
                 *slot = take_off(&mut next, out);
                 airborne -= usize::from(slot.is_none());
             }
         }
     }
 
-    /// Advances a ray until it descends into a child just found (prefetched for its next turn);
-    /// false once it is done.
+    /// Advances a ray until it descends into a child just found (asked of the cache for its
+    /// next turn); false once it is done.
     #[inline(always)]
     fn step(&self, f: &mut Flight, slots: &mut Slots) -> bool {
         let mut stack = NearStack::resume(slots, f.pending);
-        loop {
-            let next = match leaf(f.cur) {
-                Some((first, count)) => {
-                    self.closest_in_leaf(first, count, &f.ray4, &f.query, &mut f.slab, &mut f.best);
-                    None
-                }
-                None => {
-                    let n = &self.wide().nodes[f.cur as usize];
-                    let (mask, near) = n.hit(&f.slab);
-                    let pushed = |c| self.wide().prefetch(c);
-                    stack.descend(mask, &near, n.child_refs_all(), pushed)
-                }
-            };
-            if let Some(c) = next {
-                // A child found just now: its prefetch needs the other rays' turns.
-                self.wide().prefetch(c);
+        match walk::<_, true>(self, &mut f.ray, &mut stack, f.cur) {
+            Some(c) => {
                 f.cur = c;
                 f.pending = stack.len();
-                return true;
+                true
             }
-            // A child pending since it was pushed (and prefetched) is likely in cache already.
-            match stack.pop_within(f.slab.t_max) {
-                Some(c) => f.cur = c,
-                None => return false,
-            }
+            None => false,
         }
     }
 }

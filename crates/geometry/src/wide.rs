@@ -3,11 +3,11 @@
 //! where the CPU has AVX, two SSE ones elsewhere, through the `wide` crate):
 //! t_near = max over axes of (near − o)·d⁻¹, t_far = min over axes of (far − o)·d⁻¹, where the
 //! sign of d⁻¹ says which of an axis's two planes is near, and a child is entered when
-//! t_near ≤ t_far·(1 + 2γ₃) (the robust bound of Ize 2013). It is made by
-//! collapsing obvhs's PLOC binary BVH: each node adopts the children of its largest children
-//! until it has eight. Leaves hold their triangles in groups of four ([`crate::tri4`]).
-//! Closest-hit traversal visits children near to far and skips any whose entry lies beyond the
-//! closest hit so far; any-hit traversal stops at the first triangle hit.
+//! t_near ≤ t_far·(1 + 2γ₃) (the robust bound of Ize 2013). It is made by collapsing obvhs's
+//! PLOC binary BVH ([`crate::collapse`]: the least-cost plan, or the greedy rule for `fastest`).
+//! Leaves hold their triangles in groups of four ([`crate::tri4`]). Closest-hit traversal
+//! visits children near to far and skips any whose entry lies beyond the closest hit so far
+//! ([`crate::walk`]); any-hit traversal stops at the first triangle hit.
 
 use crate::huge::HugeArray;
 use crate::tri4::Tri4;

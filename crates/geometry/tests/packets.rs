@@ -190,7 +190,7 @@ fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> 
         assert_eq!(rows.found >> chunk.len(), 0, "no lane past the rays");
         let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);
         bvh.intersect_packet(chunk, t_min, t_max, &mut packet);
-        bvh.intersect_camera(&camera, t_min, t_max, |i, h| soa[i] = h);
+        bvh.intersect_rows(&camera, t_min, t_max, |i, h| soa[i] = h);
         assert_eq!(format!("{packet:?}"), format!("{soa:?}"));
         hits += soa.iter().flatten().count();
     }

@@ -53,7 +53,8 @@ impl RayBatch {
     }
 }
 
-/// One light sample's shadow rays from a batch's hits, with what each adds if unblocked.
+/// One light sample's shadow rays from a batch's hits, with what each adds if unblocked. The
+/// rays and their reach hold meaning in the `traced` lanes only.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ShadowBatch {
     /// The shadow rays (origins offset off the surface, unit directions towards the light).
@@ -72,9 +73,25 @@ pub(crate) struct ShadowBatch {
     pub specular: V3<f32x16>,
 }
 
-/// The shadow batches of one sample, in the order their contributions are added.
+impl ShadowBatch {
+    /// No rays, no contribution.
+    const EMPTY: ShadowBatch = ShadowBatch {
+        rays: RayPacket::EMPTY,
+        reach: [0.0; PACKET],
+        light: 0,
+        lit: 0,
+        traced: 0,
+        diffuse: [f32x16::ZERO; 3],
+        specular: [f32x16::ZERO; 3],
+    };
+}
+
+/// The shadow batches of one sample, in the order their contributions are added: filled in
+/// place and read in place (a batch is a kilobyte; it is never copied), its room grown to the
+/// number of light samples by the first tile and kept.
 pub(crate) struct ShadowQueue {
     batches: Vec<ShadowBatch>,
+    len: usize,
 }
 
 impl ShadowQueue {
@@ -82,18 +99,30 @@ impl ShadowQueue {
     pub fn with_capacity(capacity: usize) -> Self {
         ShadowQueue {
             batches: Vec::with_capacity(capacity),
+            len: 0,
         }
     }
 
-    /// Adds a batch at the end.
+    /// Empties the queue, keeping its room.
     #[inline]
-    pub fn push(&mut self, batch: ShadowBatch) {
-        self.batches.push(batch);
+    pub fn clear(&mut self) {
+        self.len = 0;
     }
 
-    /// Takes every batch out, in order, leaving the queue empty (its room kept).
+    /// The next batch at the end of the queue, to be filled in (holding an earlier sample's
+    /// values until it is).
     #[inline]
-    pub fn drain(&mut self) -> impl Iterator<Item = ShadowBatch> + '_ {
-        self.batches.drain(..)
+    pub fn push(&mut self) -> &mut ShadowBatch {
+        if self.len == self.batches.len() {
+            self.batches.push(ShadowBatch::EMPTY);
+        }
+        self.len += 1;
+        &mut self.batches[self.len - 1]
+    }
+
+    /// The queued batches, in order.
+    #[inline]
+    pub fn batches(&self) -> &[ShadowBatch] {
+        &self.batches[..self.len]
     }
 }

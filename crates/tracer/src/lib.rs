@@ -19,6 +19,7 @@ mod render;
 mod sampler;
 mod scene;
 mod scene_file;
+mod scene_objects;
 mod stats;
 mod tile;
 mod tonemap;

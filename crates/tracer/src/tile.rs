@@ -8,7 +8,7 @@
 //! operations in the same order as one pixel traced on its own, so the film is the same bits as
 //! the one-ray-at-a-time oracle's (tested).
 
-use crate::batch::{Purpose, RayBatch, ShadowBatch, ShadowQueue};
+use crate::batch::{Purpose, RayBatch, ShadowQueue};
 use crate::film::luminance;
 use crate::parts::Part;
 use crate::render::{RenderOptions, shadow_reach};
@@ -196,6 +196,7 @@ impl Tile {
         };
         let geometric = v3::rows(&hits.geometric_normal);
         self.sample = NO_SUMS;
+        self.shadows.clear();
         for (l, sl) in scene.lights.iter().enumerate() {
             // A spot's cone cosines once per batch, not once per lane.
             let incident = sl.light.prepare().incidence(&surface.position);
@@ -224,22 +225,16 @@ impl Tile {
             } else {
                 0
             };
-            let mut batch = ShadowBatch {
-                rays: self.camera.rays,
-                reach: [0.0; PACKET],
-                light: l,
-                lit,
-                traced,
-                diffuse,
-                specular,
-            };
+            let batch = self.shadows.push();
+            (batch.light, batch.lit, batch.traced) = (l, lit, traced);
+            (batch.diffuse, batch.specular) = (diffuse, specular);
             if traced != 0 {
                 let origins = offset_ray_origins(&surface.position, &geometric, &incident.l);
                 batch.rays.origins = v3::arrays(&origins);
                 batch.rays.directions = v3::arrays(&incident.l);
+                batch.rays.len = PACKET;
                 batch.reach = incident.distance.to_array().map(shadow_reach);
             }
-            self.shadows.push(batch);
         }
         true
     }
@@ -254,7 +249,8 @@ impl Tile {
         counts: &mut RayCounts,
     ) {
         let bvh = &frame.scene.bvh;
-        for b in self.shadows.drain() {
+        let sample = &mut self.sample;
+        for b in self.shadows.batches() {
             let blocked = if b.traced != 0 {
                 bvh.occluded_rows(&b.rays, b.reach, b.traced)
             } else {
@@ -265,7 +261,6 @@ impl Tile {
             // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
             let on = lane_mask(b.lit);
             let v = lane_mask(blocked).bitselect(f32x16::ZERO, f32x16::ONE);
-            let sample = &mut self.sample;
             add(
                 &mut sample[Part::Diffuse.index()],
                 &only(on, &v3::scale(&b.diffuse, v)),

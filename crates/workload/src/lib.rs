@@ -197,7 +197,7 @@ impl PeerSetup {
                             at[dy * tw + dx] = dy * w + x0 + dx;
                         }
                     }
-                    bvh.intersect_camera(&rays, 0.0, f32::INFINITY, |k, hit| {
+                    bvh.intersect_rows(&rays, 0.0, f32::INFINITY, |k, hit| {
                         rows[at[k]] = match hit {
                             Some(h) => PrimaryResult {
                                 t: h.t,
@@ -277,9 +277,12 @@ pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
         .zip(rays.par_chunks(CHUNK))
         .for_each(|(out, rays)| {
             // Consecutive shadow rays come from neighbouring pixels and meet at the light.
-            let t_max = [SHADOW_TFAR; PACKET];
             for (o, r) in out.chunks_mut(PACKET).zip(rays.chunks(PACKET)) {
-                bvh.occluded_packet(r, &t_max[..r.len()], o);
+                let occluded =
+                    bvh.occluded_rows(&RayPacket::from_rays(r), [SHADOW_TFAR; PACKET], u32::MAX);
+                for (i, o) in o.iter_mut().enumerate() {
+                    *o = occluded & (1 << i) != 0;
+                }
             }
         });
 }
