@@ -20,6 +20,7 @@ mod light;
 mod material;
 mod opengl;
 mod shading;
+mod shape;
 mod validate;
 
 pub use attenuation::{RadialAttenuation, SpotCone, SpotFalloff, angular_attenuation};
@@ -30,6 +31,7 @@ pub use opengl::{GlLight, SPOT_CUTOFF_NONE};
 pub use shading::{
     LightTerms, Shaded, Surface, SurfacePoint, Terms, ambient_term, light_terms, shade, terms,
 };
+pub use shape::{Area, Illumination, MAX_LIGHT_SAMPLES, Shape, Triangles};
 
 /// A linear RGB colour or intensity (channels may exceed 1).
 pub type Rgb = glam::Vec3;

@@ -12,6 +12,7 @@
 use crate::Rgb;
 use crate::attenuation::{RadialAttenuation, SpotCone, SpotFalloff};
 use crate::error::LightingError;
+use crate::shape::Area;
 use crate::validate::{colour, direction, finite, finite3};
 use glam::Vec3;
 use lanes::{Float, V3, v3};
@@ -67,6 +68,8 @@ pub struct Light {
     pub color: Rgb,
     /// Geometry of the light.
     pub kind: LightKind,
+    /// The light's shape and its samples ([`crate::shape`]); `None` for a point source.
+    pub area: Option<Area>,
 }
 
 /// The light arriving at a point, before any shadow test.
@@ -95,6 +98,7 @@ impl Light {
                 position,
                 attenuation,
             },
+            area: None,
         }
         .validated()
     }
@@ -105,6 +109,7 @@ impl Light {
             name: name.into(),
             color,
             kind: LightKind::Directional { direction },
+            area: None,
         }
         .validated()
     }
@@ -129,6 +134,7 @@ impl Light {
                 falloff: SpotFalloff::Textbook { exponent },
                 attenuation,
             },
+            area: None,
         }
         .validated()
     }
@@ -139,6 +145,18 @@ impl Light {
             *falloff = new;
         }
         self.validated()
+    }
+
+    /// Gives the light a shape (checked; a light at infinity has none).
+    pub fn with_area(mut self, area: Area) -> Result<Self, LightingError> {
+        if matches!(self.kind, LightKind::Directional { .. }) {
+            return Err(LightingError::new(
+                "shape",
+                "a directional light is at infinity and has no shape: give a point or spot light one",
+            ));
+        }
+        self.area = Some(area.validated()?);
+        Ok(self)
     }
 
     /// The position of a local light; `None` for a light at infinity.
@@ -264,27 +282,32 @@ impl Prepared<'_> {
     /// f_ang > 0.
     #[inline(always)]
     pub fn incidence<F: Float>(&self, p: &V3<F>) -> Incidence<F> {
+        match &self.light.kind {
+            LightKind::Directional { direction } => Incidence {
+                l: v3::splat(-*direction),
+                distance: F::splat(f32::INFINITY),
+                intensity: v3::splat(self.light.color),
+                arrives: F::mask(u32::MAX),
+            },
+            LightKind::Point { position, .. } | LightKind::Spot { position, .. } => {
+                self.incidence_from(&v3::splat(*position), p)
+            }
+        }
+    }
+
+    /// The light arriving at the points `p` from the points `from` of a local light (its
+    /// position, or points of its shape, one per lane): the module's formulas with P = `from`.
+    /// A light at infinity is treated as unattenuated there.
+    #[inline(always)]
+    pub fn incidence_from<F: Float>(&self, from: &V3<F>, p: &V3<F>) -> Incidence<F> {
         let color = v3::splat(self.light.color);
-        let (position, attenuation) = match &self.light.kind {
-            LightKind::Directional { direction } => {
-                return Incidence {
-                    l: v3::splat(-*direction),
-                    distance: F::splat(f32::INFINITY),
-                    intensity: color,
-                    arrives: F::mask(u32::MAX),
-                };
+        let attenuation = match &self.light.kind {
+            LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } => {
+                *attenuation
             }
-            LightKind::Point {
-                position,
-                attenuation,
-            }
-            | LightKind::Spot {
-                position,
-                attenuation,
-                ..
-            } => (*position, attenuation),
+            LightKind::Directional { .. } => RadialAttenuation::NONE,
         };
-        let v = v3::sub(&v3::splat(position), p);
+        let v = v3::sub(from, p);
         let d = v3::dot(&v, &v).sqrt();
         let mut arrives = d.gt(F::splat(0.0)) & d.lt(F::splat(f32::INFINITY));
         let l = v3::scale(&v, F::splat(1.0) / d);

@@ -3,8 +3,8 @@
 //! its stage needs and where its result goes:
 //!
 //! - a [`RayBatch`] (camera rays; later reflected and refracted ones) carries per lane its
-//!   throughput `weight` (RGB), and for the batch its [`Purpose`] (which the statistics count
-//!   by); the sample index it belongs to is the tile's loop index;
+//!   throughput `weight` (RGB) and image pixel, and for the batch its camera sample index and
+//!   [`Purpose`] (which the statistics count by);
 //! - a [`ShadowBatch`] carries one light sample's shadow rays, each with its reach and the
 //!   contribution it adds if nothing blocks it (Ld: the light's diffuse and specular terms,
 //!   already weighted), so shading happens before the visibility test: the unshadowed parts
@@ -16,6 +16,7 @@
 
 use geometry::{PACKET, RayPacket};
 use lanes::V3;
+use lighting::Illumination;
 use wide::f32x16;
 
 /// What a ray batch's rays are for.
@@ -32,6 +33,10 @@ pub(crate) struct RayBatch {
     pub rays: RayPacket,
     /// Per lane, the throughput per channel: what the shaded colour is multiplied by.
     pub weight: V3<f32x16>,
+    /// Per lane, the image pixel (y·width + x) the ray adds to.
+    pub pixel: [u32; PACKET],
+    /// The camera sample index the rays belong to.
+    pub sample: u32,
     /// What the rays are for.
     pub purpose: Purpose,
 }
@@ -41,13 +46,17 @@ impl RayBatch {
     pub const EMPTY: RayBatch = RayBatch {
         rays: RayPacket::EMPTY,
         weight: [f32x16::ONE; 3],
+        pixel: [0; PACKET],
+        sample: 0,
         purpose: Purpose::Camera,
     };
 
-    /// Camera rays, each of weight 1.
-    pub fn camera(rays: RayPacket) -> Self {
+    /// Camera rays of sample `sample` through the pixels `pixel`, each of weight 1.
+    pub fn camera(rays: RayPacket, pixel: [u32; PACKET], sample: u32) -> Self {
         RayBatch {
             rays,
+            pixel,
+            sample,
             ..RayBatch::EMPTY
         }
     }
@@ -63,6 +72,12 @@ pub(crate) struct ShadowBatch {
     pub reach: [f32; PACKET],
     /// Which of the scene's lights the rays test.
     pub light: usize,
+    /// Which of the light's samples this is, of how many.
+    pub index: u32,
+    /// The light's samples per point.
+    pub samples: u32,
+    /// Where the light's terms come from.
+    pub mode: Illumination,
     /// Lanes the light arrives at: their contribution counts, shadowed or not.
     pub lit: u32,
     /// Lanes whose ray is traced (the light adds something there, and casts shadows).
@@ -79,6 +94,9 @@ impl ShadowBatch {
         rays: RayPacket::EMPTY,
         reach: [0.0; PACKET],
         light: 0,
+        index: 0,
+        samples: 1,
+        mode: Illumination::Centre,
         lit: 0,
         traced: 0,
         diffuse: [f32x16::ZERO; 3],

@@ -11,6 +11,7 @@ mod camera;
 mod compare;
 mod error;
 mod film;
+mod light_stage;
 mod output;
 mod parts;
 #[cfg(test)]
@@ -20,6 +21,7 @@ mod sampler;
 mod scene;
 mod scene_file;
 mod scene_objects;
+mod shadow_stage;
 mod stats;
 mod tile;
 mod tonemap;

@@ -196,7 +196,9 @@ fn render_band<const ALL: bool>(
                     let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
-                tile.camera = RayBatch::camera(raster.packet(&sx, &sy, n));
+                let rays = raster.packet(&sx, &sy, n);
+                let pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
+                tile.camera = RayBatch::camera(rays, pixel, sample);
                 tile.trace_sample::<ALL>(&frame, &mut layers, &mut counts);
             }
             // The means, as the oracle works them out, lane by lane.

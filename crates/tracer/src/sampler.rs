@@ -2,6 +2,12 @@
 //! cut into m × ⌈n/m⌉ cells (m = ⌈√n⌉); sample s lies at a random point of cell s. One sample is
 //! the pixel centre. The random numbers are a hash of (seed, x, y, s, dimension), so a sample
 //! depends on nothing else: not on the thread, the tile order or the other pixels.
+//!
+//! Where a shaped light's samples fall ([`light_sample`]): the first two dimensions of Sobol's
+//! sequence, Owen-scrambled and shuffled by hashing (Burley 2020, "Practical hash-based Owen
+//! scrambling"), with a scramble of their own for each (seed, pixel, light), so that
+//! neighbouring pixels share no pattern; a pixel's camera samples take consecutive runs of the
+//! sequence, so all its light samples together stay stratified.
 
 /// The offset in [0, 1)² of sample `s` of `n` in pixel (x, y).
 pub fn sample_offset(x: u32, y: u32, s: u32, n: u32, seed: u64) -> (f32, f32) {
@@ -25,6 +31,51 @@ fn hash(seed: u64, x: u32, y: u32, s: u32, dim: u32) -> u64 {
     };
     let a = mix(seed ^ 0x9E37_79B9_7F4A_7C15 ^ ((x as u64) << 32 | y as u64));
     mix(a ^ ((s as u64) << 8 | dim as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// Light sample `index` of a pixel's sequence for one light: camera sample s's i-th of n
+/// samples is index s·n + i. A point of [0, 1)².
+pub fn light_sample(seed: u64, pixel: u32, light: u32, index: u32) -> [f32; 2] {
+    let h = hash(seed ^ 0x5851_F42D_4C95_7F2D, pixel, light, 0, 7);
+    let (shuffle, sx, sy) = (
+        h as u32,
+        (h >> 32) as u32,
+        hash(h, pixel, light, 1, 9) as u32,
+    );
+    let i = owen(index, shuffle);
+    let x = owen(i.reverse_bits(), sx);
+    let y = owen(sobol_second(i), sy);
+    [to_unit(x), to_unit(y)]
+}
+
+/// Sobol's second dimension for index i, most significant digit first: direction numbers
+/// v_1 = ½, v_{k+1} = v_k ⊕ v_k/2.
+fn sobol_second(mut i: u32) -> u32 {
+    let (mut v, mut r) = (1u32 << 31, 0u32);
+    while i != 0 {
+        if i & 1 != 0 {
+            r ^= v;
+        }
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    r
+}
+
+/// A nested uniform (Owen) scramble of the digits of x (most significant first), by Laine and
+/// Karras's hash permutation of the reversed bits.
+fn owen(x: u32, seed: u32) -> u32 {
+    let mut v = x.reverse_bits().wrapping_add(seed);
+    v ^= v.wrapping_mul(0x6c50_b47c);
+    v ^= v.wrapping_mul(0xb82f_1e52);
+    v ^= v.wrapping_mul(0xc7af_e638);
+    v ^= v.wrapping_mul(0x8d22_f6e6);
+    v.reverse_bits()
+}
+
+/// The top 24 bits of x as a float in [0, 1).
+fn to_unit(x: u32) -> f32 {
+    (x >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
 /// The top 24 bits as a float in [0, 1).
@@ -51,6 +102,29 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_pixels_light_samples_are_stratified_and_pixels_differ() {
+        // 16 samples: one in each of the 4 × 4 cells of the square (a (0, 2)-net in base 2).
+        for pixel in [0u32, 1, 77, 4096] {
+            let mut cells = [0u32; 16];
+            for i in 0..16 {
+                let [u, v] = light_sample(3, pixel, 1, i);
+                assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
+                cells[(u * 4.0) as usize + 4 * (v * 4.0) as usize] += 1;
+            }
+            assert_eq!(cells, [1; 16], "pixel {pixel}");
+            // The next camera sample's 16 keep the 32 stratified in halves too.
+            let mut halves = [0u32; 2];
+            for i in 0..32 {
+                halves[(light_sample(3, pixel, 1, i)[0] * 2.0) as usize] += 1;
+            }
+            assert_eq!(halves, [16, 16]);
+        }
+        assert_ne!(light_sample(3, 0, 1, 0), light_sample(3, 1, 1, 0));
+        assert_ne!(light_sample(3, 0, 1, 0), light_sample(3, 0, 2, 0));
+        assert_ne!(light_sample(3, 0, 1, 0), light_sample(4, 0, 1, 0));
     }
 
     #[test]

@@ -1,23 +1,23 @@
 //! One sample of a 4×4 tile, its sixteen pixels at once, as stages over ray batches
 //! ([`crate::batch`]): the camera batch's closest hits come back as rows (one lane per pixel);
 //! [`Tile::shade`] lights them with the model written over sixteen lanes
-//! ([`lighting::Prepared::incidence`], [`lighting::terms`]) and queues one [`ShadowBatch`] per
-//! light sample; [`Tile::trace_shadows`] traces each ([`geometry::Bvh::occluded_rows`]) and adds
-//! what comes back clear. Each pixel's sums over its samples are rows of the picture's parts
+//! ([`lighting::Prepared::incidence`], [`lighting::terms`]) and queues one shadow batch per
+//! light sample ([`crate::light_stage`]); [`Tile::trace_shadows`] traces each
+//! ([`geometry::Bvh::occluded_rows`]) and adds what comes back clear ([`crate::shadow_stage`]). Each pixel's sums over its samples are rows of the picture's parts
 //! ([`Part`]), so one SIMD operation adds a part for the whole tile. Every lane takes the same
 //! operations in the same order as one pixel traced on its own, so the film is the same bits as
 //! the one-ray-at-a-time oracle's (tested).
 
 use crate::batch::{Purpose, RayBatch, ShadowQueue};
-use crate::film::luminance;
+use crate::light_stage::{Hits, LightWork};
 use crate::parts::Part;
-use crate::render::{RenderOptions, shadow_reach};
+use crate::render::RenderOptions;
 use crate::scene::Scene;
 use crate::stats::RayCounts;
-use geometry::{HitRows, PACKET, offset_ray_origins};
+use geometry::{HitRows, PACKET};
 use glam::Vec3;
-use lanes::{Float, V3, lane_mask, lanes, v3};
-use lighting::{Reflectance, Surface, terms};
+use lanes::{V3, lane_mask, lanes, v3};
+use lighting::{Reflectance, Surface};
 use wide::f32x16;
 
 /// Sixteen lanes' sums, one row per channel.
@@ -50,7 +50,7 @@ pub(crate) struct LightLayers<'b> {
 impl LightLayers<'_> {
     /// The index of lane `k`'s value for light `l`.
     #[inline]
-    fn at(&self, k: usize, l: usize) -> usize {
+    pub(crate) fn at(&self, k: usize, l: usize) -> usize {
         self.pixels[k] * self.stride + l
     }
 }
@@ -62,9 +62,9 @@ pub(crate) struct Tile {
     /// Their closest hits.
     hits: HitRows,
     /// This sample's lit parts, summed over the lights in order (the other rows unused).
-    sample: [Rows; Part::COUNT],
+    pub(crate) sample: [Rows; Part::COUNT],
     /// The sample's shadow batches.
-    shadows: ShadowQueue,
+    pub(crate) shadows: ShadowQueue,
     /// Each pixel's sums over its samples, one lane per pixel and one entry per part. A lane
     /// takes the same additions in the same order as a pixel traced on its own.
     pub sums: [Rows; Part::COUNT],
@@ -73,13 +73,13 @@ pub(crate) struct Tile {
 /// `x` in the lanes of `on`, +0 in the others: added to a sum (never −0 here), it leaves the
 /// sum as it is, as a pixel that skips the addition would.
 #[inline(always)]
-fn only(on: f32x16, x: &Rows) -> Rows {
+pub(crate) fn only(on: f32x16, x: &Rows) -> Rows {
     v3::only(on, x)
 }
 
 /// Adds `x` to `sum`, lane by lane.
 #[inline(always)]
-fn add(sum: &mut Rows, x: &Rows) {
+pub(crate) fn add(sum: &mut Rows, x: &Rows) {
     *sum = v3::add(sum, x);
 }
 
@@ -131,6 +131,11 @@ impl Tile {
         }
     }
 
+    /// The lanes whose camera ray hit.
+    pub(crate) fn hits_found(&self) -> u32 {
+        self.hits.found
+    }
+
     /// Sets every pixel's sums to zero, before its first sample.
     pub fn clear_sums(&mut self) {
         self.sums = NO_SUMS;
@@ -163,7 +168,7 @@ impl Tile {
                 layers.vis[i..i + lights].iter_mut().for_each(|v| *v += 1.0);
             }
         }
-        if self.shade::<ALL>(frame, layers) {
+        if self.shade::<ALL>(frame) {
             self.trace_shadows::<ALL>(frame, layers, counts);
         }
     }
@@ -172,123 +177,48 @@ impl Tile {
     /// each light, its incident light and terms at every hit, the unshadowed parts (if `ALL`)
     /// into the sample's sums, and a shadow batch queued with the contributions. False when no
     /// lane hit.
-    fn shade<const ALL: bool>(&mut self, frame: &Frame, layers: &mut LightLayers) -> bool {
+    fn shade<const ALL: bool>(&mut self, frame: &Frame) -> bool {
         let (scene, options) = (frame.scene, frame.options);
-        let hits = &self.hits;
+        let Tile {
+            camera,
+            hits,
+            sample,
+            shadows,
+            sums,
+        } = self;
         let hit = lane_mask(hits.found);
-        let weight = &self.camera.weight;
+        let weight = &camera.weight;
         let ([ka, ke], reflectance) = materials(scene, hits);
         let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
-        add(
-            &mut self.sums[Part::Ambient.index()],
-            &only(hit, &lit_ambient),
-        );
+        add(&mut sums[Part::Ambient.index()], &only(hit, &lit_ambient));
         let background = v3::splat(options.settings.background);
         let emission = v3::select(hit, &v3::mul(&ke, weight), &v3::mul(&background, weight));
-        add(&mut self.sums[Part::Emission.index()], &emission);
+        add(&mut sums[Part::Emission.index()], &emission);
         if hits.found == 0 {
             return false;
         }
         let surface = Surface {
             position: v3::rows(&hits.position),
             normal: v3::rows(&hits.shading_normal),
-            view: v3::neg(&v3::rows(&self.camera.rays.directions)),
+            view: v3::neg(&v3::rows(&camera.rays.directions)),
         };
         let geometric = v3::rows(&hits.geometric_normal);
-        self.sample = NO_SUMS;
-        self.shadows.clear();
+        let lit = Hits {
+            surface: &surface,
+            geometric: &geometric,
+            reflectance: &reflectance,
+            weight: &camera.weight,
+            found: hits.found,
+            seed: options.settings.seed,
+            pixel: &camera.pixel,
+            sample: camera.sample,
+        };
+        *sample = NO_SUMS;
+        shadows.clear();
+        let mut work = LightWork { shadows, sample };
         for (l, sl) in scene.lights.iter().enumerate() {
-            // A spot's cone cosines once per batch, not once per lane.
-            let incident = sl.light.prepare().incidence(&surface.position);
-            let lit = f32x16::bits(incident.arrives) & hits.found;
-            if ALL {
-                for k in lanes(hits.found & !lit) {
-                    layers.vis[layers.at(k, l)] += 1.0;
-                }
-            }
-            let t = terms(&surface, &reflectance, &incident);
-            let (diffuse, specular) = (v3::mul(&t.diffuse, weight), v3::mul(&t.specular, weight));
-            let on = lane_mask(lit);
-            if ALL {
-                add(
-                    &mut self.sample[Part::UnshadowedDiffuse.index()],
-                    &only(on, &diffuse),
-                );
-                add(
-                    &mut self.sample[Part::UnshadowedSpecular.index()],
-                    &only(on, &specular),
-                );
-            }
-            let cast = options.shadows && sl.shadows;
-            let traced = if cast {
-                f32x16::bits(t.contributes()) & lit
-            } else {
-                0
-            };
-            let batch = self.shadows.push();
-            (batch.light, batch.lit, batch.traced) = (l, lit, traced);
-            (batch.diffuse, batch.specular) = (diffuse, specular);
-            if traced != 0 {
-                let origins = offset_ray_origins(&surface.position, &geometric, &incident.l);
-                batch.rays.origins = v3::arrays(&origins);
-                batch.rays.directions = v3::arrays(&incident.l);
-                batch.rays.len = PACKET;
-                batch.reach = incident.distance.to_array().map(shadow_reach);
-            }
+            work.queue_light::<ALL>(l, sl, options.shadows && sl.shadows, &lit);
         }
         true
-    }
-
-    /// The shadow stage: each queued batch traced (only its `traced` lanes), its contributions
-    /// added where the ray came back clear, in queue order; then the sample's lit parts into the
-    /// sums.
-    fn trace_shadows<const ALL: bool>(
-        &mut self,
-        frame: &Frame,
-        layers: &mut LightLayers,
-        counts: &mut RayCounts,
-    ) {
-        let bvh = &frame.scene.bvh;
-        let sample = &mut self.sample;
-        for b in self.shadows.batches() {
-            let blocked = if b.traced != 0 {
-                bvh.occluded_rows(&b.rays, b.reach, b.traced)
-            } else {
-                0
-            };
-            counts.shadow += u64::from(b.traced.count_ones());
-            counts.shadow_blocked += u64::from(blocked.count_ones());
-            // v = 0 where blocked, 1 where not; lanes the light does not reach add nothing (+0).
-            let on = lane_mask(b.lit);
-            let v = lane_mask(blocked).bitselect(f32x16::ZERO, f32x16::ONE);
-            add(
-                &mut sample[Part::Diffuse.index()],
-                &only(on, &v3::scale(&b.diffuse, v)),
-            );
-            add(
-                &mut sample[Part::Specular.index()],
-                &only(on, &v3::scale(&b.specular, v)),
-            );
-            if ALL {
-                for k in lanes(b.lit) {
-                    let i = layers.at(k, b.light);
-                    if blocked & (1 << k) != 0 {
-                        let d = v3::lane(&b.diffuse, k) + v3::lane(&b.specular, k);
-                        layers.blocked[i] += luminance(d);
-                    } else {
-                        layers.vis[i] += 1.0;
-                    }
-                }
-            }
-        }
-        let lit_parts: &[Part] = if ALL {
-            &Part::ALL[Part::Diffuse.index()..]
-        } else {
-            &[Part::Diffuse, Part::Specular]
-        };
-        for p in lit_parts {
-            let i = p.index();
-            add(&mut self.sums[i], &self.sample[i]);
-        }
     }
 }

@@ -1,0 +1,222 @@
+//! The shading stage's lights: for each light and each of its samples, the incident light and
+//! terms at a batch's hits and one [`ShadowBatch`] queued with the contribution each lane adds
+//! if its shadow ray comes back clear. A point light is one sample at its position. A shaped
+//! light ([`lighting::Area`]) takes `samples` points of its shape per lane, placed by
+//! [`crate::sampler::light_sample`]:
+//!
+//! - `centre` illumination: the terms are the point light's at the centre (so the unshadowed
+//!   parts are the same bits as the point light's), every sample's batch carrying them, and the
+//!   shadow stage scales them by the fraction of samples that came back clear;
+//! - `shape` illumination: each sample's terms from its own point, each batch carrying its own;
+//!   the unshadowed parts take their mean, the shadowed parts the mean of the clear ones.
+
+use crate::batch::ShadowBatch;
+use crate::batch::ShadowQueue;
+use crate::parts::Part;
+use crate::render::shadow_reach;
+use crate::sampler::light_sample;
+use crate::scene::SceneLight;
+use crate::tile::{add, only};
+use geometry::{PACKET, offset_ray_origins};
+use glam::Vec3;
+use lanes::{Float, V3, lane_mask, lanes, v3};
+use lighting::{Area, Illumination, Incidence, Reflectance, Surface, Terms, terms};
+use wide::f32x16;
+
+/// What every light lights in a batch: its hits' surfaces and materials, the rays' weights, and
+/// where the light samples come from.
+pub(crate) struct Hits<'a> {
+    pub surface: &'a Surface<f32x16>,
+    /// Geometric normals, for the shadow rays' origin offsets.
+    pub geometric: &'a V3<f32x16>,
+    pub reflectance: &'a Reflectance<f32x16>,
+    pub weight: &'a V3<f32x16>,
+    /// The lanes that hit.
+    pub found: u32,
+    /// The frame's seed, each lane's pixel and the batch's camera sample index.
+    pub seed: u64,
+    pub pixel: &'a [u32; PACKET],
+    pub sample: u32,
+}
+
+impl Hits<'_> {
+    /// Light `l`'s terms for `incident`, weighted.
+    #[inline(always)]
+    fn terms(&self, incident: &Incidence<f32x16>) -> Terms<f32x16> {
+        let t = terms(self.surface, self.reflectance, incident);
+        Terms {
+            diffuse: v3::mul(&t.diffuse, self.weight),
+            specular: v3::mul(&t.specular, self.weight),
+        }
+    }
+
+    /// Sample `index` of light `l`'s shape around `position`, in the lanes of `mask`.
+    fn points(&self, area: &Area, position: Vec3, l: usize, index: u32, mask: u32) -> V3<f32x16> {
+        let p = v3::arrays(&self.surface.position);
+        let mut q = [[0.0f32; PACKET]; 3];
+        let run = self.sample * area.samples + index;
+        for k in lanes(mask) {
+            let u = light_sample(self.seed, self.pixel[k], l as u32, run);
+            let point = area.point(position, Vec3::new(p[0][k], p[1][k], p[2][k]), u);
+            (q[0][k], q[1][k], q[2][k]) = (point.x, point.y, point.z);
+        }
+        v3::rows(&q)
+    }
+}
+
+/// Where a light's work goes: the sample's shadow queue, and its sums of the lit parts.
+pub(crate) struct LightWork<'a> {
+    pub shadows: &'a mut ShadowQueue,
+    pub sample: &'a mut [V3<f32x16>; Part::COUNT],
+}
+
+impl LightWork<'_> {
+    /// Queues light `l`'s shadow batches for the hits, and (if `ALL`) adds its unshadowed parts
+    /// to the sample's sums. `cast` is false where the light casts no shadows.
+    pub(crate) fn queue_light<const ALL: bool>(
+        &mut self,
+        l: usize,
+        sl: &SceneLight,
+        cast: bool,
+        hits: &Hits,
+    ) {
+        let light = sl.light.prepare();
+        let p = &hits.surface.position;
+        let (area, position) = match (&sl.light.area, sl.light.position()) {
+            (Some(area), Some(position)) => (area, position),
+            _ => {
+                // A point (or a light at infinity): one sample, the light itself.
+                let incident = light.incidence(p);
+                let lit = f32x16::bits(incident.arrives) & hits.found;
+                let t = hits.terms(&incident);
+                self.add_unshadowed::<ALL>(&masked(lit, &t));
+                let traced = if cast {
+                    f32x16::bits(t.contributes()) & lit
+                } else {
+                    0
+                };
+                let batch = self.shadows.push();
+                fill(batch, (l, 0, 1, Illumination::Centre), (lit, traced), &t);
+                aim(batch, hits, &incident);
+                return;
+            }
+        };
+        let n = area.samples;
+        match area.illumination {
+            Illumination::Centre => {
+                let centre = v3::splat(area.centre(position));
+                let incident = light.incidence_from(&centre, p);
+                let lit = f32x16::bits(incident.arrives) & hits.found;
+                let t = hits.terms(&incident);
+                self.add_unshadowed::<ALL>(&masked(lit, &t));
+                let traced = if cast {
+                    f32x16::bits(t.contributes()) & lit
+                } else {
+                    0
+                };
+                for i in 0..n {
+                    let batch = self.shadows.push();
+                    fill(batch, (l, i, n, Illumination::Centre), (lit, traced), &t);
+                    if traced != 0 {
+                        let q = hits.points(area, position, l, i, traced);
+                        aim(batch, hits, &light.incidence_from(&q, p));
+                    }
+                }
+            }
+            Illumination::Shape => {
+                let mut sum = NO_TERMS;
+                for i in 0..n {
+                    let q = hits.points(area, position, l, i, hits.found);
+                    let incident = light.incidence_from(&q, p);
+                    let lit = f32x16::bits(incident.arrives) & hits.found;
+                    let t = hits.terms(&incident);
+                    add_terms(&mut sum, &masked(lit, &t));
+                    let traced = if cast {
+                        f32x16::bits(t.contributes()) & lit
+                    } else {
+                        0
+                    };
+                    let batch = self.shadows.push();
+                    fill(batch, (l, i, n, Illumination::Shape), (lit, traced), &t);
+                    aim(batch, hits, &incident);
+                }
+                self.add_unshadowed::<ALL>(&mean_of(&sum, n));
+            }
+        }
+    }
+
+    /// Adds a light's unshadowed terms to the sample's sums (if `ALL`).
+    #[inline(always)]
+    fn add_unshadowed<const ALL: bool>(&mut self, t: &Terms<f32x16>) {
+        if ALL {
+            add(
+                &mut self.sample[Part::UnshadowedDiffuse.index()],
+                &t.diffuse,
+            );
+            add(
+                &mut self.sample[Part::UnshadowedSpecular.index()],
+                &t.specular,
+            );
+        }
+    }
+}
+
+/// No diffuse and no specular term.
+pub(crate) const NO_TERMS: Terms<f32x16> = Terms {
+    diffuse: [f32x16::ZERO; 3],
+    specular: [f32x16::ZERO; 3],
+};
+
+/// The terms in the lanes of `mask`, +0 elsewhere.
+#[inline(always)]
+pub(crate) fn masked(mask: u32, t: &Terms<f32x16>) -> Terms<f32x16> {
+    let on = lane_mask(mask);
+    Terms {
+        diffuse: only(on, &t.diffuse),
+        specular: only(on, &t.specular),
+    }
+}
+
+/// Adds `t` to `sum`, term by term.
+#[inline(always)]
+pub(crate) fn add_terms(sum: &mut Terms<f32x16>, t: &Terms<f32x16>) {
+    add(&mut sum.diffuse, &t.diffuse);
+    add(&mut sum.specular, &t.specular);
+}
+
+/// The mean of `n` samples' summed terms: the sum times 1/n.
+#[inline(always)]
+pub(crate) fn mean_of(sum: &Terms<f32x16>, n: u32) -> Terms<f32x16> {
+    let inv = f32x16::splat(1.0 / n as f32);
+    Terms {
+        diffuse: v3::scale(&sum.diffuse, inv),
+        specular: v3::scale(&sum.specular, inv),
+    }
+}
+
+/// A batch's light, sample index, sample count and mode; its lanes; its contribution.
+#[inline(always)]
+fn fill(
+    b: &mut ShadowBatch,
+    (light, index, samples, mode): (usize, u32, u32, Illumination),
+    (lit, traced): (u32, u32),
+    t: &Terms<f32x16>,
+) {
+    (b.light, b.index, b.samples, b.mode) = (light, index, samples, mode);
+    (b.lit, b.traced) = (lit, traced);
+    (b.diffuse, b.specular) = (t.diffuse, t.specular);
+}
+
+/// The batch's shadow rays towards the light as `incident` sees it (its traced lanes): from the
+/// hits offset off their surfaces, stopping short of the light.
+#[inline(always)]
+fn aim(b: &mut ShadowBatch, hits: &Hits, incident: &Incidence<f32x16>) {
+    if b.traced == 0 {
+        return;
+    }
+    let origins = offset_ray_origins(&hits.surface.position, hits.geometric, &incident.l);
+    b.rays.origins = v3::arrays(&origins);
+    b.rays.directions = v3::arrays(&incident.l);
+    b.rays.len = PACKET;
+    b.reach = incident.distance.to_array().map(shadow_reach);
+}
