@@ -76,12 +76,17 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         tracer::compare_picture(&film, settings.exposure, settings.tone)
     })?;
     tracer::write_png(&picture, &out)?;
-    println!("{:<20} {:>16} {:>16}", "light", "in shadow", "light taken");
+    println!(
+        "{:<20} {:>12} {:>12} {:>12} {:>12}",
+        "light", "in shadow", "umbra", "penumbra", "light taken"
+    );
     for r in tracer::shadow_reports(&film, &light_names(&scene)) {
         println!(
-            "{:<20} {:>15.2}% {:>15.2}%",
+            "{:<20} {:>11.2}% {:>11.2}% {:>11.2}% {:>11.2}%",
             r.name,
             r.shadowed_share * 100.0,
+            r.umbra_share * 100.0,
+            r.penumbra_share * 100.0,
             r.light_taken * 100.0
         );
     }

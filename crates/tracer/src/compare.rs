@@ -1,6 +1,12 @@
-//! `penumbra compare`: from one render, the shadowed image, the unshadowed image and a heat map
-//! of what the shadows take away, side by side and labelled, with a colour scale; and for each
-//! light, the share of the image it leaves in shadow and the share of the light it takes away.
+//! `penumbra compare`: from one render, the shadowed image, the unshadowed image, a heat map of
+//! what the shadows take away, and the umbrae and penumbrae apart, side by side and labelled,
+//! with a colour scale; and for each light, the share of the image it leaves in shadow, in its
+//! umbra (no sample reached it) and in its penumbra (some did, not all), and the share of the
+//! light it takes away.
+//!
+//! The umbra panel shows, at each pixel, the light whose shadow takes the most there: blue
+//! where none of its samples reached the light (umbra), orange growing with 1 − v where a
+//! fraction v of them did (penumbra), black where nothing is shadowed.
 //!
 //! The heat map shows d = Y(unshadowed) − Y(shadowed) (Rec. 709 luminance) divided by its largest
 //! value, through the "hot" colour map: r = 3t, g = 3t − 1, b = 3t − 2, each clamped to [0, 1].
@@ -23,6 +29,10 @@ pub struct LightShadowReport {
     pub name: String,
     /// Mean over pixels of the fraction of samples that did not reach the light.
     pub shadowed_share: f64,
+    /// Share of the pixels none of whose samples reached the light.
+    pub umbra_share: f64,
+    /// Share of the pixels some but not all of whose samples reached the light.
+    pub penumbra_share: f64,
     /// Luminance the light's shadows remove, as a fraction of the unshadowed image's luminance.
     pub light_taken: f64,
 }
@@ -42,6 +52,12 @@ pub fn shadow_reports(film: &Film, names: &[String]) -> Vec<LightShadowReport> {
                 .iter()
                 .map(|&v| 1.0 - v as f64)
                 .sum::<f64>()
+                / n,
+            umbra_share: film.visibility[l].iter().filter(|&&v| v == 0.0).count() as f64 / n,
+            penumbra_share: film.visibility[l]
+                .iter()
+                .filter(|&&v| v > 0.0 && v < 1.0)
+                .count() as f64
                 / n,
             light_taken: film.blocked[l].iter().map(|&b| b as f64).sum::<f64>() / total.max(1e-30),
         })
@@ -68,7 +84,8 @@ pub fn compare_picture(film: &Film, exposure: f32, tone: Tone) -> Picture {
         .flat_map(|&d| hot(if max > 0.0 { d / max } else { 0.0 }))
         .collect();
 
-    let width = 3 * w + 4 * GAP;
+    let shade = umbrae(film);
+    let width = 4 * w + 5 * GAP;
     let height = LABEL + h + SCALE + GAP;
     let mut canvas = Canvas {
         width,
@@ -79,6 +96,7 @@ pub fn compare_picture(film: &Film, exposure: f32, tone: Tone) -> Picture {
         (&shadowed.rgb, "shadowed"),
         (&unshadowed.rgb, "unshadowed"),
         (&heat, "shadow loss"),
+        (&shade, "umbra/penumbra"),
     ];
     for (k, (rgb, label)) in panels.iter().enumerate() {
         let x0 = GAP + k as u32 * (w + GAP);
@@ -103,6 +121,23 @@ pub fn compare_picture(film: &Film, exposure: f32, tone: Tone) -> Picture {
         height,
         rgb: canvas.rgb,
     }
+}
+
+/// The umbra panel (see the module doc), as 8-bit RGB.
+fn umbrae(film: &Film) -> Vec<u8> {
+    (0..film.pixels())
+        .flat_map(|i| {
+            // The light whose shadow takes the most here, and its visibility.
+            let worst = (0..film.blocked.len())
+                .filter(|&l| film.visibility[l][i] < 1.0)
+                .max_by(|&a, &b| film.blocked[a][i].total_cmp(&film.blocked[b][i]));
+            match worst.map(|l| film.visibility[l][i]) {
+                None => [0, 0, 0],
+                Some(v) if v <= 0.0 => [40, 90, 255],
+                Some(v) => [255.0, 160.0, 40.0].map(|c: f32| (c * (1.0 - v) + 0.5) as u8),
+            }
+        })
+        .collect()
 }
 
 /// An RGB drawing surface.

@@ -11,6 +11,7 @@ mod camera;
 mod compare;
 mod error;
 mod film;
+mod light_shape_keys;
 mod light_stage;
 mod output;
 mod parts;

@@ -5,11 +5,11 @@
 use crate::film::{Film, Layers, Parts, luminance};
 use crate::parts::Part;
 use crate::render::shadow_reach;
-use crate::sampler::sample_offset;
-use crate::scene::Scene;
+use crate::sampler::{light_sample, sample_offset};
+use crate::scene::{Scene, SceneLight};
 use geometry::offset_ray_origin;
 use glam::Vec3;
-use lighting::{Shaded, SurfacePoint, light_terms};
+use lighting::{Illumination, Incident, LightTerms, Shaded, SurfacePoint, light_terms};
 
 /// Renders `scene` pixel by pixel, sample by sample, with shadows.
 pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
@@ -48,22 +48,24 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
             add(Part::Emission, material.ke);
             let mut shaded = Shaded::default();
             for (l, sl) in scene.lights.iter().enumerate() {
-                let mut v = 1.0;
-                if let Some(incident) = sl.light.illuminate(hit.position) {
-                    let terms = light_terms(&surface, material, &incident);
-                    if sl.shadows && (terms.diffuse + terms.specular).max_element() > 0.0 {
-                        let o = offset_ray_origin(hit.position, hit.geometric_normal, incident.l);
-                        if scene
-                            .bvh
-                            .occluded(o, incident.l, shadow_reach(incident.distance))
-                        {
-                            v = 0.0;
-                            film.blocked[l][i] += luminance(terms.diffuse + terms.specular);
-                        }
-                    }
-                    shaded.add_light(&terms, v);
+                let at = Point {
+                    hit: &hit,
+                    surface: &surface,
+                    material,
+                    pixel: i as u32,
+                    sample,
+                };
+                let parts = light_parts(scene, l, sl, &at);
+                shaded.diffuse += parts.shadowed.diffuse;
+                shaded.specular += parts.shadowed.specular;
+                shaded.unshadowed_diffuse += parts.unshadowed.diffuse;
+                shaded.unshadowed_specular += parts.unshadowed.specular;
+                film.visibility[l][i] += parts.fraction;
+                if parts.fraction < 1.0 {
+                    let d = parts.unshadowed.diffuse - parts.shadowed.diffuse;
+                    let s = parts.unshadowed.specular - parts.shadowed.specular;
+                    film.blocked[l][i] += luminance(d + s);
                 }
-                film.visibility[l][i] += v;
             }
             add(Part::Diffuse, shaded.diffuse);
             add(Part::Specular, shaded.specular);
@@ -77,6 +79,164 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
         }
     }
     film
+}
+
+/// A camera sample's hit, as the lights see it.
+struct Point<'a> {
+    hit: &'a geometry::Hit,
+    surface: &'a SurfacePoint,
+    material: &'a lighting::Material,
+    pixel: u32,
+    sample: u32,
+}
+
+/// One light's part of a sample: its unshadowed and shadowed terms, and the fraction of its
+/// samples that reached the point.
+struct LightParts {
+    unshadowed: LightTerms,
+    shadowed: LightTerms,
+    fraction: f32,
+}
+
+/// The light's terms from `from` and whether its shadow ray towards `from` is blocked (cast
+/// only where the light adds something).
+fn sample_from(
+    scene: &Scene,
+    sl: &SceneLight,
+    at: &Point,
+    from: Vec3,
+) -> Option<(LightTerms, bool)> {
+    let light = sl.light.prepare();
+    let i = light.incidence_from::<f32>(&from.to_array(), &at.hit.position.to_array());
+    if !i.arrives {
+        return None;
+    }
+    let incident = Incident {
+        l: Vec3::from_array(i.l),
+        distance: i.distance,
+        intensity: Vec3::from_array(i.intensity),
+    };
+    Some(terms_and_shadow(scene, sl, at, &incident))
+}
+
+/// The terms of `incident` and whether its shadow ray is blocked.
+fn terms_and_shadow(
+    scene: &Scene,
+    sl: &SceneLight,
+    at: &Point,
+    incident: &Incident,
+) -> (LightTerms, bool) {
+    let t = light_terms(at.surface, at.material, incident);
+    let mut blocked = false;
+    if sl.shadows && (t.diffuse + t.specular).max_element() > 0.0 {
+        let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, incident.l);
+        blocked = scene
+            .bvh
+            .occluded(o, incident.l, shadow_reach(incident.distance));
+    }
+    (t, blocked)
+}
+
+/// Light `l`'s part of the sample, one sample point at a time (`crate::shadow_stage`'s rules).
+fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightParts {
+    let none = LightTerms::default();
+    let (area, position) = match (&sl.light.area, sl.light.position()) {
+        (Some(area), Some(position)) => (area, position),
+        _ => {
+            let Some(incident) = sl.light.illuminate(at.hit.position) else {
+                return LightParts {
+                    unshadowed: none,
+                    shadowed: none,
+                    fraction: 1.0,
+                };
+            };
+            let (t, blocked) = terms_and_shadow(scene, sl, at, &incident);
+            let v = if blocked { 0.0 } else { 1.0 };
+            let shadowed = LightTerms {
+                diffuse: t.diffuse * v,
+                specular: t.specular * v,
+            };
+            return LightParts {
+                unshadowed: t,
+                shadowed,
+                fraction: v,
+            };
+        }
+    };
+    let n = area.samples;
+    let point = |i: u32| {
+        let u = light_sample(scene.settings.seed, at.pixel, l as u32, at.sample * n + i);
+        area.point(position, at.hit.position, u)
+    };
+    let fraction = |c: u32| {
+        if n == 1 {
+            c as f32
+        } else {
+            c as f32 / n as f32
+        }
+    };
+    match area.illumination {
+        Illumination::Centre => {
+            let centre = area.centre(position);
+            let Some((t, _)) = sample_from(scene, sl, at, centre) else {
+                return LightParts {
+                    unshadowed: none,
+                    shadowed: none,
+                    fraction: 1.0,
+                };
+            };
+            let cast = sl.shadows && (t.diffuse + t.specular).max_element() > 0.0;
+            let clear = (0..n)
+                .filter(|&i| {
+                    !cast || {
+                        let q = point(i).to_array();
+                        let p = at.hit.position.to_array();
+                        let d = sl.light.prepare().incidence_from::<f32>(&q, &p);
+                        let l = Vec3::from_array(d.l);
+                        let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, l);
+                        !scene.bvh.occluded(o, l, shadow_reach(d.distance))
+                    }
+                })
+                .count() as u32;
+            let f = fraction(clear);
+            let shadowed = LightTerms {
+                diffuse: t.diffuse * f,
+                specular: t.specular * f,
+            };
+            LightParts {
+                unshadowed: t,
+                shadowed,
+                fraction: f,
+            }
+        }
+        Illumination::Shape => {
+            let (mut lit, mut clear, mut reached) = (none, none, 0);
+            for i in 0..n {
+                match sample_from(scene, sl, at, point(i)) {
+                    None => reached += 1,
+                    Some((t, blocked)) => {
+                        lit.diffuse += t.diffuse;
+                        lit.specular += t.specular;
+                        if !blocked {
+                            clear.diffuse += t.diffuse;
+                            clear.specular += t.specular;
+                            reached += 1;
+                        }
+                    }
+                }
+            }
+            let inv = 1.0 / n as f32;
+            let mean = |t: LightTerms| LightTerms {
+                diffuse: t.diffuse * inv,
+                specular: t.specular * inv,
+            };
+            LightParts {
+                unshadowed: mean(lit),
+                shadowed: mean(clear),
+                fraction: fraction(reached),
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -109,6 +269,7 @@ mod tests {
             scene("colours.toml", 33, 30, 1),
             scene("sun.toml", 45, 29, 2),
             scene("attenuation.toml", 37, 26, 1),
+            scene("soft-shadows.toml", 41, 23, 2),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,

@@ -4,12 +4,16 @@
 
 use crate::camera::Camera;
 use crate::error::TracerError;
-use crate::scene_file::{self, LightDesc, MaterialDesc, SceneFile};
+use crate::light_shape_keys;
+use crate::scene_file::{self, LightDesc, MaterialDesc, ObjectDesc, SceneFile};
 use crate::scene_objects::object_mesh;
 use crate::tonemap::Tone;
 use geometry::{BuildPreset, Bvh, MtlMaterial, SceneGeometry};
 use glam::Vec3;
-use lighting::{Light, LightingError, Material, MtlParams, RadialAttenuation, SpotFalloff};
+use lighting::{
+    Area, Light, LightingError, Material, MtlParams, RadialAttenuation, Shape, SpotFalloff,
+    Triangles,
+};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -177,10 +181,53 @@ impl Scene {
                 shadows: desc.shadows,
             });
         }
+        let emitters = emitters(&file, &ctx)?;
         let mut geometry = SceneGeometry::new();
         let mut warnings = Vec::new();
         for (i, desc) in file.objects.iter().enumerate() {
             let (name, mesh, mtl) = object_mesh(desc, i, &ctx, &mut warnings)?;
+            let glowing = desc.material.as_ref().and_then(|m| emitters.get(m));
+            match glowing {
+                Some(&ke) => {
+                    let light = glowing_light(desc, &mesh, ke)
+                        .map_err(|e| ctx.lighting("objects", Some(i), e))?;
+                    if lights
+                        .iter()
+                        .any(|l: &SceneLight| l.light.name == light.name)
+                    {
+                        return Err(ctx.error(
+                            Some(i),
+                            "objects",
+                            "name",
+                            format!(
+                                "a light is already named `{}`: names must be unique",
+                                light.name
+                            ),
+                        ));
+                    }
+                    lights.push(SceneLight {
+                        light,
+                        shadows: true,
+                    });
+                }
+                None => {
+                    for (present, key) in [
+                        (desc.samples.is_some(), "samples"),
+                        (desc.illumination.is_some(), "illumination"),
+                    ] {
+                        if present {
+                            return Err(ctx.error(
+                                Some(i),
+                                "objects",
+                                key,
+                                format!(
+                                    "`{key}` applies to an object whose material is an emitter"
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
             let offset = materials.len() as u32;
             let (mesh, offset) = match &desc.material {
                 Some(m) => {
@@ -233,7 +280,54 @@ impl Scene {
     }
 }
 
-/// The scene text and path, for locating errors.
+/// The emitter materials (`emitter = true`) by name, with their ke; an emitter without ke is
+/// an error.
+fn emitters(
+    file: &SceneFile,
+    ctx: &Ctx,
+) -> Result<std::collections::HashMap<String, Vec3>, TracerError> {
+    let mut out = std::collections::HashMap::new();
+    for (name, d) in &file.materials {
+        if d.emitter != Some(true) {
+            continue;
+        }
+        let ke = Vec3::from(d.ke.unwrap_or([0.0; 3]));
+        if ke.max_element() <= 0.0 {
+            return Err(ctx.error(
+                None,
+                &format!("materials.{name}"),
+                "emitter",
+                "an emitter needs `ke` > 0 in some channel: its light's colour".into(),
+            ));
+        }
+        out.insert(name.clone(), ke);
+    }
+    Ok(out)
+}
+
+/// The light of a glowing object: its placed triangles, sampled by area, of colour ke, named
+/// by the object.
+fn glowing_light(d: &ObjectDesc, mesh: &geometry::Mesh, ke: Vec3) -> Result<Light, LightingError> {
+    let name = d.name.clone().ok_or_else(|| {
+        LightingError::new(
+            "name",
+            "a glowing object needs `name`: it names its light's layer",
+        )
+    })?;
+    let corners: Vec<[Vec3; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| mesh.positions[v as usize]))
+        .collect();
+    let triangles = Triangles::new(corners)?;
+    let centre = triangles.centre();
+    Light::point(&name, centre, ke, RadialAttenuation::NONE)?.with_area(Area {
+        shape: Shape::Triangles(std::sync::Arc::new(triangles)),
+        samples: d.samples.unwrap_or(light_shape_keys::DEFAULT_LIGHT_SAMPLES),
+        illumination: light_shape_keys::illumination(d.illumination.as_deref())?,
+    })
+}
+
 /// Where a scene file's errors are located: its text and path.
 pub(crate) struct Ctx<'a> {
     pub text: &'a str,
@@ -388,7 +482,21 @@ fn mtl_params(m: &MtlMaterial) -> MtlParams {
     }
 }
 
+/// A scene light: its kind's keys, then its shape's ([`crate::light_shape_keys`]).
 fn light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
+    let light = base_light(d, index)?;
+    let axis = match &light.kind {
+        lighting::LightKind::Spot { axis, .. } => Some(*axis),
+        _ => None,
+    };
+    match light_shape_keys::area(d, axis)? {
+        Some(area) => light.with_area(area),
+        None => Ok(light),
+    }
+}
+
+/// A scene light without its shape.
+fn base_light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
     let name = d.name.clone().unwrap_or_else(|| format!("light{index}"));
     let color = Vec3::from(d.color);
     let need = |v: Option<[f32; 3]>, key: &str| {

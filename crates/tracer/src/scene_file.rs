@@ -131,6 +131,8 @@ pub struct MaterialDesc {
     pub kt: Option<[f32; 3]>,
     /// Index of refraction (stored).
     pub ior: Option<f32>,
+    /// True: an object of this material is also a light shaped by its triangles, of colour ke.
+    pub emitter: Option<bool>,
 }
 
 /// `[[objects]]`: a mesh file or a generated shape, placed by a transform.
@@ -163,6 +165,10 @@ pub struct ObjectDesc {
     pub material: Option<String>,
     /// "smooth" (default) or "flat".
     pub shading: Option<String>,
+    /// Shadow rays per point of the glowing mesh's light (with an emitter material).
+    pub samples: Option<u32>,
+    /// "centre" (default) or "shape", for the glowing mesh's light.
+    pub illumination: Option<String>,
 }
 
 impl ObjectDesc {
@@ -209,6 +215,22 @@ pub struct LightDesc {
     /// Whether the light casts shadows.
     #[serde(default = "default_true")]
     pub shadows: bool,
+    /// "sphere", "disk" or "rect": the light's shape.
+    pub shape: Option<String>,
+    /// Radius of a sphere or disk.
+    pub radius: Option<f32>,
+    /// Normal of a disk or rect.
+    pub normal: Option<[f32; 3]>,
+    /// Up direction of a rect (its second edge runs along it).
+    pub up: Option<[f32; 3]>,
+    /// [w, h] of a rect.
+    pub size: Option<[f32; 2]>,
+    /// A rect's two edge vectors (POV-Ray's `area_light` axes), instead of size, normal and up.
+    pub edges: Option<[[f32; 3]; 2]>,
+    /// Shadow rays per point and camera sample.
+    pub samples: Option<u32>,
+    /// "centre" (default) or "shape".
+    pub illumination: Option<String>,
 }
 
 fn default_colour() -> [f32; 3] {
