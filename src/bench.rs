@@ -58,6 +58,10 @@ pub enum Workload {
     Random,
     /// A whole shaded frame with a shadow ray per hit.
     Render,
+    /// Soft shadows: 16 occlusion rays per hit towards a sphere light (radius 2 % of the box's
+    /// diagonal) at the peer's light, against the point light's shadow rays, and the whole frame
+    /// with that light against the hard-shadow frame (not part of `all`).
+    Soft,
     /// The BVH build alone (every run measures it).
     Build,
     /// Every ray workload.
@@ -141,8 +145,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             .map(|&n| if n == 0 { all } else { n })
             .collect()
     };
-    let (scene, (lo, hi), setup, load) = load(&args.input, args)?;
-    let b = scene.bvh.stats();
+    let (mut scene, (lo, hi), setup, load) = load(&args.input, args)?;
+    let b = *scene.bvh.stats();
     let report = Report {
         json: args.json,
         label: label(&args.input),
@@ -165,14 +169,19 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let want = |w: Workload| args.workload == w || args.workload == Workload::All;
+    let want =
+        |w: Workload| args.workload == w || (args.workload == Workload::All && w != Workload::Soft);
     // Each workload's best time per thread count, for the scaling lines.
     let mut bests: Vec<(&str, Vec<Duration>)> = Vec::new();
     let mut primary = vec![PrimaryResult::default(); np];
     // Primary rays also produce the shadow rays, so they run whenever shadows are wanted. Timed
     // only when reported: otherwise one run gives the shadow rays (the render workload times its
     // own rounds of these kernels).
-    if want(Workload::Primary) || want(Workload::Shadow) || want(Workload::Render) {
+    if want(Workload::Primary)
+        || want(Workload::Shadow)
+        || want(Workload::Render)
+        || want(Workload::Soft)
+    {
         let repeats = if want(Workload::Primary) {
             args.repeats
         } else {
@@ -190,7 +199,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             bests.push(("primary", t.iter().map(|t| t.best).collect()));
         }
     }
-    let shadow_rays = if want(Workload::Shadow) || want(Workload::Render) {
+    let shadow_rays = if want(Workload::Shadow) || want(Workload::Render) || want(Workload::Soft) {
         setup.shadow_rays(&primary)
     } else {
         Vec::new()
@@ -275,6 +284,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         }
         bests.push(("render", frames));
     }
+    if want(Workload::Soft) {
+        bests.extend(soft(
+            &mut scene,
+            &setup,
+            &pools,
+            &primary,
+            &shadow_rays,
+            args,
+            &report,
+        ));
+    }
     // Two or more thread counts, one of them 1: how many times faster each other one ran.
     if let Some(one) = threads.iter().position(|&n| n == 1) {
         for (kind, best) in &bests {
@@ -291,6 +311,78 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         "peak_rss_kb": peak_rss_kb()}),
     );
     Ok(())
+}
+
+/// The soft workload: the point light's shadow rays and the sphere light's, then the hard and
+/// the soft frame, each pair timed in turn round after round (and thread count after thread
+/// count), so that a slow spell weighs on both sides of each ratio. The best times per thread
+/// count, for the scaling lines.
+fn soft<'a>(
+    scene: &mut Scene,
+    setup: &PeerSetup,
+    pools: &[(usize, rayon::ThreadPool)],
+    primary: &[PrimaryResult],
+    hard_rays: &[geometry::Ray],
+    args: &BenchArgs,
+    report: &Report,
+) -> Vec<(&'a str, Vec<Duration>)> {
+    let soft_rays = setup.soft_shadow_rays(primary);
+    let (mut hard_occ, mut soft_occ) = (vec![false; hard_rays.len()], vec![false; soft_rays.len()]);
+    let settings = Settings::frame(args.width, args.height);
+    let hard_light = scene.lights[0].light.clone();
+    let soft_light = hard_light
+        .clone()
+        .with_area(setup.soft_light())
+        .expect("a valid sphere");
+    let n = pools.len();
+    let (mut traces, mut frames) = (vec![Vec::new(); n], vec![Vec::new(); n]);
+    let mut frame_rays = vec![(0, 0); n];
+    for round in 0..=args.repeats {
+        for i in round_order(round, n) {
+            let (threads, pool) = &pools[i];
+            let t = |rays: &[geometry::Ray], occ: &mut [bool]| {
+                pool.install(|| timed(|| workload::trace_shadow(&scene.bvh, rays, occ)))
+            };
+            let (h, s) = (t(hard_rays, &mut hard_occ), t(&soft_rays, &mut soft_occ));
+            let options = RenderOptions {
+                settings: &settings,
+                threads: *threads,
+                shadows: true,
+                layers: tracer::Layers::Image,
+                progress: None,
+            };
+            let mut frame = |light: &lighting::Light| {
+                scene.lights[0].light = light.clone();
+                let (_, stats) = tracer::render(scene, &options).expect("valid settings");
+                (stats.render_time, stats.rays.primary + stats.rays.shadow)
+            };
+            let ((hard_t, hard_n), (soft_t, soft_n)) = (frame(&hard_light), frame(&soft_light));
+            frame_rays[i] = (hard_n, soft_n);
+            if round > 0 {
+                traces[i].push((h, s));
+                frames[i].push((hard_t, soft_t));
+            }
+        }
+    }
+    scene.lights[0].light = hard_light;
+    let blocked = soft_occ.iter().filter(|&&o| o).count();
+    let mut best = Vec::new();
+    for (i, (threads, _)) in pools.iter().enumerate() {
+        let rate = |rays: usize, t: Duration| rays as f64 / t.as_secs_f64();
+        let hard = Timing::of(traces[i].iter().map(|r| r.0).collect());
+        let soft = Timing::of(traces[i].iter().map(|r| r.1).collect());
+        let hard_frame = Timing::of(frames[i].iter().map(|r| r.0).collect());
+        let soft_frame = Timing::of(frames[i].iter().map(|r| r.1).collect());
+        let extra = json!({"samples": workload::SOFT_SAMPLES, "occluded_fraction":
+            blocked as f64 / soft_rays.len().max(1) as f64,
+            "vs_shadow": rate(soft_rays.len(), soft.best) / rate(hard_rays.len(), hard.best),
+            "frame_s": soft_frame.best.as_secs_f64(), "hard_frame_s": hard_frame.best.as_secs_f64(),
+            "frame_vs_hard": soft_frame.best.as_secs_f64() / hard_frame.best.as_secs_f64(),
+            "frame_rays": frame_rays[i].1, "hard_frame_rays": frame_rays[i].0});
+        report.rays("soft", *threads, soft_rays.len(), &soft, extra);
+        best.push(soft.best);
+    }
+    vec![("soft", best)]
 }
 
 /// Builds the BVH again `--repeats` times, at least 3, to time it (the first came with loading).

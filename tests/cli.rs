@@ -193,6 +193,42 @@ fn bad_scenes_exit_2_naming_line_and_key_and_write_nothing() {
             ":12:1:",
             "lights[0].cutoff",
         ),
+        (
+            "radius.toml",
+            "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshape = \"sphere\"\nradius = 0\n",
+            ":12:1:",
+            "lights[0].radius",
+        ),
+        (
+            "negative.toml",
+            "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshape = \"disk\"\nradius = -1\nnormal = [0, -1, 0]\n",
+            ":12:1:",
+            "lights[0].radius",
+        ),
+        (
+            "normal.toml",
+            "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshape = \"rect\"\nsize = [1, 1]\nnormal = [0, 0, 0]\n",
+            ":13:1:",
+            "lights[0].normal",
+        ),
+        (
+            "samples.toml",
+            "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshape = \"sphere\"\nradius = 1\nsamples = 0\n",
+            ":13:1:",
+            "lights[0].samples",
+        ),
+        (
+            "directional.toml",
+            "[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nshape = \"sphere\"\nradius = 1\n",
+            ":11:1:",
+            "lights[0].shape",
+        ),
+        (
+            "emitter.toml",
+            "[materials.lamp]\nemitter = true\n[[objects]]\nshape = \"sphere\"\nname = \"globe\"\nmaterial = \"lamp\"\n",
+            ":9:1:",
+            "materials.lamp.emitter",
+        ),
     ];
     let existing = dir.path().join("existing.png");
     std::fs::write(&existing, b"keep me").unwrap();

@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use crate::cli::InfoArgs;
-use lighting::LightKind;
+use lighting::{Illumination, LightKind, Shape};
 use tracer::Scene;
 
 /// Prints the scene's triangles, materials, lights, bounds and BVH statistics.
@@ -36,8 +36,23 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
             }
         };
         let shadows = if l.shadows { "" } else { ", shadowless" };
+        let shape = l.light.area.as_ref().map_or(String::new(), |a| {
+            let shape = match &a.shape {
+                Shape::Sphere { radius } => format!("sphere of radius {radius}"),
+                Shape::Disk { radius, normal } => {
+                    format!("disk of radius {radius} facing {normal}")
+                }
+                Shape::Rect { edges } => format!("rect with edges {} and {}", edges[0], edges[1]),
+                Shape::Triangles(_) => "glowing mesh".to_string(),
+            };
+            let mode = match a.illumination {
+                Illumination::Centre => "centre",
+                Illumination::Shape => "shape",
+            };
+            format!(", {shape}, {} samples, {mode} illumination", a.samples)
+        });
         println!(
-            "  {:<10} {kind}, colour {}{shadows}",
+            "  {:<10} {kind}, colour {}{shadows}{shape}",
             l.light.name, l.light.color
         );
     }

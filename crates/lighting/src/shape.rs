@@ -23,8 +23,10 @@
 use crate::error::LightingError;
 use crate::validate::{direction, finite, finite3};
 use glam::Vec3;
+use lanes::{V3, v3};
 use std::f32::consts::{FRAC_PI_4, PI};
 use std::sync::Arc;
+use wide::f32x16;
 
 /// The largest number of samples a shaped light may take per shaded point.
 pub const MAX_LIGHT_SAMPLES: u32 = 4096;
@@ -195,68 +197,126 @@ impl Area {
     }
 
     /// A point of the shape around `position`, from (u, v) ∈ [0, 1)², for the shaded point `p`
-    /// (the table of the module).
+    /// (the table of the module): [`Area::points`] of one lane.
     pub fn point(&self, position: Vec3, p: Vec3, [u, v]: [f32; 2]) -> Vec3 {
+        let q = self.points(
+            position,
+            &v3::splat(p),
+            [f32x16::splat(u), f32x16::splat(v)],
+            1,
+        );
+        v3::lane(&q, 0)
+    }
+
+    /// Sixteen points of the shape around `position` at once, lane k from (u[k], v[k]) for the
+    /// shaded point p[k], in the lanes of `mask` (the others hold no meaning).
+    pub fn points(
+        &self,
+        position: Vec3,
+        p: &V3<f32x16>,
+        [u, v]: [f32x16; 2],
+        mask: u32,
+    ) -> V3<f32x16> {
+        let c = v3::splat(position);
         match &self.shape {
-            Shape::Sphere { radius } => sphere_point(position, *radius, p, u, v),
+            Shape::Sphere { radius } => sphere_points(&c, *radius, p, u, v),
             Shape::Disk { radius, normal } => {
                 let (t, b) = normal.any_orthonormal_pair();
                 let [x, y] = concentric(u, v);
-                position + (t * x + b * y) * *radius
+                let r = f32x16::splat(*radius);
+                std::array::from_fn(|a| {
+                    c[a] + (f32x16::splat(t[a]) * x + f32x16::splat(b[a]) * y) * r
+                })
             }
-            Shape::Rect { edges } => position + edges[0] * (u - 0.5) + edges[1] * (v - 0.5),
-            Shape::Triangles(t) => t.sample(u, v),
+            Shape::Rect { edges } => {
+                let half = f32x16::splat(0.5);
+                std::array::from_fn(|a| {
+                    c[a] + f32x16::splat(edges[0][a]) * (u - half)
+                        + f32x16::splat(edges[1][a]) * (v - half)
+                })
+            }
+            Shape::Triangles(t) => {
+                let (u, v) = (u.to_array(), v.to_array());
+                let mut q = [[0.0f32; 16]; 3];
+                for k in lanes::lanes(mask) {
+                    let x = t.sample(u[k], v[k]);
+                    (q[0][k], q[1][k], q[2][k]) = (x.x, x.y, x.z);
+                }
+                v3::rows(&q)
+            }
         }
     }
 }
 
-/// Shirley and Chiu's concentric map of the unit square onto the unit disk (it keeps strata).
-fn concentric(u: f32, v: f32) -> [f32; 2] {
-    let (a, b) = (2.0 * u - 1.0, 2.0 * v - 1.0);
-    if a == 0.0 && b == 0.0 {
-        return [0.0, 0.0];
-    }
-    let (r, theta) = if a.abs() > b.abs() {
-        (a, FRAC_PI_4 * (b / a))
-    } else {
-        (b, PI / 2.0 - FRAC_PI_4 * (a / b))
-    };
-    [r * theta.cos(), r * theta.sin()]
+/// Shirley and Chiu's concentric map of the unit square onto the unit disk (it keeps strata),
+/// sixteen lanes at once.
+fn concentric(u: f32x16, v: f32x16) -> [f32x16; 2] {
+    let one = f32x16::ONE;
+    let (a, b) = (u * f32x16::splat(2.0) - one, v * f32x16::splat(2.0) - one);
+    let wide_a = a.abs().simd_gt(b.abs());
+    // r and θ for |a| > |b|, else for |b| ≥ |a| (a zero denominator is never selected, but is
+    // kept from dividing by zero).
+    let safe = |x: f32x16| x.simd_eq(f32x16::ZERO).bitselect(one, x);
+    let r = wide_a.bitselect(a, b);
+    let theta = wide_a.bitselect(
+        f32x16::splat(FRAC_PI_4) * (b / safe(a)),
+        f32x16::splat(PI / 2.0) - f32x16::splat(FRAC_PI_4) * (a / safe(b)),
+    );
+    let (sin, cos) = theta.sin_cos();
+    let centre = a.simd_eq(f32x16::ZERO) & b.simd_eq(f32x16::ZERO);
+    [
+        centre.bitselect(f32x16::ZERO, r * cos),
+        centre.bitselect(f32x16::ZERO, r * sin),
+    ]
 }
 
-/// A point of the sphere (centre c, radius r) seen from p, uniform in the solid angle of the
-/// cone it subtends (pbrt-v4's `Sphere::Sample` with a reference point); uniform on the sphere
-/// when p is inside it.
-fn sphere_point(c: Vec3, r: f32, p: Vec3, u: f32, v: f32) -> Vec3 {
-    let to = c - p;
-    let d2 = to.length_squared();
-    let phi = 2.0 * PI * v;
-    if d2 <= r * r {
-        // Inside: uniform on the sphere.
-        let z = 1.0 - 2.0 * u;
-        let s = (1.0 - z * z).max(0.0).sqrt();
-        return c + Vec3::new(s * phi.cos(), s * phi.sin(), z) * r;
-    }
+/// Sixteen points of the sphere (centre c, radius r) seen from p, each uniform in the solid
+/// angle of the cone the sphere subtends from its p (pbrt-v4's `Sphere::Sample` with a
+/// reference point, its Taylor branch for small cones included); uniform on the sphere where p
+/// is inside it.
+fn sphere_points(c: &V3<f32x16>, r: f32, p: &V3<f32x16>, u: f32x16, v: f32x16) -> V3<f32x16> {
+    let s = f32x16::splat;
+    let (zero, one, r2, rr) = (f32x16::ZERO, f32x16::ONE, s(r * r), s(r));
+    let to = v3::sub(c, p);
+    let d2 = v3::dot(&to, &to);
+    let (sin_phi, cos_phi) = (s(2.0 * PI) * v).sin_cos();
+    // Inside: uniform on the sphere, z = 1 − 2u.
+    let z = one - s(2.0) * u;
+    let sz = (one - z * z).fast_max(zero).sqrt();
+    let inside: V3<f32x16> = [
+        c[0] + sz * cos_phi * rr,
+        c[1] + sz * sin_phi * rr,
+        c[2] + z * rr,
+    ];
     let d = d2.sqrt();
-    let w = to / d;
-    let sin2_max = r * r / d2;
-    let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+    let w = v3::scale(&to, one / d);
+    let sin2_max = r2 / d2;
+    let cos_max = (one - sin2_max).fast_max(zero).sqrt();
     // For a small cone, 1 − cos θ loses its digits: sin²θ directly (pbrt-v4's Taylor branch).
-    let (sin2, cos) = if sin2_max < 0.000_685_23 {
-        let s2 = sin2_max * u;
-        (s2, (1.0 - s2).sqrt())
-    } else {
-        let cos = (1.0 - u) + u * cos_max;
-        (1.0 - cos * cos, cos)
-    };
-    let sin2 = sin2.max(0.0);
+    let small = sin2_max.simd_lt(s(0.000_685_23));
+    let cos_big = (one - u) + u * cos_max;
+    let sin2_small = sin2_max * u;
+    let cos = small.bitselect((one - sin2_small).sqrt(), cos_big);
+    let sin2 = small
+        .bitselect(sin2_small, one - cos_big * cos_big)
+        .fast_max(zero);
     // The angle α at the centre between −w and the point: cos α from the law of cosines.
-    let ds = d * cos - (r * r - d2 * sin2).max(0.0).sqrt();
-    let cos_alpha = ((d2 + r * r - ds * ds) / (2.0 * d * r)).clamp(-1.0, 1.0);
-    let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
-    let (t, b) = w.any_orthonormal_pair();
-    let dir = (t * phi.cos() + b * phi.sin()) * sin_alpha - w * cos_alpha;
-    c + dir * r
+    let ds = d * cos - (r2 - d2 * sin2).fast_max(zero).sqrt();
+    let cos_alpha = ((d2 + r2 - ds * ds) / (s(2.0 * r) * d))
+        .fast_max(-one)
+        .fast_min(one);
+    let sin_alpha = (one - cos_alpha * cos_alpha).fast_max(zero).sqrt();
+    // An orthonormal frame around w (Duff et al. 2017, as glam's any_orthonormal_pair).
+    let sign = w[2].simd_lt(zero).bitselect(-one, one);
+    let a = -one / (sign + w[2]);
+    let b = w[0] * w[1] * a;
+    let t = [one + sign * w[0] * w[0] * a, sign * b, -sign * w[0]];
+    let bt = [b, sign + w[1] * w[1] * a, -w[1]];
+    let outside: V3<f32x16> = std::array::from_fn(|k| {
+        let dir = (t[k] * cos_phi + bt[k] * sin_phi) * sin_alpha - w[k] * cos_alpha;
+        c[k] + dir * rr
+    });
+    v3::select(d2.simd_le(r2), &inside, &outside)
 }
 
 #[cfg(test)]

@@ -34,7 +34,7 @@ pub use film::{Film, Layers, luminance};
 pub use output::{Picture, atomic_write, write_exr, write_png};
 pub use parts::Part;
 pub use render::{RenderOptions, SHADOW_SHORTFALL, TILE, render};
-pub use sampler::sample_offset;
+pub use sampler::{light_sample, sample_offset};
 pub use scene::{MAX_IMAGE_SIDE, MAX_SPP, Scene, SceneLight, Settings};
 pub use stats::{RayCounts, RenderStats};
 pub use tonemap::{Tone, encode};

@@ -14,7 +14,7 @@ use crate::batch::ShadowBatch;
 use crate::batch::ShadowQueue;
 use crate::parts::Part;
 use crate::render::shadow_reach;
-use crate::sampler::light_sample;
+use crate::sampler::LightScramble;
 use crate::scene::SceneLight;
 use crate::tile::{add, only};
 use geometry::{PACKET, offset_ray_origins};
@@ -50,17 +50,32 @@ impl Hits<'_> {
         }
     }
 
-    /// Sample `index` of light `l`'s shape around `position`, in the lanes of `mask`.
-    fn points(&self, area: &Area, position: Vec3, l: usize, index: u32, mask: u32) -> V3<f32x16> {
-        let p = v3::arrays(&self.surface.position);
-        let mut q = [[0.0f32; PACKET]; 3];
+    /// Each lane's scrambles of light `l`'s samples.
+    fn scrambles(&self, l: usize) -> [LightScramble; PACKET] {
+        std::array::from_fn(|k| LightScramble::new(self.seed, self.pixel[k], l as u32))
+    }
+
+    /// Sample `index` of the light's shape around `position`, in the lanes of `mask`: each
+    /// lane's point of [0, 1)² from its scramble, the sixteen shape points at once.
+    fn points(
+        &self,
+        area: &Area,
+        position: Vec3,
+        scrambles: &[LightScramble; PACKET],
+        index: u32,
+        mask: u32,
+    ) -> V3<f32x16> {
+        let (mut u, mut v) = ([0.5f32; PACKET], [0.5f32; PACKET]);
         let run = self.sample * area.samples + index;
         for k in lanes(mask) {
-            let u = light_sample(self.seed, self.pixel[k], l as u32, run);
-            let point = area.point(position, Vec3::new(p[0][k], p[1][k], p[2][k]), u);
-            (q[0][k], q[1][k], q[2][k]) = (point.x, point.y, point.z);
+            [u[k], v[k]] = scrambles[k].point(run);
         }
-        v3::rows(&q)
+        area.points(
+            position,
+            &self.surface.position,
+            [f32x16::new(u), f32x16::new(v)],
+            mask,
+        )
     }
 }
 
@@ -114,19 +129,21 @@ impl LightWork<'_> {
                 } else {
                     0
                 };
+                let scrambles = hits.scrambles(l);
                 for i in 0..n {
                     let batch = self.shadows.push();
                     fill(batch, (l, i, n, Illumination::Centre), (lit, traced), &t);
                     if traced != 0 {
-                        let q = hits.points(area, position, l, i, traced);
+                        let q = hits.points(area, position, &scrambles, i, traced);
                         aim(batch, hits, &light.incidence_from(&q, p));
                     }
                 }
             }
             Illumination::Shape => {
                 let mut sum = NO_TERMS;
+                let scrambles = hits.scrambles(l);
                 for i in 0..n {
-                    let q = hits.points(area, position, l, i, hits.found);
+                    let q = hits.points(area, position, &scrambles, i, hits.found);
                     let incident = light.incidence_from(&q, p);
                     let lit = f32x16::bits(incident.arrives) & hits.found;
                     let t = hits.terms(&incident);

@@ -36,16 +36,37 @@ fn hash(seed: u64, x: u32, y: u32, s: u32, dim: u32) -> u64 {
 /// Light sample `index` of a pixel's sequence for one light: camera sample s's i-th of n
 /// samples is index s·n + i. A point of [0, 1)².
 pub fn light_sample(seed: u64, pixel: u32, light: u32, index: u32) -> [f32; 2] {
-    let h = hash(seed ^ 0x5851_F42D_4C95_7F2D, pixel, light, 0, 7);
-    let (shuffle, sx, sy) = (
-        h as u32,
-        (h >> 32) as u32,
-        hash(h, pixel, light, 1, 9) as u32,
-    );
-    let i = owen(index, shuffle);
-    let x = owen(i.reverse_bits(), sx);
-    let y = owen(sobol_second(i), sy);
-    [to_unit(x), to_unit(y)]
+    LightScramble::new(seed, pixel, light).point(index)
+}
+
+/// The scrambles of one pixel's sequence for one light, worked out once for its samples.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LightScramble {
+    shuffle: u32,
+    x: u32,
+    y: u32,
+}
+
+impl LightScramble {
+    /// The scrambles of `pixel`'s sequence for `light` under `seed`.
+    pub fn new(seed: u64, pixel: u32, light: u32) -> Self {
+        let h = hash(seed ^ 0x5851_F42D_4C95_7F2D, pixel, light, 0, 7);
+        LightScramble {
+            shuffle: h as u32,
+            x: (h >> 32) as u32,
+            y: hash(h, pixel, light, 1, 9) as u32,
+        }
+    }
+
+    /// Sample `index` of the sequence: a point of [0, 1)².
+    #[inline]
+    pub fn point(&self, index: u32) -> [f32; 2] {
+        let i = owen(index, self.shuffle);
+        [
+            to_unit(owen(i.reverse_bits(), self.x)),
+            to_unit(owen(sobol_second(i), self.y)),
+        ]
+    }
 }
 
 /// Sobol's second dimension for index i, most significant digit first: direction numbers

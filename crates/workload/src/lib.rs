@@ -9,7 +9,9 @@
 //! - **shadow**: one occlusion ray per primary hit: origin = p + 1e-4·diag·n̂ (n̂ the geometric
 //!   normal turned to face the camera), direction = light − origin (not normalised), t ∈ [0, 1 − 1e-4];
 //! - **random**: W·H rays with origins uniform in the bounding box enlarged by 5 % + 1e-3 per side
-//!   and directions uniform on the sphere, from SplitMix64 seeded with 1234.
+//!   and directions uniform on the sphere, from SplitMix64 seeded with 1234;
+//! - **soft** (ours, no peer): 16 occlusion rays per primary hit from the shadow workload's
+//!   origins to points of a sphere light of radius 2 % of diag at the light's position.
 //!
 //! These rules are the benchmark's, not the renderer's: `penumbra bench` and the criterion
 //! benches use them; the tracer knows nothing of them.
@@ -19,7 +21,7 @@
 use geometry::{Bvh, PACKET, Ray, RayPacket};
 use glam::{DVec3, Vec3};
 use lanes::{Float, SplitMix64, V3, v3};
-use lighting::{Light, Material, RadialAttenuation};
+use lighting::{Area, Illumination, Light, Material, RadialAttenuation, Shape};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Duration;
@@ -28,6 +30,8 @@ use wide::f32x16;
 
 /// The peer's seed for random rays.
 pub const PEER_SEED: u64 = 1234;
+/// Samples of the soft workload's sphere light per hit.
+pub const SOFT_SAMPLES: u32 = 16;
 /// Side of the square pixel tile traced as one packet.
 const TILE: usize = tracer::TILE;
 
@@ -219,6 +223,55 @@ impl PeerSetup {
     /// listed tile by tile (4×4 pixels, rows of tiles top to bottom) so that consecutive rays
     /// start close together, as the peer's packets do.
     pub fn shadow_rays(&self, primary: &[PrimaryResult]) -> Vec<Ray> {
+        self.tile_hits(primary)
+            .map(|(_, o)| Ray::new(o, self.light - o))
+            .collect()
+    }
+
+    /// The soft workload's light: the peer's point light as a sphere of radius 2 % of the
+    /// bounding box's diagonal, taking [`SOFT_SAMPLES`] samples, as `penumbra render` samples it.
+    pub fn soft_light(&self) -> Area {
+        Area {
+            shape: Shape::Sphere {
+                radius: (0.02 * self.shadow_eps / 1e-4) as f32,
+            },
+            samples: SOFT_SAMPLES,
+            illumination: Illumination::Centre,
+        }
+    }
+
+    /// [`SOFT_SAMPLES`] shadow rays per primary hit towards points of [`PeerSetup::soft_light`]
+    /// (placed as the renderer places them, for pixel y·W + x and camera sample 0), listed as the
+    /// render traces them: tile by tile, and within a tile sample index by sample index.
+    pub fn soft_shadow_rays(&self, primary: &[PrimaryResult]) -> Vec<Ray> {
+        let area = self.soft_light();
+        let hits: Vec<(usize, Vec3)> = self.tile_hits(primary).collect();
+        let mut rays = Vec::with_capacity(hits.len() * SOFT_SAMPLES as usize);
+        // A tile's hits are consecutive; the tile is their pixels' 4×4 block.
+        let tile_of = |i: usize| {
+            (
+                i % self.width as usize / TILE,
+                i / self.width as usize / TILE,
+            )
+        };
+        for group in hits.chunk_by(|a, b| tile_of(a.0) == tile_of(b.0)) {
+            for s in 0..SOFT_SAMPLES {
+                for &(i, o) in group {
+                    let u = tracer::light_sample(0, i as u32, 0, s);
+                    let q = area.point(self.light, o, u);
+                    rays.push(Ray::new(o, q - o));
+                }
+            }
+        }
+        rays
+    }
+
+    /// Each primary hit's pixel and shadow-ray origin (the hit moved off its surface by
+    /// 1e-4·diag along the normal turned to the camera), tile by tile.
+    fn tile_hits<'a>(
+        &'a self,
+        primary: &'a [PrimaryResult],
+    ) -> impl Iterator<Item = (usize, Vec3)> + 'a {
         let (w, h) = (self.width as usize, self.height as usize);
         let tiles = (0..h).step_by(TILE).flat_map(move |ty| {
             (0..w).step_by(TILE).flat_map(move |tx| {
@@ -226,23 +279,19 @@ impl PeerSetup {
                     .flat_map(move |y| (tx..(tx + TILE).min(w)).map(move |x| (x, y)))
             })
         });
-        tiles
-            .filter_map(|(x, y)| {
-                let p = &primary[y * w + x];
-                if p.triangle == u32::MAX {
-                    return None;
-                }
-                let d = self.primary_direction(x as u32, y as u32).as_dvec3();
-                let hit = self.eye.as_dvec3() + p.t as f64 * d;
-                let mut n = p.normal.as_dvec3() / p.normal.as_dvec3().length().max(1e-30);
-                if n.dot(d) > 0.0 {
-                    n = -n;
-                }
-                let o = hit + self.shadow_eps * n;
-                let of = o.as_vec3();
-                Some(Ray::new(of, self.light - of))
-            })
-            .collect()
+        tiles.filter_map(move |(x, y)| {
+            let p = &primary[y * w + x];
+            if p.triangle == u32::MAX {
+                return None;
+            }
+            let d = self.primary_direction(x as u32, y as u32).as_dvec3();
+            let hit = self.eye.as_dvec3() + p.t as f64 * d;
+            let mut n = p.normal.as_dvec3() / p.normal.as_dvec3().length().max(1e-30);
+            if n.dot(d) > 0.0 {
+                n = -n;
+            }
+            Some((y * w + x, (hit + self.shadow_eps * n).as_vec3()))
+        })
     }
 
     /// W·H incoherent rays, the peer's random workload.
