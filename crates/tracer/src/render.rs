@@ -188,6 +188,8 @@ fn render_band<const ALL: bool>(
                 vis: &mut *vis,
                 blocked: &mut *blocked,
             };
+            // Each lane's pixel in the image, which the light samples' scrambles read.
+            let image_pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
             tile.clear_sums();
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
@@ -197,8 +199,7 @@ fn render_band<const ALL: bool>(
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
                 let rays = raster.packet(&sx, &sy, n);
-                let pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
-                tile.camera = RayBatch::camera(rays, pixel, sample);
+                tile.camera = RayBatch::camera(rays, image_pixel, sample);
                 tile.trace_sample::<ALL>(&frame, &mut layers, &mut counts);
             }
             // The means, as the oracle works them out, lane by lane.

@@ -235,3 +235,45 @@ fn shape_illumination_averages_the_terms_over_the_samples() {
         assert!(b.shadowed(i).cmple(b.unshadowed(i)).all(), "pixel {i}");
     }
 }
+
+/// A 1 × 1 quad at height 3 over a floor with a small box between them: lit by the quad itself
+/// as a glowing mesh, or by a rect light of the same size, place and colour (the quad then an
+/// ordinary object, so the geometry is the same).
+fn glowing(as_rect: bool) -> Scene {
+    let (material, light) = if as_rect {
+        (
+            "[materials.lamp]\nke = [2, 2, 2]\n",
+            "[[lights]]\ntype = \"point\"\nname = \"lamp\"\nposition = [0, 3, 0]\ncolor = [2, 2, 2]\n\
+             shape = \"rect\"\nsize = [1, 1]\nnormal = [0, -1, 0]\nup = [0, 0, 1]\nsamples = 64\n",
+        )
+    } else {
+        ("[materials.lamp]\nke = [2, 2, 2]\nemitter = true\n", "")
+    };
+    let samples = if as_rect { "" } else { "samples = 64\n" };
+    let text = format!(
+        "[camera]\neye = [0, 2, 6]\ntarget = [0, 0, 0]\nfov = 30\n[image]\nwidth = 48\nheight = 36\n\
+         spp = 1\n{material}[[objects]]\nshape = \"plane\"\nsize = 20\n[[objects]]\nshape = \"box\"\n\
+         size = 0.4\ntranslate = [0.2, 1, 0]\n[[objects]]\nname = \"lamp\"\nshape = \"quad\"\n\
+         size = [1, 1, 1]\ntranslate = [0, 3, 0]\nmaterial = \"lamp\"\n{samples}{light}"
+    );
+    Scene::from_text(&text, Path::new("glow.toml"), BuildPreset::Fast).expect("scene")
+}
+
+#[test]
+fn a_glowing_quad_lights_as_a_rect_light_of_its_size_and_colour() {
+    let (mesh, rect) = (glowing(false), glowing(true));
+    assert_eq!(mesh.lights.len(), 1);
+    assert_eq!(mesh.lights[0].light.name, "lamp");
+    let (a, b) = (render(&mesh, 2), render(&rect, 2));
+    // The same centre, colour and attenuation: the unshadowed light is the same bits.
+    assert_eq!(
+        a.part(Part::UnshadowedDiffuse),
+        b.part(Part::UnshadowedDiffuse)
+    );
+    // The same shape sampled two ways: the visible fractions agree to within the sampling.
+    let (va, vb) = (&a.visibility[0], &b.visibility[0]);
+    let mean: f32 = va.iter().zip(vb).map(|(x, y)| (x - y).abs()).sum::<f32>() / va.len() as f32;
+    let partly = va.iter().filter(|&&v| v > 0.0 && v < 1.0).count();
+    assert!(partly > 20, "{partly} pixels in the penumbra");
+    assert!(mean < 0.01, "mean difference {mean}");
+}
