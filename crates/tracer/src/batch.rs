@@ -50,16 +50,6 @@ impl RayBatch {
         sample: 0,
         purpose: Purpose::Camera,
     };
-
-    /// Camera rays of sample `sample` through the pixels `pixel`, each of weight 1.
-    pub fn camera(rays: RayPacket, pixel: [u32; PACKET], sample: u32) -> Self {
-        RayBatch {
-            rays,
-            pixel,
-            sample,
-            ..RayBatch::EMPTY
-        }
-    }
 }
 
 /// One light sample's shadow rays from a batch's hits, with what each adds if unblocked. The

@@ -13,7 +13,6 @@
 //! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on
 //! its own samples, so the result is the same bits for any number of threads and any schedule.
 
-use crate::batch::RayBatch;
 use crate::error::TracerError;
 use crate::film::{Film, Layers};
 use crate::parts::Part;
@@ -189,7 +188,7 @@ fn render_band<const ALL: bool>(
                 blocked: &mut *blocked,
             };
             // Each lane's pixel in the image, which the light samples' scrambles read.
-            let image_pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
+            tile.camera.pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
             tile.clear_sums();
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
@@ -198,8 +197,8 @@ fn render_band<const ALL: bool>(
                     let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
-                let rays = raster.packet(&sx, &sy, n);
-                tile.camera = RayBatch::camera(rays, image_pixel, sample);
+                // The camera batch's rays and sample index (its weights stay 1).
+                (tile.camera.rays, tile.camera.sample) = (raster.packet(&sx, &sy, n), sample);
                 tile.trace_sample::<ALL>(&frame, &mut layers, &mut counts);
             }
             // The means, as the oracle works them out, lane by lane.
