@@ -102,14 +102,7 @@ impl LightWork<'_> {
             _ => {
                 // A point (or a light at infinity): one sample, the light itself.
                 let incident = light.incidence(p);
-                let lit = f32x16::bits(incident.arrives) & hits.found;
-                let t = hits.terms(&incident);
-                self.add_unshadowed::<ALL>(&masked(lit, &t));
-                let traced = if cast {
-                    f32x16::bits(t.contributes()) & lit
-                } else {
-                    0
-                };
+                let (t, lit, traced) = self.unshadowed::<ALL>(&incident, hits, cast);
                 let batch = self.shadows.push();
                 fill(batch, (l, 0, 1, Illumination::Centre), (lit, traced), &t);
                 aim(batch, hits, &incident);
@@ -121,14 +114,7 @@ impl LightWork<'_> {
             Illumination::Centre => {
                 let centre = v3::splat(area.centre(position));
                 let incident = light.incidence_from(&centre, p);
-                let lit = f32x16::bits(incident.arrives) & hits.found;
-                let t = hits.terms(&incident);
-                self.add_unshadowed::<ALL>(&masked(lit, &t));
-                let traced = if cast {
-                    f32x16::bits(t.contributes()) & lit
-                } else {
-                    0
-                };
+                let (t, lit, traced) = self.unshadowed::<ALL>(&incident, hits, cast);
                 let scrambles = hits.scrambles(l);
                 for i in 0..n {
                     let batch = self.shadows.push();
@@ -148,11 +134,7 @@ impl LightWork<'_> {
                     let lit = f32x16::bits(incident.arrives) & hits.found;
                     let t = hits.terms(&incident);
                     add_terms(&mut sum, &masked(lit, &t));
-                    let traced = if cast {
-                        f32x16::bits(t.contributes()) & lit
-                    } else {
-                        0
-                    };
+                    let traced = traced_lanes(cast, &t, lit);
                     let batch = self.shadows.push();
                     fill(batch, (l, i, n, Illumination::Shape), (lit, traced), &t);
                     aim(batch, hits, &incident);
@@ -160,6 +142,21 @@ impl LightWork<'_> {
                 self.add_unshadowed::<ALL>(&mean_of(&sum, n));
             }
         }
+    }
+
+    /// The terms of `incident` at the hits, added to the unshadowed parts (if `ALL`), with the
+    /// lanes the light arrives at and those whose shadow ray is traced.
+    #[inline(always)]
+    fn unshadowed<const ALL: bool>(
+        &mut self,
+        incident: &Incidence<f32x16>,
+        hits: &Hits,
+        cast: bool,
+    ) -> (Terms<f32x16>, u32, u32) {
+        let lit = f32x16::bits(incident.arrives) & hits.found;
+        let t = hits.terms(incident);
+        self.add_unshadowed::<ALL>(&masked(lit, &t));
+        (t, lit, traced_lanes(cast, &t, lit))
     }
 
     /// Adds a light's unshadowed terms to the sample's sums (if `ALL`).
@@ -175,6 +172,17 @@ impl LightWork<'_> {
                 &t.specular,
             );
         }
+    }
+}
+
+/// The lit lanes where the light adds something, if it casts shadows: those whose shadow ray
+/// is traced.
+#[inline(always)]
+fn traced_lanes(cast: bool, t: &Terms<f32x16>, lit: u32) -> u32 {
+    if cast {
+        f32x16::bits(t.contributes()) & lit
+    } else {
+        0
     }
 }
 
