@@ -194,6 +194,18 @@ fn bad_scenes_exit_2_naming_line_and_key_and_write_nothing() {
             "lights[0].cutoff",
         ),
         (
+            "long.toml",
+            "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nattenuation = [1, 0, 0, 5]\n",
+            ":11:15:",
+            "attenuation: invalid length 4, expected an array of 3 numbers",
+        ),
+        (
+            "duplicate.toml",
+            "[[lights]]\ntype = \"point\"\ntype = \"spot\"\nposition = [0, 1, 0]\n",
+            ":10:1:",
+            "duplicate key `type`",
+        ),
+        (
             "radius.toml",
             "[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nshape = \"sphere\"\nradius = 0\n",
             ":12:1:",

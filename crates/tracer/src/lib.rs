@@ -10,6 +10,7 @@ mod batch;
 mod camera;
 mod compare;
 mod error;
+mod exact;
 mod film;
 mod light_shape_keys;
 mod light_stage;

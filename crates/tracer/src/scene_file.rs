@@ -15,7 +15,7 @@ pub struct SceneFile {
     #[serde(default)]
     pub image: ImageDesc,
     /// Ambient intensity Ia, constant over the scene.
-    #[serde(default = "default_ambient")]
+    #[serde(default = "default_ambient", deserialize_with = "crate::exact::array3")]
     pub ambient: [f32; 3],
     /// Named materials.
     #[serde(default)]
@@ -37,11 +37,13 @@ fn default_ambient() -> [f32; 3] {
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
     /// Eye position.
+    #[serde(deserialize_with = "crate::exact::array3")]
     pub eye: [f32; 3],
     /// Point looked at.
+    #[serde(deserialize_with = "crate::exact::array3")]
     pub target: [f32; 3],
     /// Up direction.
-    #[serde(default = "default_up")]
+    #[serde(default = "default_up", deserialize_with = "crate::exact::array3")]
     pub up: [f32; 3],
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
@@ -69,7 +71,7 @@ pub struct ImageDesc {
     #[serde(default = "default_spp")]
     pub spp: u32,
     /// Colour where rays miss.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::exact::array3")]
     pub background: [f32; 3],
     /// Exposure in stops for PNG output.
     #[serde(default)]
@@ -114,20 +116,26 @@ impl Default for ImageDesc {
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
     /// Ambient reflectance (defaults to kd).
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub ka: Option<[f32; 3]>,
     /// Diffuse reflectance.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub kd: Option<[f32; 3]>,
     /// Specular reflectance.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub ks: Option<[f32; 3]>,
     /// Emission.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub ke: Option<[f32; 3]>,
     /// Shininess exponent.
     pub ns: Option<f32>,
     /// "blinn-phong" or "phong".
     pub specular: Option<String>,
     /// Mirror reflectance (stored).
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub kr: Option<[f32; 3]>,
     /// Transmittance (stored).
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub kt: Option<[f32; 3]>,
     /// Index of refraction (stored).
     pub ior: Option<f32>,
@@ -156,8 +164,10 @@ pub struct ObjectDesc {
     /// Sphere subdivision level.
     pub subdivisions: Option<u32>,
     /// Translation.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub translate: Option<[f32; 3]>,
     /// Rotation in degrees about x, y, z (applied in that order).
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub rotate: Option<[f32; 3]>,
     /// Scale: one number or [x, y, z].
     pub scale: Option<toml::Value>,
@@ -194,13 +204,16 @@ pub struct LightDesc {
     /// Name (defaults to `light<N>`).
     pub name: Option<String>,
     /// Colour (linear RGB, may exceed 1).
-    #[serde(default = "default_colour")]
+    #[serde(default = "default_colour", deserialize_with = "crate::exact::array3")]
     pub color: [f32; 3],
     /// Position of a point or spot light.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub position: Option<[f32; 3]>,
     /// Travel direction of a directional light.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub direction: Option<[f32; 3]>,
     /// Spot axis.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub axis: Option<[f32; 3]>,
     /// Spot cutoff half-angle in degrees.
     pub cutoff: Option<f32>,
@@ -211,6 +224,7 @@ pub struct LightDesc {
     /// Inner angle of the smooth falloff, degrees.
     pub inner_cutoff: Option<f32>,
     /// [a0, a1, a2].
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub attenuation: Option<[f32; 3]>,
     /// Whether the light casts shadows.
     #[serde(default = "default_true")]
@@ -220,12 +234,16 @@ pub struct LightDesc {
     /// Radius of a sphere or disk.
     pub radius: Option<f32>,
     /// Normal of a disk or rect.
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub normal: Option<[f32; 3]>,
     /// Up direction of a rect (its second edge runs along it).
+    #[serde(default, deserialize_with = "crate::exact::option3")]
     pub up: Option<[f32; 3]>,
     /// [w, h] of a rect.
+    #[serde(default, deserialize_with = "crate::exact::option2")]
     pub size: Option<[f32; 2]>,
     /// A rect's two edge vectors (POV-Ray's `area_light` axes), instead of size, normal and up.
+    #[serde(default, deserialize_with = "crate::exact::option2x3")]
     pub edges: Option<[[f32; 3]; 2]>,
     /// Shadow rays per point and camera sample.
     pub samples: Option<u32>,
@@ -247,9 +265,20 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
             .span()
             .map(|s| line_column(text, s.start))
             .unwrap_or((0, 0));
-        let message = e.message().to_string();
+        let mut message = e.message().to_string();
+        if message.starts_with("duplicate key") {
+            // The span is the second key itself: name it.
+            let key = e
+                .span()
+                .map(|s| text[s].trim().trim_matches('"').to_string());
+            if let Some(key) = key.filter(|k| !k.is_empty()) {
+                message = format!("duplicate key `{key}`: a key may be given once in a table");
+            }
+        }
         let named = message.split('`').nth(1).filter(|_| {
-            message.starts_with("unknown field") || message.starts_with("missing field")
+            message.starts_with("unknown field")
+                || message.starts_with("missing field")
+                || message.starts_with("duplicate key")
         });
         // A wrong type points at the value: the key is what stands before `=` on its line.
         let key = named
