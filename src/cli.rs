@@ -58,7 +58,7 @@ pub struct RenderSettings {
     /// Exposure in stops for PNG output (overrides the scene).
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f32>,
-    /// No progress bar and no summary.
+    /// No progress bar and no summary (warnings are still printed).
     #[arg(long, short)]
     pub quiet: bool,
 }

@@ -57,6 +57,33 @@ fn render_writes_a_png_of_the_requested_size() {
     );
 }
 
+#[test]
+fn quiet_silences_the_summary_but_not_warnings() {
+    // A mesh whose material library is missing: a warning, and the render goes on.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("tri.obj"),
+        "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let scene = scene_file(dir.path(), "warn.toml", "[[objects]]\nmesh = \"tri.obj\"\n");
+    let out = dir.path().join("warn.png");
+    let o = penumbra(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning:") && err.contains("nowhere.mtl"),
+        "{err}"
+    );
+    assert!(!err.contains("Mrays/s"), "{err}");
+}
+
 fn exr_channels(path: &Path) -> Vec<(String, Vec<f32>)> {
     use exr::prelude::*;
     let image = read_all_flat_layers_from_file(path).unwrap();

@@ -162,10 +162,9 @@ fn load_and_render(
     job: Job,
 ) -> Result<(Scene, Settings, Film, RenderStats), Failure> {
     let scene = Scene::load(&a.scene)?;
-    if !a.quiet {
-        for w in &scene.warnings {
-            eprintln!("warning: {w}");
-        }
+    // Warnings are printed even with --quiet, which silences progress and summaries only.
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
     }
     let settings = settings(&scene, a)?;
     memory::check(&settings, job, scene.lights.len(), memory::available())?;
