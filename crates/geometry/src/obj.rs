@@ -47,6 +47,9 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
 
 /// Loads OBJ text; `path` names it in messages, `dir` is where MTL files are looked up.
 pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, ObjError> {
+    let joined = join_continuations(text);
+    let text: &str = &joined;
+    check_faces(text, path)?;
     let warnings = RefCell::new(Vec::new());
     let options = tobj::LoadOptions {
         triangulate: true,
@@ -79,11 +82,67 @@ pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, Ob
         return Err(locate_non_finite(text, path));
     }
     let mesh = merge_models(&models, &mut materials, &mut warnings, path);
+    let has_area = mesh.triangles.iter().any(|t| {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        (b - a).cross(c - a).length_squared() > 0.0
+    });
+    if !has_area {
+        warnings.push(format!(
+            "{}: every one of its {} triangles is degenerate (no area): nothing of it will be seen",
+            path.display(),
+            mesh.triangles.len()
+        ));
+    }
     Ok(LoadedObj {
         mesh,
         materials,
         warnings,
     })
+}
+
+/// The text with OBJ's line continuations (a `\\` ending a line) joined into one logical line,
+/// each followed by as many empty lines as it swallowed, so that later lines keep their numbers.
+fn join_continuations(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.contains("\\\n") && !text.contains("\\\r\n") {
+        return text.into();
+    }
+    let mut out = String::with_capacity(text.len());
+    let mut swallowed = 0;
+    for line in text.lines() {
+        match line.strip_suffix('\\') {
+            Some(head) => {
+                out.push_str(head);
+                out.push(' ');
+                swallowed += 1;
+            }
+            None => {
+                out.push_str(line);
+                out.push('\n');
+                (0..swallowed).for_each(|_| out.push('\n'));
+                swallowed = 0;
+            }
+        }
+    }
+    out.into()
+}
+
+/// Refuses a face of fewer than three vertices (tobj drops it without a word), naming its line.
+fn check_faces(text: &str, path: &Path) -> Result<(), ObjError> {
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("f") {
+            continue;
+        }
+        let n = words.count();
+        if n < 3 {
+            return Err(ObjError::Parse {
+                path: path.to_path_buf(),
+                line: i + 1,
+                message: format!("a face needs at least 3 vertices, found {n}"),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Reads one MTL library, turning a missing or malformed file into a warning.
@@ -98,9 +157,31 @@ fn load_mtl(
         .lines()
         .position(|l| l.trim_start().starts_with("mtllib") && l.contains(name))
         .map_or(0, |i| i + 1);
+    let at = format!("{}:{line}", obj_path.display());
+    let outside = match (
+        file.canonicalize(),
+        obj_path.parent().map(Path::canonicalize),
+    ) {
+        (Ok(f), Some(Ok(d))) => !f.starts_with(&d),
+        _ => false,
+    };
+    if outside {
+        warnings.push(format!(
+            "{at}: material library {} lies outside the mesh's folder",
+            file.display()
+        ));
+    }
     let result = std::fs::read_to_string(file)
         .map_err(|e| e.to_string())
-        .and_then(|s| tobj::load_mtl_buf(&mut s.as_bytes()).map_err(|e| e.to_string()));
+        .and_then(|s| {
+            let loaded = tobj::load_mtl_buf(&mut s.as_bytes()).map_err(|e| e.to_string())?;
+            if loaded.0.is_empty() && !s.trim().is_empty() {
+                return Err(
+                    "it defines no material (no `newmtl` line): not a material library?".into(),
+                );
+            }
+            Ok(loaded)
+        });
     result.map_err(|reason| {
         warnings.push(format!(
             "{}:{line}: material library {}: {reason}; using the default material",

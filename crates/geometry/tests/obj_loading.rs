@@ -194,3 +194,66 @@ fn a_missing_mtl_is_a_warning_with_the_default_material() {
         "{w}"
     );
 }
+
+#[test]
+fn short_faces_continued_lines_and_degenerate_meshes_are_caught() {
+    // A face of two vertices is an error at its line, not dropped.
+    let (line, msg) = parse_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");
+    assert_eq!(line, 5, "{msg}");
+    assert!(msg.contains("at least 3 vertices, found 2"), "{msg}");
+    // A `\` continues a line; the lines after it keep their numbers.
+    let ok = load_obj_str(
+        "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 \\\n 3\n",
+        Path::new("cont.obj"),
+        Path::new("."),
+    )
+    .expect("a continued line loads");
+    assert_eq!(ok.mesh.triangles.len(), 1);
+    assert_eq!(ok.mesh.positions[1], glam::Vec3::X);
+    let (line, msg) = parse_error("v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 9\n");
+    assert_eq!(line, 5, "{msg}");
+    // Every triangle without an area: it loads, with a warning naming the file.
+    let flat = load_obj_str(
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+        Path::new("line.obj"),
+        Path::new("."),
+    )
+    .expect("loads");
+    assert!(
+        flat.warnings
+            .iter()
+            .any(|w| w.starts_with("line.obj") && w.contains("degenerate")),
+        "{:?}",
+        flat.warnings
+    );
+}
+
+#[test]
+fn a_junk_or_faraway_material_library_is_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let inner = dir.path().join("mesh");
+    std::fs::create_dir(&inner).unwrap();
+    std::fs::write(inner.join("junk.mtl"), "\u{1}\u{2}garbage here\n").unwrap();
+    std::fs::write(dir.path().join("up.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let obj_path = inner.join("m.obj");
+    std::fs::write(&obj_path, format!("mtllib junk.mtl\n{tri}")).unwrap();
+    let junk = load_obj(&obj_path).unwrap();
+    assert!(
+        junk.warnings
+            .iter()
+            .any(|w| w.contains("junk.mtl") && w.contains("no material")),
+        "{:?}",
+        junk.warnings
+    );
+    std::fs::write(&obj_path, format!("mtllib ../up.mtl\n{tri}")).unwrap();
+    let up = load_obj(&obj_path).unwrap();
+    assert_eq!(up.materials[0].name, "red");
+    assert!(
+        up.warnings
+            .iter()
+            .any(|w| w.contains("up.mtl") && w.contains("outside")),
+        "{:?}",
+        up.warnings
+    );
+}
