@@ -58,6 +58,36 @@ fn render_writes_a_png_of_the_requested_size() {
 }
 
 #[test]
+fn a_bad_mtl_value_names_the_mtl_file_its_line_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("m.mtl"),
+        "newmtl good\nKd 1 1 1\n\nnewmtl bad\nKa 0 0 0\nKd -0.5 1 1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl bad\nf 1 2 3\n",
+    )
+    .unwrap();
+    let scene = scene_file(dir.path(), "mtl.toml", "[[objects]]\nmesh = \"m.obj\"\n");
+    let out = dir.path().join("mtl.png");
+    let o = penumbra(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("m.mtl:6:") && err.contains("`Kd` of material `bad`"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
 fn quiet_silences_the_summary_but_not_warnings() {
     // A mesh whose material library is missing: a warning, and the render goes on.
     let dir = tempfile::tempdir().unwrap();

@@ -43,7 +43,7 @@ pub use hit::{Hit, Ray, RayHit};
 pub use hit_rows::HitRows;
 pub use huge::huge_vec;
 pub use mesh::{Group, Mesh};
-pub use mtl::MtlMaterial;
+pub use mtl::{MtlMaterial, MtlSource};
 pub use normals::angle_weighted_normals;
 pub use obj::{LoadedObj, load_obj, load_obj_str};
 pub use offset::{offset_ray_origin, offset_ray_origins};

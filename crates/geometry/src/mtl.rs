@@ -29,6 +29,55 @@ pub struct MtlMaterial {
     pub illum: Option<u8>,
     /// Diffuse texture `map_Kd`, resolved against the OBJ's folder.
     pub map_kd: Option<PathBuf>,
+    /// Where the material was read, for messages.
+    pub source: Option<MtlSource>,
+}
+
+/// The MTL file a material was read from, and the line of each of its statements.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MtlSource {
+    /// The `.mtl` file.
+    pub path: PathBuf,
+    /// Each statement's keyword (`newmtl`, `Kd`, …) and 1-based line, in the material's block.
+    pub lines: Vec<(String, usize)>,
+}
+
+impl MtlSource {
+    /// The line of the first statement `keyword` (case-insensitive), else of `newmtl`.
+    pub fn line_of(&self, keyword: &str) -> usize {
+        let find = |k: &str| {
+            self.lines
+                .iter()
+                .find(|(w, _)| w.eq_ignore_ascii_case(k))
+                .map(|&(_, l)| l)
+        };
+        find(keyword).or_else(|| find("newmtl")).unwrap_or(0)
+    }
+
+    /// The block of `newmtl name` in `text` (the file at `path`), if it is there.
+    pub(crate) fn find(path: &std::path::Path, text: &str, name: &str) -> Option<Self> {
+        let mut lines = Vec::new();
+        let mut inside = false;
+        for (i, line) in text.lines().enumerate() {
+            let mut words = line.split_whitespace();
+            let Some(keyword) = words.next() else {
+                continue;
+            };
+            if keyword == "newmtl" {
+                if inside {
+                    break;
+                }
+                inside = words.collect::<Vec<_>>().join(" ") == name;
+            }
+            if inside {
+                lines.push((keyword.to_string(), i + 1));
+            }
+        }
+        (!lines.is_empty()).then(|| MtlSource {
+            path: path.to_path_buf(),
+            lines,
+        })
+    }
 }
 
 impl MtlMaterial {
@@ -58,6 +107,7 @@ impl MtlMaterial {
             ni: m.optical_density,
             illum: m.illumination_model,
             map_kd: m.diffuse_texture.as_ref().map(|p| dir.join(p)),
+            source: None,
         }
     }
 }

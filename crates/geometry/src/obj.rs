@@ -5,7 +5,7 @@
 
 use crate::error::ObjError;
 use crate::mesh::{Group, Mesh};
-use crate::mtl::MtlMaterial;
+use crate::mtl::{MtlMaterial, MtlSource};
 use crate::normals::angle_weighted_normals;
 use glam::{Vec2, Vec3};
 use std::cell::RefCell;
@@ -51,20 +51,34 @@ pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, Ob
     let text: &str = &joined;
     check_faces(text, path)?;
     let warnings = RefCell::new(Vec::new());
+    // Each material library read, with its text: where each material's statements stand.
+    let libraries = RefCell::new(Vec::new());
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
     let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
-        load_mtl(&dir.join(mtl), text, path, &mut warnings.borrow_mut())
+        let file = dir.join(mtl);
+        let (result, read) = load_mtl(&file, text, path, &mut warnings.borrow_mut());
+        if let Some(read) = read {
+            libraries.borrow_mut().push((file, read));
+        }
+        result
     })
     .map_err(|e| locate_error(text, path, e))?;
     let mut warnings = warnings.into_inner();
     let mut materials: Vec<MtlMaterial> = materials
         .unwrap_or_default()
         .iter()
-        .map(|m| MtlMaterial::from_tobj(m, dir))
+        .map(|m| {
+            let mut mtl = MtlMaterial::from_tobj(m, dir);
+            mtl.source = libraries
+                .borrow()
+                .iter()
+                .find_map(|(file, text)| MtlSource::find(file, text, &mtl.name));
+            mtl
+        })
         .collect();
     if models.iter().all(|m| m.mesh.indices.is_empty()) {
         return Err(ObjError::Parse {
@@ -145,13 +159,14 @@ fn check_faces(text: &str, path: &Path) -> Result<(), ObjError> {
     Ok(())
 }
 
-/// Reads one MTL library, turning a missing or malformed file into a warning.
+/// Reads one MTL library, turning a missing or malformed file into a warning; with its text
+/// when it was read.
 fn load_mtl(
     file: &Path,
     obj_text: &str,
     obj_path: &Path,
     warnings: &mut Vec<String>,
-) -> tobj::MTLLoadResult {
+) -> (tobj::MTLLoadResult, Option<String>) {
     let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
     let line = obj_text
         .lines()
@@ -171,25 +186,24 @@ fn load_mtl(
             file.display()
         ));
     }
-    let result = std::fs::read_to_string(file)
-        .map_err(|e| e.to_string())
-        .and_then(|s| {
-            let loaded = tobj::load_mtl_buf(&mut s.as_bytes()).map_err(|e| e.to_string())?;
-            if loaded.0.is_empty() && !s.trim().is_empty() {
-                return Err(
-                    "it defines no material (no `newmtl` line): not a material library?".into(),
-                );
-            }
-            Ok(loaded)
-        });
-    result.map_err(|reason| {
+    let text = std::fs::read_to_string(file).map_err(|e| e.to_string());
+    let result = text.as_ref().map_err(Clone::clone).and_then(|s| {
+        let loaded = tobj::load_mtl_buf(&mut s.as_bytes()).map_err(|e| e.to_string())?;
+        if loaded.0.is_empty() && !s.trim().is_empty() {
+            return Err(
+                "it defines no material (no `newmtl` line): not a material library?".into(),
+            );
+        }
+        Ok(loaded)
+    });
+    let result = result.map_err(|reason| {
         warnings.push(format!(
-            "{}:{line}: material library {}: {reason}; using the default material",
-            obj_path.display(),
+            "{at}: material library {}: {reason}; using the default material",
             file.display()
         ));
         tobj::LoadError::OpenFileFailed
-    })
+    });
+    (result, text.ok())
 }
 
 /// The first `v`, `vn` or `vt` line holding a number that is not finite (`nan`, `inf`, or one too

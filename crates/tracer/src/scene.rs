@@ -243,14 +243,8 @@ impl Scene {
                 }
                 None => {
                     for m in &mtl {
-                        let mat = Material::from_mtl(&mtl_params(m)).map_err(|e| {
-                            ctx.error(
-                                Some(i),
-                                "objects",
-                                "mesh",
-                                format!("material `{}`: {e}", m.name),
-                            )
-                        })?;
+                        let mat = Material::from_mtl(&mtl_params(m))
+                            .map_err(|e| ctx.error(Some(i), "objects", "mesh", mtl_error(m, &e)))?;
                         materials.push(mat);
                         material_names.push(m.name.clone());
                     }
@@ -277,6 +271,32 @@ impl Scene {
             warnings,
             load_time,
         })
+    }
+}
+
+/// A bad MTL value, at its file and line when known: the lighting model's field named by the
+/// MTL statement it came from.
+fn mtl_error(m: &MtlMaterial, e: &LightingError) -> String {
+    let field = e.field.split('.').next().unwrap_or(&e.field);
+    let key = match field {
+        "ka" => "Ka",
+        "kd" => "Kd",
+        "ks" | "kr" => "Ks",
+        "ke" => "Ke",
+        "ns" => "Ns",
+        "kt" => "d",
+        "ior" => "Ni",
+        other => other,
+    };
+    match &m.source {
+        Some(src) => format!(
+            "{}:{}: `{key}` of material `{}`: {}",
+            src.path.display(),
+            src.line_of(key),
+            m.name,
+            e.message
+        ),
+        None => format!("material `{}`: {e}", m.name),
     }
 }
 
