@@ -74,6 +74,12 @@ pub struct RenderArgs {
     /// Cast no shadow rays: every light reaches every point.
     #[arg(long)]
     pub no_shadows: bool,
+    /// An EXR's compression: none, rle, zip (the default, as pbrt and Blender write) or piz.
+    #[arg(long, default_value = "zip", value_parser = |s: &str| s.parse::<tracer::ExrCompression>())]
+    pub exr_compression: tracer::ExrCompression,
+    /// Write an EXR's layers as 16-bit floats.
+    #[arg(long)]
+    pub half: bool,
 }
 
 /// `penumbra compare`.

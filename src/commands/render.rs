@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use tracer::{Film, Layers, RenderOptions, RenderStats, Scene, Settings};
 
 /// The output formats, chosen by extension.
+#[derive(Clone, Copy, PartialEq, Eq)]
 enum Format {
     Png,
     Exr,
@@ -28,6 +29,11 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         }
     };
     check_output_dir(&out)?;
+    if format == Format::Png && (args.half || args.exr_compression != tracer::ExrCompression::Zip) {
+        return Err(Failure::input(
+            "--half and --exr-compression apply to an .exr output".to_string(),
+        ));
+    }
     // A PNG shows the picture only; an EXR keeps every layer.
     let layers = match format {
         Format::Png => Layers::Image,
@@ -52,7 +58,23 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
             })?;
             tracer::write_png(&picture, &out)?;
         }
-        Format::Exr => tracer::write_exr(&film, &light_names(&scene), &out)?,
+        Format::Exr => {
+            let mut metadata = tracer::ExrMetadata::new(
+                args.common.scene.display().to_string(),
+                &scene.camera,
+                settings.width,
+                settings.height,
+                settings.spp,
+                settings.seed,
+            );
+            metadata.render_seconds = stats.render_time.as_secs_f64();
+            let options = tracer::ExrOptions {
+                compression: args.exr_compression,
+                half: args.half,
+                metadata,
+            };
+            tracer::write_exr(&film, &light_names(&scene), &out, &options)?
+        }
     }
     if !args.common.quiet {
         summary(&scene, &stats, &out);

@@ -34,6 +34,23 @@ impl Camera {
         })
     }
 
+    /// World to camera space (x right, y up, looking down −z), as gluLookAt makes it.
+    pub fn world_to_camera(&self) -> glam::Mat4 {
+        use glam::Vec4;
+        let (r, u, f, e) = (self.right, self.up, self.forward, self.eye);
+        glam::Mat4::from_cols(
+            Vec4::new(r.x, u.x, -f.x, 0.0),
+            Vec4::new(r.y, u.y, -f.y, 0.0),
+            Vec4::new(r.z, u.z, -f.z, 0.0),
+            Vec4::new(-r.dot(e), -u.dot(e), f.dot(e), 1.0),
+        )
+    }
+
+    /// The vertical field of view, in radians.
+    pub fn fov_y(&self) -> f32 {
+        2.0 * self.tan_half_fov.atan()
+    }
+
     /// The ray through image position (x, y) in pixels (continuous: the centre of pixel (i, j)
     /// is (i + 0.5, j + 0.5)) of a `width` × `height` image; the direction is unit length.
     pub fn ray(&self, x: f32, y: f32, width: u32, height: u32) -> Ray {
