@@ -68,7 +68,7 @@ pub struct Light {
     pub color: Rgb,
     /// Geometry of the light.
     pub kind: LightKind,
-    /// The light's shape and its samples ([`crate::shape`]); `None` for a point source.
+    /// The light's shape and its samples ([`Area`]); `None` for a point source.
     pub area: Option<Area>,
 }
 

@@ -208,8 +208,8 @@ impl Area {
         v3::lane(&q, 0)
     }
 
-    /// Sixteen points of the shape around `position` at once, lane k from (u[k], v[k]) for the
-    /// shaded point p[k], in the lanes of `mask` (the others hold no meaning).
+    /// Sixteen points of the shape around `position` at once, lane k from (`u[k]`, `v[k]`) for the
+    /// shaded point `p[k]`, in the lanes of `mask` (the others hold no meaning).
     pub fn points(
         &self,
         position: Vec3,

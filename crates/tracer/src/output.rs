@@ -112,7 +112,7 @@ pub fn write_png(picture: &Picture, path: &Path) -> Result<(), TracerError> {
     })
 }
 
-/// Writes the film's layers as a multi-channel OpenEXR file (see [`crate::exr_options`]);
+/// Writes the film's layers as a multi-channel OpenEXR file (see [`ExrOptions`]);
 /// `lights` names the shadow channels.
 pub fn write_exr(
     film: &Film,
