@@ -170,9 +170,10 @@ impl Material {
 
     /// Checks that colours are finite and non-negative and the exponent is ≥ 0.
     pub fn validated(self) -> Result<Self, LightingError> {
+        // kd before ka, which defaults to it.
         for (field, c) in [
-            ("ka", self.ka),
             ("kd", self.kd),
+            ("ka", self.ka),
             ("ks", self.ks),
             ("ke", self.ke),
             ("kr", self.kr),
@@ -248,9 +249,17 @@ mod tests {
         .validated()
         .unwrap_err();
         assert_eq!(e.field, "ns");
+        // A matte material's ka is its kd: the kd the user gave is named.
         let e = Material::matte(Vec3::new(0.5, -0.1, 0.0))
             .validated()
             .unwrap_err();
+        assert_eq!(e.field, "kd");
+        let e = Material {
+            ka: Vec3::new(0.5, -0.1, 0.0),
+            ..Material::default()
+        }
+        .validated()
+        .unwrap_err();
         assert_eq!(e.field, "ka");
         let e = Material::plastic(Vec3::ONE, Vec3::splat(f32::NAN), 8.0)
             .validated()

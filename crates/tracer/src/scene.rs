@@ -444,6 +444,14 @@ fn settings(file: &SceneFile, ctx: &Ctx) -> Result<Settings, TracerError> {
         .parse()
         .map_err(|m| ctx.error(None, "image", "tone", m))?;
     let background = finite3(ctx, "image", None, "background", i.background)?;
+    if background.min_element() < 0.0 {
+        return Err(ctx.error(
+            None,
+            "image",
+            "background",
+            format!("expected non-negative channels, found {background}"),
+        ));
+    }
     let s = Settings {
         width: i.width,
         height: i.height,

@@ -281,8 +281,19 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
                 || message.starts_with("duplicate key")
         });
         // A wrong type points at the value: the key is what stands before `=` on its line.
+        let line_start = |at: usize| text[..at.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
         let key = named
-            .map(str::to_string)
+            .map(|k| match e.span() {
+                // A missing field is reported at its table's header, which names the table.
+                Some(s) if message.starts_with("missing field") => {
+                    let end = text[s.start.min(text.len())..]
+                        .find('\n')
+                        .map_or(text.len(), |i| s.start + i);
+                    table_path(&text[..end], k)
+                }
+                Some(s) => table_path(&text[..line_start(s.start)], k),
+                None => k.to_string(),
+            })
             .or_else(|| e.span().and_then(|s| key_before(text, s.start)))
             .unwrap_or_default();
         TracerError::Scene {
@@ -302,7 +313,34 @@ fn key_before(text: &str, offset: usize) -> Option<String> {
         .map_or(0, |i| i + 1);
     let (key, _) = text[start..offset].split_once('=')?;
     let key = key.trim();
-    (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
+    (!key.is_empty() && !key.starts_with('[')).then(|| table_path(&text[..start], key))
+}
+
+/// `key` with the path of the table it stands in, from the headers of the text before it:
+/// `lights[0].size` in the first `[[lights]]`, `image.width` in `[image]`.
+fn table_path(before: &str, key: &str) -> String {
+    let mut path = String::new();
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    for line in before.lines() {
+        let line = line.trim();
+        if let Some(name) = line.strip_prefix("[[").and_then(|l| l.strip_suffix("]]")) {
+            let name = name.trim().to_string();
+            let n = match counts.iter_mut().find(|(t, _)| *t == name) {
+                Some((_, n)) => {
+                    *n += 1;
+                    *n
+                }
+                None => {
+                    counts.push((name.clone(), 0));
+                    0
+                }
+            };
+            path = format!("{name}[{n}].");
+        } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            path = format!("{}.", name.trim());
+        }
+    }
+    format!("{path}{key}")
 }
 
 /// 1-based line and column of a byte offset.
@@ -361,12 +399,12 @@ mod tests {
         );
         let e = parse(&text, Path::new("s.toml")).unwrap_err().to_string();
         assert!(
-            e.starts_with("s.toml:7:1: colour: unknown field `colour`"),
+            e.starts_with("s.toml:7:1: lights[0].colour: unknown field `colour`"),
             "{e}"
         );
         let text = format!("{MINIMAL}[image]\nwidth = \"wide\"\n");
         let e = parse(&text, Path::new("s.toml")).unwrap_err().to_string();
-        assert!(e.starts_with("s.toml:5:9: width: "), "{e}");
+        assert!(e.starts_with("s.toml:5:9: image.width: "), "{e}");
         assert!(e.contains("expected u32"), "{e}");
     }
 
