@@ -22,6 +22,19 @@ pub enum Command {
     Info(InfoArgs),
     /// Measure rays per second on a mesh or scene, with the Embree peer's workloads.
     Bench(crate::bench::BenchArgs),
+    /// Put together EXR parts rendered with `--region` into the whole image (EXR or PNG).
+    Assemble(AssembleArgs),
+}
+
+/// `penumbra assemble`.
+#[derive(Args)]
+pub struct AssembleArgs {
+    /// The whole image: `.exr`, or `.png` (tone-mapped as the scene says).
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// The parts: EXR files of one scene, seed and sample count whose regions tile the image.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
 }
 
 /// The most worker threads `--threads` accepts: a thousand already take a second to start.
@@ -80,6 +93,10 @@ pub struct RenderArgs {
     /// Write an EXR's layers as 16-bit floats.
     #[arg(long)]
     pub half: bool,
+    /// Render only the pixels [X0, X1) × [Y0, Y1), as `X0,Y0,X1,Y1`, into an EXR whose data
+    /// window they are (the same bits as those pixels of the whole render); see `assemble`.
+    #[arg(long, value_parser = |s: &str| s.parse::<tracer::Region>())]
+    pub region: Option<tracer::Region>,
 }
 
 /// `penumbra compare`.

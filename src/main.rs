@@ -49,6 +49,7 @@ fn main() -> ExitCode {
         cli::Command::Compare(args) => commands::compare(&args),
         cli::Command::Info(args) => commands::info(&args),
         cli::Command::Bench(args) => bench::run(&args),
+        cli::Command::Assemble(args) => commands::assemble(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,8 +1,10 @@
-//! The `render`, `compare` and `info` subcommands.
+//! The `render`, `compare`, `info` and `assemble` subcommands.
 
+mod assemble;
 mod info;
 pub mod memory;
 mod render;
 
+pub use assemble::assemble;
 pub use info::info;
 pub use render::{compare, render};

@@ -44,7 +44,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         Format::Exr => Job::Exr,
     };
     let (scene, settings, film, stats) =
-        load_and_render(&args.common, !args.no_shadows, layers, job)?;
+        load_and_render(&args.common, args.region, !args.no_shadows, layers, job)?;
     match format {
         Format::Png => {
             let picture = on_threads(args.common.threads, || {
@@ -59,14 +59,8 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
             tracer::write_png(&picture, &out)?;
         }
         Format::Exr => {
-            let mut metadata = tracer::ExrMetadata::new(
-                args.common.scene.display().to_string(),
-                &scene.camera,
-                settings.width,
-                settings.height,
-                settings.spp,
-                settings.seed,
-            );
+            let scene_name = args.common.scene.display().to_string();
+            let mut metadata = tracer::ExrMetadata::new(scene_name, &scene.camera, &settings);
             metadata.render_seconds = stats.render_time.as_secs_f64();
             let options = tracer::ExrOptions {
                 compression: args.exr_compression,
@@ -93,7 +87,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
     }
     check_output_dir(&out)?;
     let (scene, settings, film, stats) =
-        load_and_render(&args.common, true, Layers::All, Job::Compare)?;
+        load_and_render(&args.common, None, true, Layers::All, Job::Compare)?;
     let picture = on_threads(args.common.threads, || {
         tracer::compare_picture(&film, settings.exposure, settings.tone)
     })?;
@@ -136,7 +130,7 @@ fn light_names(scene: &Scene) -> Vec<String> {
 }
 
 /// The lower-cased extension of a path, which chooses the output format.
-fn extension(path: &Path) -> Option<String> {
+pub(crate) fn extension(path: &Path) -> Option<String> {
     path.extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
@@ -154,7 +148,7 @@ fn output_path(scene: &Path, output: Option<&Path>, suffix: &str) -> PathBuf {
 }
 
 /// Fails before rendering when the output folder does not exist.
-fn check_output_dir(out: &Path) -> Result<(), Failure> {
+pub(crate) fn check_output_dir(out: &Path) -> Result<(), Failure> {
     match out.parent() {
         Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(Failure::input(format!(
             "{}: the folder {} does not exist",
@@ -179,6 +173,7 @@ fn settings(scene: &Scene, a: &RenderSettings) -> Result<Settings, Failure> {
 
 fn load_and_render(
     a: &RenderSettings,
+    region: Option<tracer::Region>,
     shadows: bool,
     layers: Layers,
     job: Job,
@@ -188,13 +183,12 @@ fn load_and_render(
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
-    let settings = settings(&scene, a)?;
+    let mut settings = settings(&scene, a)?;
+    settings.region = region;
+    settings.validate("--")?;
     memory::check(&settings, job, scene.lights.len(), memory::available())?;
-    let bar = progress::bar(
-        settings.width as u64 * settings.height as u64,
-        settings.spp,
-        a.quiet,
-    );
+    let (_, _, window_w, window_h) = settings.window();
+    let bar = progress::bar(window_w as u64 * window_h as u64, settings.spp, a.quiet);
     let rays = progress::Rays::new();
     let tick = |pixels: u64, n: u64| rays.tile(&bar, pixels, n);
     let options = RenderOptions {

@@ -41,6 +41,20 @@ impl ExrCompression {
     }
 }
 
+impl ExrCompression {
+    /// The choice an exr crate compression stands for (other kinds, which penumbra does not
+    /// write, as ZIP).
+    pub(crate) fn of_exr(c: exr::compression::Compression) -> Self {
+        use exr::compression::Compression as C;
+        match c {
+            C::Uncompressed => ExrCompression::None,
+            C::RLE => ExrCompression::Rle,
+            C::PIZ => ExrCompression::Piz,
+            _ => ExrCompression::Zip,
+        }
+    }
+}
+
 impl FromStr for ExrCompression {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -63,6 +77,10 @@ pub struct ExrMetadata {
     pub spp: u32,
     /// The sample jitter's seed.
     pub seed: u64,
+    /// The PNG's exposure in stops (for a PNG assembled from parts).
+    pub exposure: f32,
+    /// The PNG's tone curve.
+    pub tone: crate::tonemap::Tone,
     /// Seconds the render loop took.
     pub render_seconds: f64,
     /// World to camera, OpenEXR's layout (row vectors, row by row).
@@ -72,15 +90,10 @@ pub struct ExrMetadata {
 }
 
 impl ExrMetadata {
-    /// The metadata of a render of `scene` with `camera` at `width` × `height`.
-    pub fn new(
-        scene: String,
-        camera: &Camera,
-        width: u32,
-        height: u32,
-        spp: u32,
-        seed: u64,
-    ) -> Self {
+    /// The metadata of a render of `scene` with `camera` and these settings.
+    pub fn new(scene: String, camera: &Camera, settings: &crate::Settings) -> Self {
+        let (width, height) = (settings.width, settings.height);
+        let (spp, seed) = (settings.spp, settings.seed);
         let view = camera.world_to_camera();
         let aspect = width as f32 / height as f32;
         let (near, far) = (0.01f32, 1e6f32);
@@ -97,6 +110,8 @@ impl ExrMetadata {
             scene,
             spp,
             seed,
+            exposure: settings.exposure,
+            tone: settings.tone,
             render_seconds: 0.0,
             world_to_camera: view.to_cols_array(),
             world_to_ndc: (projection * view).to_cols_array(),
@@ -109,8 +124,11 @@ impl ExrMetadata {
         let text = |s: &str| Text::from(s);
         a.software_name = Some(text(&format!("penumbra {}", env!("CARGO_PKG_VERSION"))));
         a.comments = Some(text(&format!(
-            "rendered from {} with seed {}",
-            self.scene, self.seed
+            "{COMMENT}{}{SEED}{}{TONE}{}{EXPOSURE}{}",
+            self.scene,
+            self.seed,
+            self.tone.name(),
+            self.exposure
         )));
         a.world_to_camera = Some(self.world_to_camera);
         a.world_to_normalized_device = Some(self.world_to_ndc);
@@ -121,12 +139,45 @@ impl ExrMetadata {
         a
     }
 
+    /// The metadata a header written by [`ExrMetadata::layer_attributes`] holds; `None` when it
+    /// is not one of penumbra's.
+    pub(crate) fn from_header(
+        a: &exr::meta::header::LayerAttributes,
+        spp: Option<u32>,
+    ) -> Option<Self> {
+        let comments = a.comments.as_ref()?.to_string();
+        let rest = comments.strip_prefix(COMMENT)?;
+        let (scene, rest) = rest.rsplit_once(SEED)?;
+        let (seed, rest) = rest.split_once(TONE)?;
+        let (tone, exposure) = rest.split_once(EXPOSURE)?;
+        let render_seconds = match a.other.get(&Text::from("penumbra.renderTime"))? {
+            AttributeValue::F32(t) => f64::from(*t),
+            _ => return None,
+        };
+        Some(ExrMetadata {
+            scene: scene.to_string(),
+            spp: spp?,
+            seed: seed.parse().ok()?,
+            exposure: exposure.parse().ok()?,
+            tone: tone.parse().ok()?,
+            render_seconds,
+            world_to_camera: a.world_to_camera?,
+            world_to_ndc: a.world_to_normalized_device?,
+        })
+    }
+
     /// The image's own attribute: the samples per pixel.
     pub(crate) fn image_attribute(&self) -> (Text, AttributeValue) {
         let spp = self.spp.min(i32::MAX as u32) as i32;
         (Text::from("penumbra.spp"), AttributeValue::I32(spp))
     }
 }
+
+/// The header comment's pieces: "rendered from SCENE with seed S; tone T, exposure E stops".
+const COMMENT: &str = "rendered from ";
+const SEED: &str = " with seed ";
+const TONE: &str = "; tone ";
+const EXPOSURE: &str = ", exposure ";
 
 /// How to write an OpenEXR file.
 #[derive(Clone, Debug, PartialEq)]

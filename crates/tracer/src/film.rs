@@ -29,6 +29,10 @@ pub struct Film {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// Where the film's first pixel lies in the image (0, 0 unless a region was rendered).
+    pub origin: [u32; 2],
+    /// The whole image's width and height.
+    pub display: [u32; 2],
     /// The layers kept: with [`Layers::Image`] every field below `image` is empty.
     pub layers: Layers,
     /// The shadowed colour, per pixel (row-major, top row first).
@@ -59,6 +63,8 @@ impl Film {
         Film {
             width,
             height,
+            origin: [0, 0],
+            display: [width, height],
             layers,
             image: huge_vec(n, Vec3::ZERO),
             parts: std::array::from_fn(|_| match layers {

@@ -10,9 +10,6 @@
 //!   reached that light.
 
 use crate::error::TracerError;
-use crate::exr_options::ExrOptions;
-use crate::film::Film;
-use crate::parts::Part;
 use crate::tonemap::{Tone, encode_scaled};
 use glam::Vec3;
 use image::ImageEncoder;
@@ -109,72 +106,5 @@ pub fn write_png(picture: &Picture, path: &Path) -> Result<(), TracerError> {
             )
             .map_err(|e| e.to_string())?;
         w.flush().map_err(|e| e.to_string())
-    })
-}
-
-/// Writes the film's layers as a multi-channel OpenEXR file (see [`ExrOptions`]);
-/// `lights` names the shadow channels.
-pub fn write_exr(
-    film: &Film,
-    lights: &[String],
-    path: &Path,
-    options: &ExrOptions,
-) -> Result<(), TracerError> {
-    use exr::prelude::*;
-    let shadowed = film.shadowed_image();
-    let unshadowed = film.unshadowed_image();
-    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
-    let samples = |values: Vec<f32>| {
-        if options.half {
-            FlatSamples::F16(values.into_iter().map(f16::from_f32).collect())
-        } else {
-            FlatSamples::F32(values)
-        }
-    };
-    let mut rgb = |prefix: &str, layer: &[Vec3]| {
-        for (k, c) in ["R", "G", "B"].iter().enumerate() {
-            let name = if prefix.is_empty() {
-                c.to_string()
-            } else {
-                format!("{prefix}.{c}")
-            };
-            let values = layer.iter().map(|p| p[k]).collect();
-            channels.push(AnyChannel::new(name.as_str(), samples(values)));
-        }
-    };
-    rgb("", shadowed);
-    rgb("unshadowed", &unshadowed);
-    for part in Part::ALL {
-        if let Some(name) = part.exr_layer() {
-            rgb(name, film.part(part));
-        }
-    }
-    for (name, vis) in lights.iter().zip(&film.visibility) {
-        channels.push(AnyChannel::new(
-            format!("shadow.{name}").as_str(),
-            samples(vis.clone()),
-        ));
-    }
-    let size = (film.width as usize, film.height as usize);
-    let layer = Layer::new(
-        size,
-        options.metadata.layer_attributes(),
-        // Tiles in increasing order: compressed in parallel, they would otherwise land in the
-        // file in whatever order they finished, and the same film would not give the same bytes.
-        Encoding {
-            compression: options.compression.exr(),
-            line_order: LineOrder::Increasing,
-            ..Encoding::FAST_LOSSLESS
-        },
-        AnyChannels::sort(SmallVec::from_vec(channels)),
-    );
-    let mut image = Image::from_layer(layer);
-    let (key, value) = options.metadata.image_attribute();
-    image.attributes.other.insert(key, value);
-    atomic_write(path, |file| {
-        image
-            .write()
-            .to_buffered(BufWriter::new(file))
-            .map_err(|e| e.to_string())
     })
 }

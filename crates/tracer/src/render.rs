@@ -73,13 +73,16 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     let lights = scene.lights.len();
     // Per-light values are gathered pixel-major (stride ≥ 1 keeps chunking valid with no lights).
     let stride = lights.max(1);
-    let mut film = Film::new(s.width, s.height, options.layers);
-    let pixels = s.width as usize * s.height as usize;
+    // The film holds the window (the whole image, or a region of it).
+    let (wx, wy, ww, wh) = s.window();
+    let mut film = Film::new(ww, wh, options.layers);
+    (film.origin, film.display) = ([wx, wy], [s.width, s.height]);
+    let pixels = ww as usize * wh as usize;
     // Both start at zero and gather sums over each pixel's samples.
     let per_light = if all { pixels * stride } else { 0 };
     let mut vis = huge_vec(per_light, 0.0f32);
     let mut blocked = huge_vec(per_light, 0.0f32);
-    let n = (s.width * BAND) as usize;
+    let n = (ww * BAND) as usize;
     let start = Instant::now();
     let (counts, image): (Vec<RayCounts>, _) = pool.install(|| {
         // The picture is taken out while the part layers are borrowed, and put back after.
@@ -103,11 +106,11 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
             .map(|(b, band)| {
                 // The last band may hold fewer rows than BAND.
                 let band_pixels = band.image.len() as u64;
-                let y0 = b as u32 * BAND;
+                let origin = [wx, wy + b as u32 * BAND];
                 let counts = if all {
-                    render_band::<true>(scene, options, y0, band, stride)
+                    render_band::<true>(scene, options, origin, band, stride)
                 } else {
-                    render_band::<false>(scene, options, y0, band, stride)
+                    render_band::<false>(scene, options, origin, band, stride)
                 };
                 if let Some(p) = options.progress {
                     p(band_pixels, counts.primary + counts.shadow);
@@ -139,13 +142,13 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     Ok((film, stats))
 }
 
-/// Renders the rows from `y0` into one band of the film, in tiles of 4×4 pixels: each sample
+/// Renders the rows from image pixel (x0, y0) into one band of the film, in tiles of 4×4 pixels: each sample
 /// index of a tile is one packet of camera rays, and each light's shadow rays from it one packet.
 /// `ALL` keeps every layer; otherwise only the picture is written.
 fn render_band<const ALL: bool>(
     scene: &Scene,
     options: &RenderOptions,
-    y0: u32,
+    [x0, y0]: [u32; 2],
     band: Band,
     stride: usize,
 ) -> RayCounts {
@@ -156,7 +159,8 @@ fn render_band<const ALL: bool>(
         vis,
         blocked,
     } = band;
-    let w = s.width as usize;
+    // The band's width: the window's.
+    let w = s.window().2 as usize;
     let rows = image.len() / w;
     let inv = 1.0 / s.spp as f32;
     let lights = scene.lights.len();
@@ -172,7 +176,7 @@ fn render_band<const ALL: bool>(
             let (mut px, mut py) = ([0u32; PACKET], [0u32; PACKET]);
             let n = tw * th;
             let mut set = |k: usize, (x, y): (usize, usize)| {
-                (pixels[k], px[k], py[k]) = (y * w + x, x as u32, y0 + y as u32);
+                (pixels[k], px[k], py[k]) = (y * w + x, x0 + x as u32, y0 + y as u32);
             };
             if n == PACKET {
                 // A whole tile (nearly all of them): sixteen lanes in a loop of fixed length.

@@ -39,9 +39,48 @@ pub struct Settings {
     pub exposure: f32,
     /// Tone curve (PNG).
     pub tone: Tone,
+    /// The pixels to render, when not the whole image (pbrt's `--pixelbounds`).
+    pub region: Option<Region>,
+}
+
+/// A rectangle of pixels, [x0, x1) × [y0, y1), of a larger image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl std::str::FromStr for Region {
+    type Err = String;
+    /// `X0,Y0,X1,Y1`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let v: Vec<u32> = s
+            .split(',')
+            .map(|p| p.trim().parse::<u32>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("expected X0,Y0,X1,Y1 in whole pixels, found `{s}`"))?;
+        match v[..] {
+            [x0, y0, x1, y1] => Ok(Region { x0, y0, x1, y1 }),
+            _ => Err(format!("expected four numbers X0,Y0,X1,Y1, found `{s}`")),
+        }
+    }
 }
 
 impl Settings {
+    /// The rendered window: its origin in the image, its width and height.
+    pub fn window(&self) -> (u32, u32, u32, u32) {
+        match self.region {
+            Some(r) => (r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0),
+            None => (0, 0, self.width, self.height),
+        }
+    }
+
     /// A `width` × `height` frame of one sample per pixel, black background, no exposure, clamp.
     pub fn frame(width: u32, height: u32) -> Self {
         Settings {
@@ -52,6 +91,7 @@ impl Settings {
             background: Vec3::ZERO,
             exposure: 0.0,
             tone: Tone::Clamp,
+            region: None,
         }
     }
 
@@ -75,6 +115,17 @@ impl Settings {
                 format!(
                     "expected 1 to {MAX_SPP} samples per pixel, found {}",
                     self.spp
+                ),
+            ));
+        }
+        if let Some(r) = self.region
+            && !(r.x0 < r.x1 && r.x1 <= self.width && r.y0 < r.y1 && r.y1 <= self.height)
+        {
+            return Err(bad(
+                "region",
+                format!(
+                    "expected X0 < X1 ≤ {} and Y0 < Y1 ≤ {} (the image), found {},{},{},{}",
+                    self.width, self.height, r.x0, r.y0, r.x1, r.y1
                 ),
             ));
         }
@@ -460,6 +511,7 @@ fn settings(file: &SceneFile, ctx: &Ctx) -> Result<Settings, TracerError> {
         background,
         exposure: i.exposure,
         tone,
+        region: None,
     };
     s.validate("image.").map_err(|e| match e {
         TracerError::Setting { key, message } => {

@@ -18,6 +18,16 @@ pub enum Tone {
     Reinhard,
 }
 
+impl Tone {
+    /// The curve's name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Tone::Clamp => "clamp",
+            Tone::Reinhard => "reinhard",
+        }
+    }
+}
+
 impl FromStr for Tone {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
