@@ -1,0 +1,129 @@
+//! Image and sampling settings: the frame's size, samples per pixel, seed, background, the
+//! PNG's exposure and tone curve, and the region of the image to render (all of it by default),
+//! each checked against its range.
+
+use crate::error::TracerError;
+use crate::tonemap::Tone;
+use glam::Vec3;
+
+/// Largest accepted image side, in pixels.
+pub const MAX_IMAGE_SIDE: u32 = 16_384;
+/// Largest accepted number of samples per pixel.
+pub const MAX_SPP: u32 = 65_536;
+
+/// Image and sampling settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed of the sample jitter.
+    pub seed: u64,
+    /// Colour where primary rays miss.
+    pub background: Vec3,
+    /// Exposure in stops (PNG).
+    pub exposure: f32,
+    /// Tone curve (PNG).
+    pub tone: Tone,
+    /// The pixels to render, when not the whole image (pbrt's `--pixelbounds`).
+    pub region: Option<Region>,
+}
+
+/// A rectangle of pixels, [x0, x1) × [y0, y1), of a larger image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl std::str::FromStr for Region {
+    type Err = String;
+    /// `X0,Y0,X1,Y1`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let v: Vec<u32> = s
+            .split(',')
+            .map(|p| p.trim().parse::<u32>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("expected X0,Y0,X1,Y1 in whole pixels, found `{s}`"))?;
+        match v[..] {
+            [x0, y0, x1, y1] => Ok(Region { x0, y0, x1, y1 }),
+            _ => Err(format!("expected four numbers X0,Y0,X1,Y1, found `{s}`")),
+        }
+    }
+}
+
+impl Settings {
+    /// The rendered window: its origin in the image, its width and height.
+    pub fn window(&self) -> (u32, u32, u32, u32) {
+        match self.region {
+            Some(r) => (r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0),
+            None => (0, 0, self.width, self.height),
+        }
+    }
+
+    /// A `width` × `height` frame of one sample per pixel, black background, no exposure, clamp.
+    pub fn frame(width: u32, height: u32) -> Self {
+        Settings {
+            width,
+            height,
+            spp: 1,
+            seed: 0,
+            background: Vec3::ZERO,
+            exposure: 0.0,
+            tone: Tone::Clamp,
+            region: None,
+        }
+    }
+
+    /// Checks the image size and sample count; `prefix` names where they came from.
+    pub fn validate(&self, prefix: &str) -> Result<(), TracerError> {
+        let bad = |key: &str, message: String| TracerError::Setting {
+            key: format!("{prefix}{key}"),
+            message,
+        };
+        for (key, v) in [("width", self.width), ("height", self.height)] {
+            if !(1..=MAX_IMAGE_SIDE).contains(&v) {
+                return Err(bad(
+                    key,
+                    format!("expected 1 to {MAX_IMAGE_SIDE} pixels, found {v}"),
+                ));
+            }
+        }
+        if !(1..=MAX_SPP).contains(&self.spp) {
+            return Err(bad(
+                "spp",
+                format!(
+                    "expected 1 to {MAX_SPP} samples per pixel, found {}",
+                    self.spp
+                ),
+            ));
+        }
+        if let Some(r) = self.region
+            && !(r.x0 < r.x1 && r.x1 <= self.width && r.y0 < r.y1 && r.y1 <= self.height)
+        {
+            return Err(bad(
+                "region",
+                format!(
+                    "expected X0 < X1 ≤ {} and Y0 < Y1 ≤ {} (the image), found {},{},{},{}",
+                    self.width, self.height, r.x0, r.y0, r.x1, r.y1
+                ),
+            ));
+        }
+        if !self.exposure.is_finite() {
+            return Err(bad(
+                "exposure",
+                format!("expected a finite number of stops, found {}", self.exposure),
+            ));
+        }
+        Ok(())
+    }
+}
