@@ -47,19 +47,11 @@ fn a_bad_mtl_value_names_the_mtl_file_its_line_and_key() {
         "newmtl good\nKd 1 1 1\n\nnewmtl bad\nKa 0 0 0\nKd -0.5 1 1\n",
     )
     .unwrap();
-    std::fs::write(
-        dir.path().join("m.obj"),
+    let (o, out) = render_mesh(
+        dir.path(),
         "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl bad\nf 1 2 3\n",
-    )
-    .unwrap();
-    let scene = scene_file(dir.path(), "mtl.toml", "[[objects]]\nmesh = \"m.obj\"\n");
-    let out = dir.path().join("mtl.png");
-    let o = penumbra(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+        &[],
+    );
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
@@ -69,24 +61,32 @@ fn a_bad_mtl_value_names_the_mtl_file_its_line_and_key() {
     assert!(!out.exists());
 }
 
+/// Renders a scene of one mesh (`obj` written as `mesh.obj` in `dir`) to a PNG beside it.
+fn render_mesh(dir: &Path, obj: &str, extra: &[&str]) -> (std::process::Output, PathBuf) {
+    std::fs::write(dir.join("mesh.obj"), obj).unwrap();
+    let scene = scene_file(dir, "mesh.toml", "[[objects]]\nmesh = \"mesh.obj\"\n");
+    let out = dir.join("mesh.png");
+    let args = [
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ][..],
+        extra,
+    ];
+    (penumbra(&args.concat()), out)
+}
+
 #[test]
 fn quiet_silences_the_summary_but_not_warnings() {
     // A mesh whose material library is missing: a warning, and the render goes on.
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("tri.obj"),
+    let (o, _) = render_mesh(
+        dir.path(),
         "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-    )
-    .unwrap();
-    let scene = scene_file(dir.path(), "warn.toml", "[[objects]]\nmesh = \"tri.obj\"\n");
-    let out = dir.path().join("warn.png");
-    let o = penumbra(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-q",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+        &["-q"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
