@@ -140,20 +140,36 @@ fn join_continuations(text: &str) -> std::borrow::Cow<'_, str> {
     out.into()
 }
 
-/// Refuses a face of fewer than three vertices (tobj drops it without a word), naming its line.
+/// Refuses, naming its line, a face that tobj would drop without a word (fewer than three
+/// vertices) or whose indices it cannot take: not integers, zero, beyond the file's vertices,
+/// or relative (negative) indices reaching before the first vertex defined so far (tobj's
+/// arithmetic on those overflows).
 fn check_faces(text: &str, path: &Path) -> Result<(), ObjError> {
+    let count = |k: &str| {
+        text.lines()
+            .filter(|l| l.split_whitespace().next() == Some(k))
+            .count()
+    };
+    let totals = [count("v"), count("vt"), count("vn")];
+    let mut so_far = [0usize; 3];
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
-        if words.next() != Some("f") {
-            continue;
-        }
-        let n = words.count();
-        if n < 3 {
-            return Err(ObjError::Parse {
-                path: path.to_path_buf(),
-                line: i + 1,
-                message: format!("a face needs at least 3 vertices, found {n}"),
-            });
+        let keyword = words.next();
+        match keyword {
+            Some("v") => so_far[0] += 1,
+            Some("vt") => so_far[1] += 1,
+            Some("vn") => so_far[2] += 1,
+            Some("f") => {
+                let args: Vec<&str> = words.collect();
+                if let Some(message) = check_face(&args, &totals, &so_far) {
+                    return Err(ObjError::Parse {
+                        path: path.to_path_buf(),
+                        line: i + 1,
+                        message,
+                    });
+                }
+            }
+            _ => {}
         }
     }
     Ok(())
@@ -314,7 +330,7 @@ fn locate_error(text: &str, path: &Path, err: tobj::LoadError) -> ObjError {
         let problem = match keyword {
             "v" | "vn" => check_floats(&args, 3, keyword),
             "vt" => check_floats(&args, 1, keyword),
-            "f" => check_face(&args, &totals),
+            "f" => check_face(&args, &totals, &totals),
             _ => None,
         };
         if let Some(message) = problem {
@@ -346,8 +362,9 @@ fn check_floats(args: &[&str], min: usize, keyword: &str) -> Option<String> {
     (args.len() < min).then(|| format!("`{keyword}` expects at least {min} numbers"))
 }
 
-/// A problem with an `f` line: fewer than three corners, a non-integer or out-of-range index.
-fn check_face(args: &[&str], totals: &[usize; 3]) -> Option<String> {
+/// A problem with an `f` line: fewer than three corners, a non-integer or out-of-range index
+/// (positive ones against the file's `totals`, negative ones against the counts `so_far`).
+fn check_face(args: &[&str], totals: &[usize; 3], so_far: &[usize; 3]) -> Option<String> {
     if args.len() < 3 {
         return Some(format!(
             "a face needs at least 3 vertices, found {}",
@@ -363,10 +380,10 @@ fn check_face(args: &[&str], totals: &[usize; 3]) -> Option<String> {
             let Ok(index) = part.parse::<i64>() else {
                 return Some(format!("face index `{part}` is not an integer"));
             };
-            let n = totals[k] as i64;
-            if index == 0 || index > n || index < -n {
+            let (n, before) = (totals[k] as i64, so_far[k] as i64);
+            if index == 0 || index > n || index < -before {
                 return Some(format!(
-                    "face {} index {index} is out of range: the file has {n} (indices run 1..={n} or -{n}..=-1)",
+                    "face {} index {index} is out of range: the file has {n} (indices run 1..={n}, or back to -{before} from this line)",
                     NAMES[k]
                 ));
             }

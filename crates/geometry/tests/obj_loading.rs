@@ -201,6 +201,12 @@ fn short_faces_continued_lines_and_degenerate_meshes_are_caught() {
     let (line, msg) = parse_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");
     assert_eq!(line, 5, "{msg}");
     assert!(msg.contains("at least 3 vertices, found 2"), "{msg}");
+    // A relative index reaching before the first vertex so far (tobj overflowed on it).
+    let (line, msg) = parse_error("v 0 0 0\nf -1 -2 -3\nv 1 0 0\nv 0 1 0\n");
+    assert_eq!(line, 2, "{msg}");
+    assert!(msg.contains("out of range"), "{msg}");
+    let (line, _) = parse_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/-2 2/1 3/1\n");
+    assert_eq!(line, 5);
     // A `\` continues a line; the lines after it keep their numbers.
     let ok = load_obj_str(
         "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 \\\n 3\n",

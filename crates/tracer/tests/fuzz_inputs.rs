@@ -3,8 +3,10 @@
 //! `-1`, `1e39`, brackets and quotes, deleted and repeated spans, truncation) and checks that
 //! the scene parser and the OBJ loader never panic, that every error names its file, and that a
 //! scene that loads also renders. A fixed number of generated inputs runs with the tests (set
-//! by `PROPTEST_CASES`, 192 by default per target); failures proptest finds are kept in the
-//! `.proptest-regressions` file beside this one and replayed first.
+//! by `PROPTEST_CASES`, 192 by default per target; from a fixed seed, the same inputs every
+//! run); failures proptest finds are kept in the `.proptest-regressions` file beside this one
+//! and replayed first. It found tobj overflowing on a relative face index reaching before the
+//! first vertex, which the loader now refuses at its line.
 
 use geometry::{BuildPreset, load_obj_str};
 use proptest::prelude::*;
@@ -135,7 +137,11 @@ fn cases() -> u32 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases()))]
+    #![proptest_config(ProptestConfig {
+        // The same inputs on every run, so that CI's count of them means something.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed),
+        ..ProptestConfig::with_cases(cases())
+    })]
 
     #[test]
     fn mutated_scenes_load_or_fail_naming_the_file_and_render_when_they_load(
