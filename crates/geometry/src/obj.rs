@@ -145,12 +145,7 @@ fn join_continuations(text: &str) -> std::borrow::Cow<'_, str> {
 /// or relative (negative) indices reaching before the first vertex defined so far (tobj's
 /// arithmetic on those overflows).
 fn check_faces(text: &str, path: &Path) -> Result<(), ObjError> {
-    let count = |k: &str| {
-        text.lines()
-            .filter(|l| l.split_whitespace().next() == Some(k))
-            .count()
-    };
-    let totals = [count("v"), count("vt"), count("vn")];
+    let totals = attribute_counts(text);
     let mut so_far = [0usize; 3];
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
@@ -173,6 +168,20 @@ fn check_faces(text: &str, path: &Path) -> Result<(), ObjError> {
         }
     }
     Ok(())
+}
+
+/// How many `v`, `vt` and `vn` lines the text has, in one pass.
+fn attribute_counts(text: &str) -> [usize; 3] {
+    let mut n = [0usize; 3];
+    for line in text.lines() {
+        match line.split_whitespace().next() {
+            Some("v") => n[0] += 1,
+            Some("vt") => n[1] += 1,
+            Some("vn") => n[2] += 1,
+            _ => {}
+        }
+    }
+    n
 }
 
 /// Reads one MTL library, turning a missing or malformed file into a warning; with its text
@@ -317,11 +326,7 @@ fn merge_models(
 /// Finds the line that made tobj fail, so the error can point at it.
 fn locate_error(text: &str, path: &Path, err: tobj::LoadError) -> ObjError {
     use tobj::LoadError as E;
-    let totals = [("v", 0usize), ("vt", 1), ("vn", 2)].map(|(k, _)| {
-        text.lines()
-            .filter(|l| l.split_whitespace().next() == Some(k))
-            .count()
-    });
+    let totals = attribute_counts(text);
     let mut found = None;
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();

@@ -61,7 +61,8 @@ pub fn select<F: Float>(m: F::Mask, a: &V3<F>, b: &V3<F>) -> V3<F> {
     ]
 }
 
-/// `a` where `m` holds, +0 elsewhere.
+/// `a` where `m` holds, +0 elsewhere: added to a sum (never −0 where the tracer uses it), it
+/// leaves the sum as it is, as a pixel that skips the addition would.
 #[inline(always)]
 pub fn only<F: Float>(m: F::Mask, a: &V3<F>) -> V3<F> {
     select(m, a, &[F::splat(0.0); 3])

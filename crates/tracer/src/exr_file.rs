@@ -134,14 +134,12 @@ pub fn read_exr(path: &Path) -> Result<ExrPart, String> {
         return Err(at("expected one layer, as penumbra writes".into()));
     };
     let a = &layer.attributes;
-    let spp = image
-        .attributes
-        .other
-        .values()
-        .chain(a.other.values())
-        .zip(image.attributes.other.keys().chain(a.other.keys()))
-        .find_map(|(v, k)| match (k.to_string().as_str(), v) {
-            ("penumbra.spp", AttributeValue::I32(n)) => Some(*n as u32),
+    // Written as the image's attribute; a reader may put it in either map.
+    let key = Text::from("penumbra.spp");
+    let spp = [&image.attributes.other, &a.other]
+        .iter()
+        .find_map(|m| match m.get(&key) {
+            Some(AttributeValue::I32(n)) => Some(*n as u32),
             _ => None,
         });
     let metadata = ExrMetadata::from_header(a, spp).ok_or_else(|| {

@@ -133,10 +133,8 @@ fn rect_edges(
     let [w, h] = d
         .size
         .ok_or_else(|| err("size", "a rect light needs `size = [w, h]` (or `edges`)"))?;
-    for (v, key) in [(w, "size"), (h, "size")] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(err(key, format!("expected sizes > 0, found [{w}, {h}]")));
-        }
+    if !(w.is_finite() && w > 0.0 && h.is_finite() && h > 0.0) {
+        return Err(err("size", format!("expected sizes > 0, found [{w}, {h}]")));
     }
     let n = normal()?
         .try_normalize()

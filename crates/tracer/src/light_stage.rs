@@ -16,7 +16,7 @@ use crate::parts::Part;
 use crate::render::shadow_reach;
 use crate::sampler::LightScramble;
 use crate::scene::SceneLight;
-use crate::tile::{add, only};
+use crate::tile::add;
 use geometry::{PACKET, offset_ray_origins};
 use glam::Vec3;
 use lanes::{Float, V3, lane_mask, lanes, v3};
@@ -40,7 +40,7 @@ pub(crate) struct Hits<'a> {
 }
 
 impl Hits<'_> {
-    /// Light `l`'s terms for `incident`, weighted.
+    /// A light's terms for `incident` at the hits, weighted by the rays' weights.
     #[inline(always)]
     fn terms(&self, incident: &Incidence<f32x16>) -> Terms<f32x16> {
         let t = terms(self.surface, self.reflectance, incident);
@@ -197,8 +197,8 @@ pub(crate) const NO_TERMS: Terms<f32x16> = Terms {
 pub(crate) fn masked(mask: u32, t: &Terms<f32x16>) -> Terms<f32x16> {
     let on = lane_mask(mask);
     Terms {
-        diffuse: only(on, &t.diffuse),
-        specular: only(on, &t.specular),
+        diffuse: v3::only(on, &t.diffuse),
+        specular: v3::only(on, &t.specular),
     }
 }
 

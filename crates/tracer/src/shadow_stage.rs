@@ -13,7 +13,7 @@ use crate::film::luminance;
 use crate::light_stage::{NO_TERMS, add_terms, masked, mean_of};
 use crate::parts::Part;
 use crate::stats::RayCounts;
-use crate::tile::{Frame, LightLayers, Tile, add, only};
+use crate::tile::{Frame, LightLayers, Tile, add};
 use lanes::{lane_mask, lanes, v3};
 use lighting::{Illumination, Terms};
 use wide::f32x16;
@@ -64,8 +64,8 @@ impl Tile {
                 Illumination::Centre => {
                     let on = lane_mask(b.lit);
                     let shadowed = Terms {
-                        diffuse: only(on, &v3::scale(&t.diffuse, fraction)),
-                        specular: only(on, &v3::scale(&t.specular, fraction)),
+                        diffuse: v3::only(on, &v3::scale(&t.diffuse, fraction)),
+                        specular: v3::only(on, &v3::scale(&t.specular, fraction)),
                     };
                     (masked(b.lit, &t), shadowed)
                 }

@@ -70,13 +70,6 @@ pub(crate) struct Tile {
     pub sums: [Rows; Part::COUNT],
 }
 
-/// `x` in the lanes of `on`, +0 in the others: added to a sum (never −0 here), it leaves the
-/// sum as it is, as a pixel that skips the addition would.
-#[inline(always)]
-pub(crate) fn only(on: f32x16, x: &Rows) -> Rows {
-    v3::only(on, x)
-}
-
 /// Adds `x` to `sum`, lane by lane.
 #[inline(always)]
 pub(crate) fn add(sum: &mut Rows, x: &Rows) {
@@ -190,7 +183,10 @@ impl Tile {
         let weight = &camera.weight;
         let ([ka, ke], reflectance) = materials(scene, hits);
         let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
-        add(&mut sums[Part::Ambient.index()], &only(hit, &lit_ambient));
+        add(
+            &mut sums[Part::Ambient.index()],
+            &v3::only(hit, &lit_ambient),
+        );
         let background = v3::splat(options.settings.background);
         let emission = v3::select(hit, &v3::mul(&ke, weight), &v3::mul(&background, weight));
         add(&mut sums[Part::Emission.index()], &emission);

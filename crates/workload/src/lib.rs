@@ -233,7 +233,7 @@ impl PeerSetup {
     pub fn soft_light(&self) -> Area {
         Area {
             shape: Shape::Sphere {
-                radius: (0.02 * self.shadow_eps / 1e-4) as f32,
+                radius: (0.02 * (self.hi - self.lo).length()) as f32,
             },
             samples: SOFT_SAMPLES,
             illumination: Illumination::Centre,
