@@ -68,6 +68,9 @@ pub struct RenderSettings {
     /// Seed of the sample jitter (overrides the scene).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Mirror and glass bounces followed, 0 to 64 (overrides the scene's `max_depth`).
+    #[arg(long)]
+    pub max_depth: Option<u32>,
     /// Exposure in stops for PNG output (overrides the scene).
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f32>,

@@ -71,7 +71,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         }
     }
     if !args.common.quiet {
-        summary(&scene, &stats, &out);
+        summary(&scene, settings.max_depth, &stats, &out);
     }
     Ok(())
 }
@@ -107,7 +107,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         );
     }
     if !args.common.quiet {
-        summary(&scene, &stats, &out);
+        summary(&scene, settings.max_depth, &stats, &out);
     }
     Ok(())
 }
@@ -166,6 +166,7 @@ fn settings(scene: &Scene, a: &RenderSettings) -> Result<Settings, Failure> {
     s.height = a.height.unwrap_or(s.height);
     s.spp = a.spp.unwrap_or(s.spp);
     s.seed = a.seed.unwrap_or(s.seed);
+    s.max_depth = a.max_depth.unwrap_or(s.max_depth);
     s.exposure = a.exposure.unwrap_or(s.exposure);
     s.validate("--")?;
     Ok(s)
@@ -203,7 +204,7 @@ fn load_and_render(
     Ok((scene, settings, film, stats))
 }
 
-fn summary(scene: &Scene, stats: &RenderStats, out: &Path) {
+fn summary(scene: &Scene, max_depth: u32, stats: &RenderStats, out: &Path) {
     let b = scene.bvh.stats();
     let r = &stats.rays;
     eprintln!("wrote {}", out.display());
@@ -224,4 +225,23 @@ fn summary(scene: &Scene, stats: &RenderStats, out: &Path) {
         100.0 * r.shadow_blocked as f64 / r.shadow.max(1) as f64,
         stats.mrays_per_second()
     );
+    if r.secondary() + r.stopped_depth + r.stopped_bailout > 0 {
+        eprintln!(
+            "{} mirror and {} refracted rays ({:.1}% hit); not traced: {} past max_depth = {}, \
+             {} below the bailout",
+            r.reflected,
+            r.refracted,
+            100.0 * r.secondary_hits as f64 / r.secondary().max(1) as f64,
+            r.stopped_depth,
+            max_depth,
+            r.stopped_bailout
+        );
+    }
+    if let Some((primary, secondary)) = stats.closest_hit_mrays() {
+        eprintln!(
+            "closest hits per thread: primary {primary:.2} Mrays/s, secondary {secondary:.2} \
+             Mrays/s ({:.2}×)",
+            secondary / primary
+        );
+    }
 }

@@ -185,6 +185,19 @@ impl Bvh {
 
     /// [`Bvh::traverse_any`] of the subtree under inner node `node`.
     pub(crate) fn traverse_any_from(&self, node: u32, r: Query) -> (bool, u32) {
+        self.any_from(node, r, |_, h| h.mask != 0)
+    }
+
+    /// Any-hit traversal of the subtree under `node` that asks `blocks` about each leaf group
+    /// the ray meets (its index, and which lanes it hits where): stops at the first true.
+    /// Also counts lanes tested.
+    #[inline(always)]
+    pub(crate) fn any_from(
+        &self,
+        node: u32,
+        r: Query,
+        mut blocks: impl FnMut(usize, &crate::tri4::Hit4) -> bool,
+    ) -> (bool, u32) {
         let slab = SlabRay::new(r.origin, r.direction, r.tmin, r.tmax);
         let ray4 = Ray4::new(r.origin, r.direction);
         let mut stack = [MaybeUninit::<u32>::uninit(); STACK];
@@ -200,9 +213,10 @@ impl Bvh {
                 mask &= mask - 1;
                 match leaf(child) {
                     Some((first, count)) => {
-                        for group in &self.wide.groups[first..first + count] {
+                        for (g, group) in self.wide.groups[first..first + count].iter().enumerate()
+                        {
                             tests += 4;
-                            if group.intersect(&ray4, r.tmin, r.tmax).mask != 0 {
+                            if blocks(first + g, &group.intersect(&ray4, r.tmin, r.tmax)) {
                                 return (true, tests);
                             }
                         }

@@ -119,7 +119,20 @@ impl Bvh {
     /// as rows: lane k of `out` holds the fields [`Bvh::closest_hit`] gives lane k's ray, bit for
     /// bit, and `out.found` says which lanes hit.
     pub fn closest_hit_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32, out: &mut HitRows) {
-        let hits = self.camera_rows(rays, t_min, t_max);
+        self.closest_hit_rows_of(rays, t_min, t_max, u32::MAX, out);
+    }
+
+    /// [`Bvh::closest_hit_rows`] of the lanes of `used` only (the others read as misses): a
+    /// batch of secondary rays, where only some pixels' rays go on.
+    pub fn closest_hit_rows_of(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: f32,
+        used: u32,
+        out: &mut HitRows,
+    ) {
+        let hits = self.camera_rows(rays, t_min, t_max, used);
         out.found = hits.found;
         if hits.found == 0 {
             return;

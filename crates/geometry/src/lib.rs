@@ -9,6 +9,7 @@ mod bvh;
 mod collapse;
 mod collapse_plan;
 mod error;
+mod filtered;
 mod frustum;
 mod hit;
 mod hit_rows;
@@ -39,6 +40,7 @@ mod wide;
 
 pub use bvh::{Bvh, MAX_TRAVERSAL_DEPTH};
 pub use error::{BvhError, ObjError};
+pub use filtered::Candidate;
 pub use hit::{Hit, Ray, RayHit};
 pub use hit_rows::HitRows;
 pub use huge::huge_vec;

@@ -1,5 +1,5 @@
 //! Wavefront MTL materials as plain data: every field the lighting model reads
-//! (Ka, Kd, Ks, Ns, Ke, d, Tr, Ni, illum, map_Kd). Dissolve follows the MTL convention:
+//! (Ka, Kd, Ks, Ns, Ke, d, Tr, Tf, Ni, illum, map_Kd). Dissolve follows the MTL convention:
 //! where `d` is absent and `Tr` present, d = 1 − Tr.
 
 use std::path::PathBuf;
@@ -25,6 +25,8 @@ pub struct MtlMaterial {
     pub tr: Option<f32>,
     /// Index of refraction `Ni`.
     pub ni: Option<f32>,
+    /// Transmission filter `Tf` (three numbers; one stands for all three).
+    pub tf: Option<[f32; 3]>,
     /// Illumination model `illum`.
     pub illum: Option<u8>,
     /// Diffuse texture `map_Kd`, resolved against the OBJ's folder.
@@ -80,6 +82,20 @@ impl MtlSource {
     }
 }
 
+/// Three numbers, or one for all three (as MTL colour statements allow); `None` otherwise.
+fn rgb(s: &str) -> Option<[f32; 3]> {
+    let v: Vec<f32> = s
+        .split_whitespace()
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .ok()?;
+    match v[..] {
+        [x] => Some([x; 3]),
+        [r, g, b] => Some([r, g, b]),
+        _ => None,
+    }
+}
+
 impl MtlMaterial {
     /// The material used where a file names none or its library is missing.
     pub fn fallback() -> Self {
@@ -105,6 +121,7 @@ impl MtlMaterial {
             d: m.dissolve.or(tr.map(|t: f32| 1.0 - t)),
             tr,
             ni: m.optical_density,
+            tf: m.unknown_param.get("Tf").and_then(|s| rgb(s)),
             illum: m.illumination_model,
             map_kd: m.diffuse_texture.as_ref().map(|p| dir.join(p)),
             source: None,

@@ -29,9 +29,11 @@ impl Bvh {
         t_max: f32,
         mut each: impl FnMut(usize, Option<RayHit>),
     ) {
-        hand_out(&self.camera_rows(rays, t_min, t_max), rays.len, |i, f| {
-            each(i, f.map(|f| self.ray_hit(&f)))
-        });
+        hand_out(
+            &self.camera_rows(rays, t_min, t_max, u32::MAX),
+            rays.len,
+            |i, f| each(i, f.map(|f| self.ray_hit(&f))),
+        );
     }
 
     /// Whether the rays of `rays` in the lanes of `used` meet a triangle with t in
@@ -42,11 +44,17 @@ impl Bvh {
         self.packet_any(&mut p)
     }
 
-    /// The closest hits of a packet's lanes below `rays.len`, as rows.
-    pub(crate) fn camera_rows(&self, rays: &RayPacket, t_min: f32, t_max: f32) -> FoundRows {
-        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET], u32::MAX);
+    /// The closest hits of a packet's lanes of `used` below `rays.len`, as rows.
+    pub(crate) fn camera_rows(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: f32,
+        used: u32,
+    ) -> FoundRows {
+        let p = Packet::of_rows::<true>(self, rays, t_min, [t_max; PACKET], used);
         let mut rows = self.packed_rows(p, t_min);
-        rows.found &= first(rays.len);
+        rows.found &= first(rays.len) & used;
         rows
     }
 
@@ -134,9 +142,11 @@ impl Bvh {
         out: &mut [Option<Hit>],
     ) {
         assert_eq!(out.len(), rays.len, "one result per ray");
-        hand_out(&self.camera_rows(rays, t_min, t_max), rays.len, |i, f| {
-            out[i] = f.map(|f| self.describe_hit(&rays.ray(i), &f))
-        });
+        hand_out(
+            &self.camera_rows(rays, t_min, t_max, u32::MAX),
+            rays.len,
+            |i, f| out[i] = f.map(|f| self.describe_hit(&rays.ray(i), &f)),
+        );
     }
 
     /// [`Bvh::occluded_rows`] of `rays` cut into packets of [`PACKET`], into `out`.

@@ -8,6 +8,7 @@
 //! [`crate::walk`]), each leaf reached tested ray by ray.
 
 use crate::bvh::Bvh;
+use crate::bvh::Query;
 use crate::frustum::Frustum;
 use crate::lane_reduce::lanes_max;
 use crate::packet::Packet;
@@ -21,6 +22,30 @@ use wide::f32x16;
 /// Occlusion lanes traced on alone once no more than this many remain in a subtree (Embree's
 /// hybrid traversal does the same). Closest-hit packets gained nothing from it, so they don't.
 const SINGLE_RAY_LANES: u32 = 3;
+
+/// What blocks an occlusion packet's lanes: any hit ([`EveryHit`]), or what a caller's filter
+/// says of each triangle met.
+pub(crate) trait Blocks {
+    /// The open lanes of `p` blocked by group `g`'s triangles.
+    fn group(&mut self, bvh: &Bvh, g: usize, p: &mut Packet) -> u32;
+    /// Whether lane `lane`'s query `q` is blocked in the subtree under `node`, walked alone.
+    fn single(&mut self, bvh: &Bvh, node: u32, lane: usize, q: Query) -> bool;
+}
+
+/// The plain occlusion query: every hit blocks.
+pub(crate) struct EveryHit;
+
+impl Blocks for EveryHit {
+    #[inline(always)]
+    fn group(&mut self, bvh: &Bvh, g: usize, p: &mut Packet) -> u32 {
+        any_in_group(&bvh.wide().groups[g], p).to_bitmask()
+    }
+
+    #[inline(always)]
+    fn single(&mut self, bvh: &Bvh, node: u32, _: usize, q: Query) -> bool {
+        bvh.traverse_any_from(node, q).0
+    }
+}
 
 /// A coherent closest-hit packet walked against its bounds.
 pub(crate) struct FrustumWalk<'p> {
@@ -88,6 +113,17 @@ impl Bvh {
     /// its first hit, the packet when every lane has); otherwise each lane's nearest hit into
     /// `best` (and 0).
     pub(crate) fn packet_walk<const ANY: bool>(&self, p: &mut Packet, best: &mut Nearest) -> u32 {
+        self.packet_walk_with::<ANY, _>(p, best, &mut EveryHit)
+    }
+
+    /// [`Bvh::packet_walk`] whose occlusion lanes are blocked where `blocks` says.
+    #[inline(always)]
+    pub(crate) fn packet_walk_with<const ANY: bool, B: Blocks>(
+        &self,
+        p: &mut Packet,
+        best: &mut Nearest,
+        blocks: &mut B,
+    ) -> u32 {
         let wide = self.wide();
         let mut stack_node = [MaybeUninit::<u32>::uninit(); STACK];
         let mut stack_near = [MaybeUninit::<f32x16>::uninit(); STACK];
@@ -111,7 +147,7 @@ impl Bvh {
             if ANY && live.count_ones() <= SINGLE_RAY_LANES && leaf(node).is_none() {
                 // Too few lanes left for SIMD over rays: each finishes the subtree alone.
                 for lane in lanes::lanes(live) {
-                    if self.traverse_any_from(node, p.query(lane)).0 {
+                    if blocks.single(self, node, lane, p.query(lane)) {
                         occluded |= 1 << lane;
                     }
                 }
@@ -126,16 +162,15 @@ impl Bvh {
                     self.packet_leaf_closest(first, count, p, best);
                     continue;
                 }
-                for group in &wide.groups[first..first + count] {
+                for g in first..first + count {
                     // Only open lanes can hit: the others' intervals are empty.
-                    let mask = any_in_group(group, p);
-                    let bits = mask.to_bitmask();
+                    let bits = blocks.group(self, g, p);
                     if bits != 0 {
                         occluded |= bits;
                         if occluded & p.valid == p.valid {
                             return p.valid;
                         }
-                        p.t_max = mask.bitselect(f32x16::NEG_INFINITY, p.t_max);
+                        p.t_max = lane_mask(bits).bitselect(f32x16::NEG_INFINITY, p.t_max);
                     }
                 }
                 continue;

@@ -19,6 +19,7 @@ mod error;
 mod light;
 mod material;
 mod opengl;
+mod optics;
 mod shading;
 mod shape;
 mod validate;
@@ -28,6 +29,7 @@ pub use error::LightingError;
 pub use light::{Incidence, Incident, Light, LightKind, Prepared};
 pub use material::{Material, MtlParams, Reflectance, SpecularModel};
 pub use opengl::{GlLight, SPOT_CUTOFF_NONE};
+pub use optics::{Interface, Optics, Split, fresnel, reflect, refract, split, split_one};
 pub use shading::{
     LightTerms, Shaded, Surface, SurfacePoint, Terms, ambient_term, light_terms, shade, terms,
 };

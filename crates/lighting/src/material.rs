@@ -8,9 +8,10 @@
 //! | `ke` | emission, added unlit and unshadowed | 0 | `Ke` |
 //! | `ns` | specular (shininess) exponent, ≥ 0 | 32 | `Ns` |
 //! | `specular_model` | Blinn-Phong (N·H) or Phong (V·R) | Blinn-Phong | |
-//! | `kr` | mirror reflectance (stored for later) | 0 | `illum` 3–7: = Ks |
-//! | `kt` | transmittance (stored for later) | 0 | 1 − `d` |
-//! | `ior` | index of refraction (stored for later) | 1 | `Ni` |
+//! | `kr` | mirror reflectance | 0 | `illum` 3–7: = Ks |
+//! | `kt` | transmittance | 0 | `illum` 4, 6, 7, 9: `Tf`; else 1 − `d` |
+//! | `ior` | index of refraction | 1 | `Ni` |
+//! | `fresnel` | kr and kt scaled by the Fresnel term ([`crate::split`]) | false | `illum` 7 |
 //!
 //! Colours are linear RGB reflectances per channel, so a red surface (kd = (1, 0, 0)) under a
 //! green light is black.
@@ -41,7 +42,8 @@ pub enum SpecularModel {
 /// | `ks` | specular reflectance | RGB ≥ 0 | 0 |
 /// | `ke` | emission | RGB ≥ 0 | 0 |
 /// | `ns` | shininess exponent | ≥ 0 | 32 |
-/// | `kr`, `kt`, `ior` | mirror, transmission, index of refraction (stored only) | RGB ≥ 0, > 0 | 0, 0, 1 |
+/// | `kr`, `kt`, `ior` | mirror, transmission, index of refraction | RGB ≥ 0, > 0 | 0, 0, 1 |
+/// | `fresnel` | kr·F and kt·(1 − F) in place of kr and kt | | false |
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// Ambient reflectance.
@@ -56,12 +58,14 @@ pub struct Material {
     pub ns: f32,
     /// Highlight formula.
     pub specular_model: SpecularModel,
-    /// Mirror reflectance (not yet rendered).
+    /// Mirror reflectance: the share of light seen along the mirror direction.
     pub kr: Rgb,
-    /// Transmittance (not yet rendered).
+    /// Transmittance: the share seen through the surface (and the filter of shadows through it).
     pub kt: Rgb,
-    /// Index of refraction (not yet rendered).
+    /// Index of refraction of the medium behind the surface's front.
     pub ior: f32,
+    /// True: kr and kt are scaled by the dielectric Fresnel term.
+    pub fresnel: bool,
 }
 
 /// The MTL statements a material is built from, absent ones as `None`.
@@ -81,6 +85,8 @@ pub struct MtlParams {
     pub d: Option<f32>,
     /// `Ni`.
     pub ni: Option<f32>,
+    /// `Tf` (transmission filter).
+    pub tf: Option<Rgb>,
     /// `illum`.
     pub illum: Option<u8>,
 }
@@ -104,6 +110,7 @@ impl Material {
             kr: Vec3::ZERO,
             kt: Vec3::ZERO,
             ior: 1.0,
+            fresnel: false,
         }
     }
 
@@ -140,7 +147,10 @@ impl Material {
     }
 
     /// Builds a material from MTL data: Ka absent means ka = kd; `illum` 0 and 1 have no
-    /// highlight; `illum` 3 to 7 reflect (kr = Ks); opacity `d` gives kt = 1 − d.
+    /// highlight; `illum` 3 to 7 reflect (kr = Ks); the transparent models (`illum` 4, 6, 7
+    /// and 9) transmit their filter `Tf` where given; otherwise opacity `d` gives kt = 1 − d;
+    /// `illum` 7 ("Fresnel on") splits kr and kt by the Fresnel term. (`illum` 5's Fresnel is
+    /// not applied: a mirror without transmission keeps kr = Ks.)
     pub fn from_mtl(m: &MtlParams) -> Result<Self, LightingError> {
         let base = Material::default();
         let kd = m.kd.unwrap_or(base.kd);
@@ -162,10 +172,27 @@ impl Material {
             } else {
                 Vec3::ZERO
             },
-            kt: Vec3::splat(1.0 - m.d.unwrap_or(1.0).clamp(0.0, 1.0)),
+            kt: match m.tf {
+                Some(tf) if matches!(illum, 4 | 6 | 7 | 9) => tf,
+                _ => Vec3::splat(1.0 - m.d.unwrap_or(1.0).clamp(0.0, 1.0)),
+            },
             ior: m.ni.unwrap_or(1.0),
+            fresnel: illum == 7,
         }
         .validated()
+    }
+
+    /// The first channel (0, 1, 2 for r, g, b) in which the surface could send on more light
+    /// than reaches it, with the amount: kr + kt above 1, or with `fresnel` (whose shares
+    /// kr·F + kt·(1 − F) never exceed the larger) kr or kt above 1.
+    pub fn over_unity(&self) -> Option<(usize, f32)> {
+        let most = if self.fresnel {
+            self.kr.max(self.kt)
+        } else {
+            self.kr + self.kt
+        };
+        let c = most.to_array().iter().position(|&s| s > 1.0)?;
+        Some((c, most[c]))
     }
 
     /// Checks that colours are finite and non-negative and the exponent is ≥ 0.
@@ -221,6 +248,24 @@ mod tests {
         })
         .unwrap();
         assert_eq!(mirror.kr, Vec3::splat(0.9));
+        assert!(!mirror.fresnel && mirror.kt == Vec3::ZERO);
+        // A transparent model transmits its filter; others ignore it (a light's `Tf 1 1 1`).
+        let tf = Vec3::new(0.9, 0.5, 0.1);
+        let glass = Material::from_mtl(&MtlParams {
+            tf: Some(tf),
+            ni: Some(1.5),
+            illum: Some(7),
+            ..MtlParams::default()
+        })
+        .unwrap();
+        assert_eq!((glass.kt, glass.ior, glass.fresnel), (tf, 1.5, true));
+        let opaque = Material::from_mtl(&MtlParams {
+            tf: Some(tf),
+            illum: Some(2),
+            ..MtlParams::default()
+        })
+        .unwrap();
+        assert_eq!(opaque.kt, Vec3::ZERO);
     }
 
     #[test]

@@ -2,9 +2,10 @@
 //! the size of one packet). A batch is up to sixteen rays in structure-of-arrays form with what
 //! its stage needs and where its result goes:
 //!
-//! - a [`RayBatch`] (camera rays; later reflected and refracted ones) carries per lane its
-//!   throughput `weight` (RGB) and image pixel, and for the batch its camera sample index and
-//!   [`Purpose`] (which the statistics count by);
+//! - a [`RayBatch`] (camera rays, and the mirror and refracted rays their hits send on) carries
+//!   per lane its throughput `weight` (RGB) and image pixel, and for the batch the lanes it
+//!   uses, its camera sample index, its bounce depth, its [`Purpose`] (which the statistics
+//!   count by) and the branch it belongs to (which part of the picture it adds to);
 //! - a [`ShadowBatch`] carries one light sample's shadow rays, each with its reach and the
 //!   contribution it adds if nothing blocks it (Ld: the light's diffuse and specular terms,
 //!   already weighted), so shading happens before the visibility test: the unshadowed parts
@@ -24,6 +25,10 @@ use wide::f32x16;
 pub(crate) enum Purpose {
     /// Rays from the camera through the tile's sample positions.
     Camera,
+    /// Rays along the mirror direction from a hit.
+    Reflected,
+    /// Rays refracted through a hit's surface.
+    Refracted,
 }
 
 /// Rays whose closest hits are to be shaded.
@@ -31,6 +36,8 @@ pub(crate) enum Purpose {
 pub(crate) struct RayBatch {
     /// The rays, lane k for the tile's pixel k (lanes from `rays.len` on unused).
     pub rays: RayPacket,
+    /// The lanes that hold a ray.
+    pub used: u32,
     /// Per lane, the throughput per channel: what the shaded colour is multiplied by.
     pub weight: V3<f32x16>,
     /// Per lane, the image pixel (y·width + x) the ray adds to.
@@ -39,16 +46,24 @@ pub(crate) struct RayBatch {
     pub sample: u32,
     /// What the rays are for.
     pub purpose: Purpose,
+    /// Bounces from the camera: 0 for camera rays.
+    pub depth: u32,
+    /// The purpose of the batch's first secondary ancestor (itself, if a camera batch's
+    /// child): whether it adds to the reflection or the transmission part.
+    pub branch: Purpose,
 }
 
 impl RayBatch {
     /// No rays.
     pub const EMPTY: RayBatch = RayBatch {
         rays: RayPacket::EMPTY,
+        used: 0,
         weight: [f32x16::ONE; 3],
         pixel: [0; PACKET],
         sample: 0,
         purpose: Purpose::Camera,
+        depth: 0,
+        branch: Purpose::Camera,
     };
 }
 

@@ -7,6 +7,7 @@
 #![deny(missing_docs)]
 
 mod batch;
+mod bounce_stage;
 mod camera;
 mod compare;
 mod error;

@@ -1,15 +1,17 @@
 //! The render loop's oracle (tests only): every sample of every pixel traced on its own, one
-//! camera ray and one shadow ray at a time, summed in the same order as the packet renderer.
-//! The tiled packet render must give the same film, bit for bit.
+//! camera ray, one shadow ray and one mirror or refracted ray at a time (recursively, the
+//! mirror ray first), summed in the same order as the packet renderer. The tiled packet render
+//! must give the same film, bit for bit.
 
 use crate::film::{Film, Layers, Parts, luminance};
 use crate::parts::Part;
 use crate::render::shadow_reach;
 use crate::sampler::{light_sample, sample_offset};
 use crate::scene::{Scene, SceneLight};
-use geometry::offset_ray_origin;
+use crate::shadow_stage::{Crossings, visibility};
+use geometry::{Ray, offset_ray_origin};
 use glam::Vec3;
-use lighting::{Illumination, Incident, LightTerms, Shaded, SurfacePoint, light_terms};
+use lighting::{Illumination, Incident, LightTerms, SurfacePoint, light_terms, split_one};
 
 /// Renders `scene` pixel by pixel, sample by sample, with shadows.
 pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
@@ -24,53 +26,20 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
         let (x, y) = (i as u32 % s.width, i as u32 / s.width);
         // The pixel's sums over its samples, one per part.
         let mut sum: Parts = [Vec3::ZERO; Part::COUNT];
-        let mut add = |part: Part, v: Vec3| sum[part.index()] += v;
         for sample in 0..s.spp {
             let (dx, dy) = sample_offset(x, y, sample, s.spp, s.seed);
             let ray = scene
                 .camera
                 .ray(x as f32 + dx, y as f32 + dy, s.width, s.height);
-            let Some(hit) = scene.bvh.closest_hit(&ray, 0.0, f32::INFINITY) else {
-                add(Part::Emission, s.background);
-                film.visibility.iter_mut().for_each(|v| v[i] += 1.0);
-                continue;
+            let path = Path {
+                pixel: i as u32,
+                sample,
+                weight: Vec3::ONE,
+                depth: 0,
+                branch: None,
             };
-            let material = &scene.materials[hit.material as usize];
-            let surface = SurfacePoint {
-                position: hit.position,
-                normal: hit.shading_normal,
-                view: -ray.direction,
-            };
-            add(
-                Part::Ambient,
-                lighting::ambient_term(material, scene.ambient),
-            );
-            add(Part::Emission, material.ke);
-            let mut shaded = Shaded::default();
-            for (l, sl) in scene.lights.iter().enumerate() {
-                let at = Point {
-                    hit: &hit,
-                    surface: &surface,
-                    material,
-                    pixel: i as u32,
-                    sample,
-                };
-                let parts = light_parts(scene, l, sl, &at);
-                shaded.diffuse += parts.shadowed.diffuse;
-                shaded.specular += parts.shadowed.specular;
-                shaded.unshadowed_diffuse += parts.unshadowed.diffuse;
-                shaded.unshadowed_specular += parts.unshadowed.specular;
-                film.visibility[l][i] += parts.fraction;
-                if parts.fraction < 1.0 {
-                    let d = parts.unshadowed.diffuse - parts.shadowed.diffuse;
-                    let s = parts.unshadowed.specular - parts.shadowed.specular;
-                    film.blocked[l][i] += luminance(d + s);
-                }
-            }
-            add(Part::Diffuse, shaded.diffuse);
-            add(Part::Specular, shaded.specular);
-            add(Part::UnshadowedDiffuse, shaded.unshadowed_diffuse);
-            add(Part::UnshadowedSpecular, shaded.unshadowed_specular);
+            let mut layers = Some((&mut film.visibility, &mut film.blocked));
+            trace(scene, &ray, &path, &mut sum, &mut layers);
         }
         film.set(i, &sum.map(|p| p * inv));
         for l in 0..lights {
@@ -81,31 +50,143 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
     film
 }
 
-/// A camera sample's hit, as the lights see it.
+/// Where a ray stands on its way from the camera.
+#[derive(Clone, Copy)]
+struct Path {
+    /// The image pixel and camera sample it belongs to.
+    pixel: u32,
+    sample: u32,
+    /// The share of its light that reaches the pixel.
+    weight: Vec3,
+    /// Bounces from the camera.
+    depth: u32,
+    /// None for a camera ray; else whether its branch began with a mirror bounce.
+    branch: Option<bool>,
+}
+
+/// The per-light layers a camera ray writes: visibility and blocked luminance.
+type LightLayers<'a> = Option<(&'a mut Vec<Vec<f32>>, &'a mut Vec<Vec<f32>>)>;
+
+/// One ray: its hit's local parts into `sum` (its own parts for a camera ray, its branch's
+/// for a secondary one), then its mirror ray and its refracted ray, each traced the same way.
+fn trace(scene: &Scene, ray: &Ray, path: &Path, sum: &mut Parts, layers: &mut LightLayers) {
+    let i = path.pixel as usize;
+    let mut local: Parts = [Vec3::ZERO; Part::COUNT];
+    let mut add = |part: Part, v: Vec3| local[part.index()] += v;
+    let w = path.weight;
+    let hit = scene.bvh.closest_hit(ray, 0.0, f32::INFINITY);
+    if let Some(hit) = &hit {
+        let material = &scene.materials[hit.material as usize];
+        let surface = SurfacePoint {
+            position: hit.position,
+            normal: hit.shading_normal,
+            view: -ray.direction,
+        };
+        add(
+            Part::Ambient,
+            lighting::ambient_term(material, scene.ambient) * w,
+        );
+        add(Part::Emission, material.ke * w);
+        let mut shaded = [Vec3::ZERO; 4];
+        for (l, sl) in scene.lights.iter().enumerate() {
+            let at = Point {
+                hit,
+                surface: &surface,
+                material,
+                path,
+            };
+            let parts = light_parts(scene, l, sl, &at);
+            shaded[0] += parts.shadowed.diffuse;
+            shaded[1] += parts.shadowed.specular;
+            shaded[2] += parts.unshadowed.diffuse;
+            shaded[3] += parts.unshadowed.specular;
+            if let Some((vis, blocked)) = layers {
+                let f = visibility(parts.fraction);
+                vis[l][i] += f;
+                if f < 1.0 {
+                    let d = parts.unshadowed.diffuse - parts.shadowed.diffuse;
+                    let s = parts.unshadowed.specular - parts.shadowed.specular;
+                    blocked[l][i] += luminance(d + s);
+                }
+            }
+        }
+        add(Part::Diffuse, shaded[0]);
+        add(Part::Specular, shaded[1]);
+        add(Part::UnshadowedDiffuse, shaded[2]);
+        add(Part::UnshadowedSpecular, shaded[3]);
+    } else {
+        add(Part::Emission, scene.settings.background * w);
+        if let Some((vis, _)) = layers {
+            vis.iter_mut().for_each(|v| v[i] += 1.0);
+        }
+    }
+    match path.branch {
+        None => (0..Part::COUNT).for_each(|p| sum[p] += local[p]),
+        Some(mirror) => {
+            let (shadowed, unshadowed) = if mirror {
+                (Part::Reflection, Part::UnshadowedReflection)
+            } else {
+                (Part::Transmission, Part::UnshadowedTransmission)
+            };
+            for (part, list) in [shadowed, unshadowed].iter().zip(&Part::LOCAL) {
+                let [a, e, d, s] = list.map(|p| local[p.index()]);
+                sum[part.index()] += a + e + d + s;
+            }
+        }
+    }
+    let Some(hit) = hit else { return };
+    let m = &scene.materials[hit.material as usize];
+    if m.kr == Vec3::ZERO && m.kt == Vec3::ZERO {
+        return;
+    }
+    let entering = ray.direction.dot(hit.geometric_normal) < 0.0;
+    let (r, kr, t, kt) = split_one(ray.direction, hit.shading_normal, entering, m);
+    let s = &scene.settings;
+    let mut no_layers = None;
+    for (mirror, dir, share) in [(true, Some(r), kr), (false, t, kt)] {
+        let Some(dir) = dir else { continue };
+        let weight = w * share;
+        if share.max_element() <= 0.0 || weight.max_element() < s.bailout {
+            continue;
+        }
+        if path.depth + 1 > s.max_depth {
+            continue;
+        }
+        let origin = offset_ray_origin(hit.position, hit.geometric_normal, dir);
+        let next = Path {
+            weight,
+            depth: path.depth + 1,
+            branch: Some(path.branch.unwrap_or(mirror)),
+            ..*path
+        };
+        trace(scene, &Ray::new(origin, dir), &next, sum, &mut no_layers);
+    }
+}
+
+/// A ray's hit, as the lights see it.
 struct Point<'a> {
     hit: &'a geometry::Hit,
     surface: &'a SurfacePoint,
     material: &'a lighting::Material,
-    pixel: u32,
-    sample: u32,
+    path: &'a Path,
 }
 
 /// One light's part of a sample: its unshadowed and shadowed terms, and the fraction of its
-/// samples that reached the point.
+/// samples' light that reached the point, per channel.
 struct LightParts {
     unshadowed: LightTerms,
     shadowed: LightTerms,
-    fraction: f32,
+    fraction: Vec3,
 }
 
-/// The light's terms from `from` and whether its shadow ray towards `from` is blocked (cast
+/// The light's terms from `from` and the transmittance of its shadow ray towards `from` (cast
 /// only where the light adds something).
 fn sample_from(
     scene: &Scene,
     sl: &SceneLight,
     at: &Point,
     from: Vec3,
-) -> Option<(LightTerms, bool)> {
+) -> Option<(LightTerms, Vec3)> {
     let light = sl.light.prepare();
     let i = light.incidence_from::<f32>(&from.to_array(), &at.hit.position.to_array());
     if !i.arrives {
@@ -119,39 +200,61 @@ fn sample_from(
     Some(terms_and_shadow(scene, sl, at, &incident))
 }
 
-/// The terms of `incident` and whether its shadow ray is blocked.
+/// The transmittance of the shadow ray from `at` along `l` for `distance`: 0 where an opaque
+/// surface blocks it, the product of the kt it passes through otherwise.
+fn shadow(scene: &Scene, at: &Point, l: Vec3, distance: f32) -> Vec3 {
+    let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, l);
+    let reach = shadow_reach(distance);
+    if !scene.materials.iter().any(|m| m.kt != Vec3::ZERO) {
+        let blocked = scene.bvh.occluded(o, l, reach);
+        return if blocked { Vec3::ZERO } else { Vec3::ONE };
+    }
+    let mut crossed = Crossings::NONE;
+    let blocked = scene
+        .bvh
+        .occluded_filtered(o, l, reach, |c| crossed.blocks(c, &scene.materials));
+    if blocked {
+        Vec3::ZERO
+    } else {
+        crossed.transmittance(&scene.materials)
+    }
+}
+
+/// The terms of `incident` (weighted by the path) and its shadow ray's transmittance.
 fn terms_and_shadow(
     scene: &Scene,
     sl: &SceneLight,
     at: &Point,
     incident: &Incident,
-) -> (LightTerms, bool) {
+) -> (LightTerms, Vec3) {
     let t = light_terms(at.surface, at.material, incident);
-    let mut blocked = false;
+    let w = at.path.weight;
+    let t = LightTerms {
+        diffuse: t.diffuse * w,
+        specular: t.specular * w,
+    };
+    let mut through = Vec3::ONE;
     if sl.shadows && (t.diffuse + t.specular).max_element() > 0.0 {
-        let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, incident.l);
-        blocked = scene
-            .bvh
-            .occluded(o, incident.l, shadow_reach(incident.distance));
+        through = shadow(scene, at, incident.l, incident.distance);
     }
-    (t, blocked)
+    (t, through)
 }
 
 /// Light `l`'s part of the sample, one sample point at a time (`crate::shadow_stage`'s rules).
 fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightParts {
     let none = LightTerms::default();
+    let nothing = LightParts {
+        unshadowed: none,
+        shadowed: none,
+        fraction: Vec3::ONE,
+    };
     let (area, position) = match (&sl.light.area, sl.light.position()) {
         (Some(area), Some(position)) => (area, position),
         _ => {
             let Some(incident) = sl.light.illuminate(at.hit.position) else {
-                return LightParts {
-                    unshadowed: none,
-                    shadowed: none,
-                    fraction: 1.0,
-                };
+                return nothing;
             };
-            let (t, blocked) = terms_and_shadow(scene, sl, at, &incident);
-            let v = if blocked { 0.0 } else { 1.0 };
+            let (t, v) = terms_and_shadow(scene, sl, at, &incident);
             let shadowed = LightTerms {
                 diffuse: t.diffuse * v,
                 specular: t.specular * v,
@@ -164,41 +267,31 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
         }
     };
     let n = area.samples;
+    let (pixel, sample) = (at.path.pixel, at.path.sample);
     let point = |i: u32| {
-        let u = light_sample(scene.settings.seed, at.pixel, l as u32, at.sample * n + i);
+        let u = light_sample(scene.settings.seed, pixel, l as u32, sample * n + i);
         area.point(position, at.hit.position, u)
     };
-    let fraction = |c: u32| {
-        if n == 1 {
-            c as f32
-        } else {
-            c as f32 / n as f32
-        }
-    };
+    let fraction = |c: Vec3| if n == 1 { c } else { c / n as f32 };
     match area.illumination {
         Illumination::Centre => {
             let centre = area.centre(position);
             let Some((t, _)) = sample_from(scene, sl, at, centre) else {
-                return LightParts {
-                    unshadowed: none,
-                    shadowed: none,
-                    fraction: 1.0,
-                };
+                return nothing;
             };
             let cast = sl.shadows && (t.diffuse + t.specular).max_element() > 0.0;
-            let clear = (0..n)
-                .filter(|&i| {
-                    !cast || {
-                        let q = point(i).to_array();
-                        let p = at.hit.position.to_array();
-                        let d = sl.light.prepare().incidence_from::<f32>(&q, &p);
-                        let l = Vec3::from_array(d.l);
-                        let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, l);
-                        !scene.bvh.occluded(o, l, shadow_reach(d.distance))
-                    }
-                })
-                .count() as u32;
-            let f = fraction(clear);
+            let mut reached = Vec3::ZERO;
+            for i in 0..n {
+                reached += if cast {
+                    let q = point(i).to_array();
+                    let p = at.hit.position.to_array();
+                    let d = sl.light.prepare().incidence_from::<f32>(&q, &p);
+                    shadow(scene, at, Vec3::from_array(d.l), d.distance)
+                } else {
+                    Vec3::ONE
+                };
+            }
+            let f = fraction(reached);
             let shadowed = LightTerms {
                 diffuse: t.diffuse * f,
                 specular: t.specular * f,
@@ -210,18 +303,16 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
             }
         }
         Illumination::Shape => {
-            let (mut lit, mut clear, mut reached) = (none, none, 0);
+            let (mut lit, mut clear, mut reached) = (none, none, Vec3::ZERO);
             for i in 0..n {
                 match sample_from(scene, sl, at, point(i)) {
-                    None => reached += 1,
-                    Some((t, blocked)) => {
+                    None => reached += Vec3::ONE,
+                    Some((t, through)) => {
                         lit.diffuse += t.diffuse;
                         lit.specular += t.specular;
-                        if !blocked {
-                            clear.diffuse += t.diffuse;
-                            clear.specular += t.specular;
-                            reached += 1;
-                        }
+                        clear.diffuse += t.diffuse * through;
+                        clear.specular += t.specular * through;
+                        reached += through;
                     }
                 }
             }
@@ -270,6 +361,8 @@ mod tests {
             scene("sun.toml", 45, 29, 2),
             scene("attenuation.toml", 37, 26, 1),
             scene("soft-shadows.toml", 41, 23, 2),
+            scene("cornell-sphere.toml", 38, 35, 2),
+            scene("globe.toml", 43, 31, 2),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,
@@ -278,9 +371,17 @@ mod tests {
                 layers: Layers::All,
                 progress: None,
             };
-            let (film, _) = render(&scene, &options).expect("render");
+            let (film, stats) = render(&scene, &options).expect("render");
             let reference = render_one_ray_at_a_time(&scene);
             assert_eq!(film, reference);
+            // The scenes with mirrors and glass show both through the recursion.
+            if stats.rays.secondary() > 0 {
+                for part in [Part::Reflection, Part::Transmission] {
+                    let seen = film.part(part).iter().any(|v| v.max_element() > 0.0);
+                    assert!(seen, "{part:?} in {}", scene.path.display());
+                }
+                assert!(stats.rays.refracted > 0 && stats.rays.reflected > 0);
+            }
             assert!(
                 film.blocked.iter().flatten().any(|&b| b > 0.0),
                 "some shadow"

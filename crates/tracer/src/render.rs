@@ -167,7 +167,7 @@ fn render_band<const ALL: bool>(
     let lights = scene.lights.len();
     let mut counts = RayCounts::default();
     let mut tile = Tile::new(lights);
-    let frame = Frame { scene, options };
+    let frame = Frame::new(scene, options);
     let raster = scene.camera.raster(s.width, s.height);
     for ty in (0..rows).step_by(TILE) {
         for tx in (0..w).step_by(TILE) {

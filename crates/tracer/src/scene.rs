@@ -158,6 +158,16 @@ impl Scene {
                 }
             }
             let offset = materials.len() as u32;
+            if desc.material.is_some() && !desc.materials.is_empty() {
+                return Err(ctx.error(
+                    Some(i),
+                    "objects",
+                    "materials",
+                    "`materials` replaces some of the mesh's materials, `material` all of them: \
+                     give one"
+                        .into(),
+                ));
+            }
             let (mesh, offset) = match &desc.material {
                 Some(m) => {
                     let id = material_names.iter().position(|n| n == m).ok_or_else(|| {
@@ -171,9 +181,20 @@ impl Scene {
                     (mesh.with_material(id as u32), 0)
                 }
                 None => {
+                    let stand_in = stand_ins(desc, i, &mtl, &material_names, &ctx)?;
                     for m in &mtl {
-                        let mat = Material::from_mtl(&mtl_params(m))
-                            .map_err(|e| ctx.error(Some(i), "objects", "mesh", mtl_error(m, &e)))?;
+                        let mat = match stand_in.get(m.name.as_str()) {
+                            Some(&id) => materials[id].clone(),
+                            None => {
+                                let mat = Material::from_mtl(&mtl_params(m)).map_err(|e| {
+                                    ctx.error(Some(i), "objects", "mesh", mtl_error(m, &e))
+                                })?;
+                                if let Some(excess) = mat.over_unity() {
+                                    warnings.push(over_unity_warning(m, excess));
+                                }
+                                mat
+                            }
+                        };
                         materials.push(mat);
                         material_names.push(m.name.clone());
                     }
@@ -227,6 +248,50 @@ fn mtl_error(m: &MtlMaterial, e: &LightingError) -> String {
         ),
         None => format!("material `{}`: {e}", m.name),
     }
+}
+
+/// An object's `materials` table checked: each MTL material it names is the mesh's, each
+/// stand-in is in `[materials]`, and `material` (which replaces them all) is not also given.
+/// Gives the stand-in's index by MTL name.
+fn stand_ins<'d>(
+    desc: &'d ObjectDesc,
+    i: usize,
+    mtl: &[MtlMaterial],
+    names: &[String],
+    ctx: &Ctx,
+) -> Result<std::collections::HashMap<&'d str, usize>, TracerError> {
+    let mut out = std::collections::HashMap::new();
+    for (from, to) in &desc.materials {
+        let bad = |message: String| ctx.error(Some(i), "objects", "materials", message);
+        if !mtl.iter().any(|m| &m.name == from) {
+            let known: Vec<&str> = mtl.iter().map(|m| m.name.as_str()).collect();
+            return Err(bad(format!(
+                "the mesh has no material `{from}` (its materials: {})",
+                known.join(", ")
+            )));
+        }
+        let id = names
+            .iter()
+            .position(|n| n == to)
+            .ok_or_else(|| bad(format!("no material named `{to}` in [materials]")))?;
+        out.insert(from.as_str(), id);
+    }
+    Ok(out)
+}
+
+/// The warning for an MTL material that sends on more than the light reaching it (`v` in
+/// channel `c`): common in exported files, so rendered as given.
+fn over_unity_warning(m: &MtlMaterial, (c, v): (usize, f32)) -> String {
+    let at = match &m.source {
+        Some(src) => format!("{}:{}: ", src.path.display(), src.line_of("newmtl")),
+        None => String::new(),
+    };
+    format!(
+        "{at}material `{}`: its mirror and transmitted shares add to {v} in the {} channel \
+         (above 1: the surface sends on more light than reaches it); rendered as given",
+        m.name,
+        ["red", "green", "blue"][c]
+    )
 }
 
 /// The emitter materials (`emitter = true`) by name, with their ke; an emitter without ke is
@@ -390,6 +455,8 @@ fn settings(file: &SceneFile, ctx: &Ctx) -> Result<Settings, TracerError> {
         exposure: i.exposure,
         tone,
         region: None,
+        max_depth: i.max_depth,
+        bailout: i.bailout,
     };
     s.validate("image.").map_err(|e| match e {
         TracerError::Setting { key, message } => {
@@ -421,9 +488,22 @@ fn material(d: &MaterialDesc) -> Result<Material, LightingError> {
         kr: d.kr.map_or(base.kr, Vec3::from),
         kt: d.kt.map_or(base.kt, Vec3::from),
         ior: d.ior.unwrap_or(base.ior),
+        fresnel: d.fresnel.unwrap_or(base.fresnel),
         ..base
     }
     .validated()
+    .and_then(|m| match m.over_unity() {
+        Some((c, v)) => Err(LightingError::new(
+            if d.kt.is_some() { "kt" } else { "kr" },
+            format!(
+                "{} is {v} in the {} channel: a surface cannot send on more light than reaches \
+                 it (expected at most 1)",
+                if m.fresnel { "kr or kt" } else { "kr + kt" },
+                ["red", "green", "blue"][c]
+            ),
+        )),
+        None => Ok(m),
+    })
 }
 
 fn mtl_params(m: &MtlMaterial) -> MtlParams {
@@ -436,6 +516,7 @@ fn mtl_params(m: &MtlMaterial) -> MtlParams {
         ns: m.ns,
         d: m.d,
         ni: m.ni,
+        tf: v(m.tf),
         illum: m.illum,
     }
 }

@@ -82,6 +82,20 @@ pub struct ImageDesc {
     /// Seed of the sample jitter.
     #[serde(default)]
     pub seed: u64,
+    /// Mirror and glass bounces followed (POV-Ray's `max_trace_level`).
+    #[serde(default = "default_max_depth")]
+    pub max_depth: u32,
+    /// A secondary ray whose weight falls below this in every channel is not traced (POV-Ray's
+    /// `adc_bailout`).
+    #[serde(default = "default_bailout")]
+    pub bailout: f32,
+}
+
+fn default_max_depth() -> u32 {
+    crate::settings::DEFAULT_MAX_DEPTH
+}
+fn default_bailout() -> f32 {
+    crate::settings::DEFAULT_BAILOUT
 }
 
 fn default_width() -> u32 {
@@ -107,6 +121,8 @@ impl Default for ImageDesc {
             exposure: 0.0,
             tone: default_tone(),
             seed: 0,
+            max_depth: default_max_depth(),
+            bailout: default_bailout(),
         }
     }
 }
@@ -131,14 +147,16 @@ pub struct MaterialDesc {
     pub ns: Option<f32>,
     /// "blinn-phong" or "phong".
     pub specular: Option<String>,
-    /// Mirror reflectance (stored).
+    /// Mirror reflectance.
     #[serde(default, deserialize_with = "crate::exact::option3")]
     pub kr: Option<[f32; 3]>,
-    /// Transmittance (stored).
+    /// Transmittance.
     #[serde(default, deserialize_with = "crate::exact::option3")]
     pub kt: Option<[f32; 3]>,
-    /// Index of refraction (stored).
+    /// Index of refraction.
     pub ior: Option<f32>,
+    /// True: kr and kt follow the Fresnel term.
+    pub fresnel: Option<bool>,
     /// True: an object of this material is also a light shaped by its triangles, of colour ke.
     pub emitter: Option<bool>,
 }
@@ -173,6 +191,9 @@ pub struct ObjectDesc {
     pub scale: Option<toml::Value>,
     /// Material overriding the mesh's own.
     pub material: Option<String>,
+    /// Materials of `[materials]` standing in for some of the mesh's own, by MTL name.
+    #[serde(default)]
+    pub materials: std::collections::BTreeMap<String, String>,
     /// "smooth" (default) or "flat".
     pub shading: Option<String>,
     /// Shadow rays per point of the glowing mesh's light (with an emitter material).

@@ -1,6 +1,6 @@
 //! Image and sampling settings: the frame's size, samples per pixel, seed, background, the
-//! PNG's exposure and tone curve, and the region of the image to render (all of it by default),
-//! each checked against its range.
+//! PNG's exposure and tone curve, the region of the image to render (all of it by default), and
+//! how far mirror and glass rays are followed, each checked against its range.
 
 use crate::error::TracerError;
 use crate::tonemap::Tone;
@@ -10,6 +10,13 @@ use glam::Vec3;
 pub const MAX_IMAGE_SIDE: u32 = 16_384;
 /// Largest accepted number of samples per pixel.
 pub const MAX_SPP: u32 = 65_536;
+/// Mirror and glass bounces followed unless told otherwise (POV-Ray's `max_trace_level`).
+pub const DEFAULT_MAX_DEPTH: u32 = 5;
+/// Largest accepted `max_depth`.
+pub const MAX_DEPTH: u32 = 64;
+/// The weight below which a secondary ray is not traced unless told otherwise: 1/255, one
+/// step of an 8-bit channel (POV-Ray's `adc_bailout`).
+pub const DEFAULT_BAILOUT: f32 = 1.0 / 255.0;
 
 /// Image and sampling settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,6 +37,10 @@ pub struct Settings {
     pub tone: Tone,
     /// The pixels to render, when not the whole image (pbrt's `--pixelbounds`).
     pub region: Option<Region>,
+    /// Mirror and glass bounces followed: 0 renders the local model alone.
+    pub max_depth: u32,
+    /// Secondary rays whose weight is below this in every channel are not traced.
+    pub bailout: f32,
 }
 
 /// A rectangle of pixels, [x0, x1) × [y0, y1), of a larger image.
@@ -81,6 +92,8 @@ impl Settings {
             exposure: 0.0,
             tone: Tone::Clamp,
             region: None,
+            max_depth: DEFAULT_MAX_DEPTH,
+            bailout: DEFAULT_BAILOUT,
         }
     }
 
@@ -116,6 +129,21 @@ impl Settings {
                     "expected X0 < X1 ≤ {} and Y0 < Y1 ≤ {} (the image), found {},{},{},{}",
                     self.width, self.height, r.x0, r.y0, r.x1, r.y1
                 ),
+            ));
+        }
+        if self.max_depth > MAX_DEPTH {
+            return Err(bad(
+                "max_depth",
+                format!(
+                    "expected 0 to {MAX_DEPTH} bounces, found {}",
+                    self.max_depth
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.bailout) {
+            return Err(bad(
+                "bailout",
+                format!("expected a weight in [0, 1], found {}", self.bailout),
             ));
         }
         if !self.exposure.is_finite() {

@@ -13,8 +13,31 @@ pub struct RayCounts {
     pub primary_hits: u64,
     /// Shadow rays cast.
     pub shadow: u64,
-    /// Shadow rays that found an occluder.
+    /// Shadow rays that found an occluder (an opaque surface, or filters that took every
+    /// channel).
     pub shadow_blocked: u64,
+    /// Mirror rays traced.
+    pub reflected: u64,
+    /// Refracted rays traced.
+    pub refracted: u64,
+    /// Mirror and refracted rays that hit a surface.
+    pub secondary_hits: u64,
+    /// Mirror and refracted rays not traced because they would pass `max_depth`.
+    pub stopped_depth: u64,
+    /// Mirror and refracted rays not traced because their weight fell below the bailout.
+    pub stopped_bailout: u64,
+    /// Nanoseconds spent finding camera rays' closest hits (measured only in scenes with
+    /// mirrors or glass; 0 elsewhere).
+    pub primary_nanos: u64,
+    /// Nanoseconds spent finding mirror and refracted rays' closest hits.
+    pub secondary_nanos: u64,
+}
+
+impl RayCounts {
+    /// Mirror plus refracted rays traced.
+    pub fn secondary(&self) -> u64 {
+        self.reflected + self.refracted
+    }
 }
 
 impl AddAssign for RayCounts {
@@ -23,6 +46,13 @@ impl AddAssign for RayCounts {
         self.primary_hits += o.primary_hits;
         self.shadow += o.shadow;
         self.shadow_blocked += o.shadow_blocked;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+        self.secondary_hits += o.secondary_hits;
+        self.stopped_depth += o.stopped_depth;
+        self.stopped_bailout += o.stopped_bailout;
+        self.primary_nanos += o.primary_nanos;
+        self.secondary_nanos += o.secondary_nanos;
     }
 }
 
@@ -38,10 +68,24 @@ pub struct RenderStats {
 }
 
 impl RenderStats {
-    /// Primary plus shadow rays per second of render time, in millions.
+    /// Primary, secondary and shadow rays per second of render time, in millions.
     pub fn mrays_per_second(&self) -> f64 {
-        (self.rays.primary + self.rays.shadow) as f64
+        let r = &self.rays;
+        (r.primary + r.secondary() + r.shadow) as f64
             / self.render_time.as_secs_f64().max(1e-9)
             / 1e6
+    }
+
+    /// Camera and secondary rays per second of the time spent finding their closest hits,
+    /// in millions (summed over threads, so per thread), when that time was measured.
+    pub fn closest_hit_mrays(&self) -> Option<(f64, f64)> {
+        let r = &self.rays;
+        let rate = |n: u64, ns: u64| n as f64 / ns.max(1) as f64 * 1e3;
+        (r.primary_nanos > 0 && r.secondary_nanos > 0).then(|| {
+            (
+                rate(r.primary, r.primary_nanos),
+                rate(r.secondary(), r.secondary_nanos),
+            )
+        })
     }
 }

@@ -1,12 +1,14 @@
 //! One sample of a 4×4 tile, its sixteen pixels at once, as stages over ray batches
-//! ([`crate::batch`]): the camera batch's closest hits come back as rows (one lane per pixel);
+//! ([`crate::batch`]): a batch's closest hits come back as rows (one lane per pixel);
 //! [`Tile::shade`] lights them with the model written over sixteen lanes
 //! ([`lighting::Prepared::incidence`], [`lighting::terms`]) and queues one shadow batch per
-//! light sample ([`crate::light_stage`]); [`Tile::trace_shadows`] traces each
-//! ([`geometry::Bvh::occluded_rows`]) and adds what comes back clear ([`crate::shadow_stage`]). Each pixel's sums over its samples are rows of the picture's parts
-//! ([`Part`]), so one SIMD operation adds a part for the whole tile. Every lane takes the same
-//! operations in the same order as one pixel traced on its own, so the film is the same bits as
-//! the one-ray-at-a-time oracle's (tested).
+//! light sample ([`crate::light_stage`]); [`Tile::trace_shadows`] traces each and adds what
+//! comes back clear ([`crate::shadow_stage`]); [`Tile::bounce`] queues the mirror and refracted
+//! batches the hits send on ([`crate::bounce_stage`]), traced in turn, depth first, each adding
+//! its local model to the reflection or transmission part. Each pixel's sums over its samples
+//! are rows of the picture's parts ([`Part`]), so one SIMD operation adds a part for the whole
+//! tile. Every lane takes the same operations in the same order as one pixel traced on its own,
+//! so the film is the same bits as the one-ray-at-a-time oracle's (tested).
 
 use crate::batch::{Purpose, RayBatch, ShadowQueue};
 use crate::light_stage::{Hits, LightWork};
@@ -26,12 +28,39 @@ type Rows = V3<f32x16>;
 /// Every part of every pixel at zero.
 const NO_SUMS: [Rows; Part::COUNT] = [[f32x16::ZERO; 3]; Part::COUNT];
 
+/// The parts a camera batch's hits fill: the local model's, shadowed and unshadowed.
+const CAMERA_PARTS: [Part; 6] = [
+    Part::Ambient,
+    Part::Emission,
+    Part::Diffuse,
+    Part::Specular,
+    Part::UnshadowedDiffuse,
+    Part::UnshadowedSpecular,
+];
+
 /// What every tile of a frame shares: the scene and how it is rendered.
 pub(crate) struct Frame<'a> {
     /// The scene.
     pub scene: &'a Scene,
     /// The render's options.
     pub options: &'a RenderOptions<'a>,
+    /// Whether some material reflects or transmits (kr or kt > 0): hits may send rays on.
+    pub bounces: bool,
+    /// Whether some material transmits (kt > 0): shadow rays may pass through surfaces.
+    pub see_through: bool,
+}
+
+impl<'a> Frame<'a> {
+    /// The frame of `scene` rendered with `options`.
+    pub fn new(scene: &'a Scene, options: &'a RenderOptions<'a>) -> Self {
+        let any = |f: fn(&lighting::Material) -> bool| scene.materials.iter().any(f);
+        Frame {
+            scene,
+            options,
+            bounces: any(|m| m.kr != Vec3::ZERO || m.kt != Vec3::ZERO),
+            see_through: any(|m| m.kt != Vec3::ZERO) && options.settings.max_depth > 0,
+        }
+    }
 }
 
 /// Where a tile writes its per-light layers: the band's buffers (pixel-major, `stride` values
@@ -59,10 +88,12 @@ impl LightLayers<'_> {
 pub(crate) struct Tile {
     /// The sample's camera rays, one per lane.
     pub camera: RayBatch,
-    /// Their closest hits.
-    hits: HitRows,
-    /// This sample's lit parts, summed over the lights in order (the other rows unused).
+    /// The closest hits of the batch being shaded.
+    pub(crate) hits: HitRows,
+    /// The batch's local parts (ambient, emission, and each light's summed in order).
     pub(crate) sample: [Rows; Part::COUNT],
+    /// Mirror and refracted batches waiting to be traced, the next on top.
+    pub(crate) pending: Vec<RayBatch>,
     /// The sample's shadow batches.
     pub(crate) shadows: ShadowQueue,
     /// Each pixel's sums over its samples, one lane per pixel and one entry per part. A lane
@@ -119,14 +150,10 @@ impl Tile {
             camera: RayBatch::EMPTY,
             hits: HitRows::EMPTY,
             sample: NO_SUMS,
+            pending: Vec::new(),
             shadows: ShadowQueue::with_capacity(lights),
             sums: NO_SUMS,
         }
-    }
-
-    /// The lanes whose camera ray hit.
-    pub(crate) fn hits_found(&self) -> u32 {
-        self.hits.found
     }
 
     /// Sets every pixel's sums to zero, before its first sample.
@@ -135,81 +162,148 @@ impl Tile {
     }
 
     /// One sample of every pixel of the tile: the camera batch traced, shaded and its shadow
-    /// batches traced; each lane's parts added to its sums and (if `ALL`) its per-light
-    /// visibility and the luminance shadows took to `layers`.
+    /// batches traced, then the mirror and refracted batches it sends on, depth first; each
+    /// lane's parts added to its sums and (if `ALL`) the camera hits' per-light visibility and
+    /// the luminance shadows took to `layers`.
     pub fn trace_sample<const ALL: bool>(
         &mut self,
         frame: &Frame,
         layers: &mut LightLayers,
         counts: &mut RayCounts,
     ) {
-        let n = layers.pixels.len();
-        match self.camera.purpose {
-            Purpose::Camera => counts.primary += n as u64,
+        self.camera.used = lanes::mask::first(layers.pixels.len());
+        let camera = self.camera;
+        self.trace_batch::<ALL>(frame, &camera, Some(layers), counts);
+        while let Some(batch) = self.pending.pop() {
+            self.trace_batch::<ALL>(frame, &batch, None, counts);
         }
-        let rays = &self.camera.rays;
-        frame
-            .scene
-            .bvh
-            .closest_hit_rows(rays, 0.0, f32::INFINITY, &mut self.hits);
-        counts.primary_hits += u64::from(self.hits.found.count_ones());
-        if ALL {
+    }
+
+    /// One batch through every stage: its closest hits, their shading and shadows, its parts
+    /// into the sums, and the batches its hits send on queued. `layers` (the camera batch's
+    /// only) takes the per-light layers.
+    fn trace_batch<const ALL: bool>(
+        &mut self,
+        frame: &Frame,
+        batch: &RayBatch,
+        layers: Option<&mut LightLayers>,
+        counts: &mut RayCounts,
+    ) {
+        let rays = &batch.rays;
+        let bvh = &frame.scene.bvh;
+        // Closest-hit time is measured where there are secondary rays to compare with.
+        let timed = frame.bounces && frame.options.settings.max_depth > 0;
+        let start = timed.then(std::time::Instant::now);
+        bvh.closest_hit_rows_of(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
+        let nanos = start.map_or(0, |s| s.elapsed().as_nanos() as u64);
+        let (n, found) = (batch.used.count_ones(), self.hits.found.count_ones());
+        match batch.purpose {
+            Purpose::Camera => {
+                (counts.primary, counts.primary_hits) = (
+                    counts.primary + n as u64,
+                    counts.primary_hits + found as u64,
+                );
+                counts.primary_nanos += nanos;
+            }
+            purpose => {
+                match purpose {
+                    Purpose::Reflected => counts.reflected += n as u64,
+                    _ => counts.refracted += n as u64,
+                }
+                counts.secondary_hits += found as u64;
+                counts.secondary_nanos += nanos;
+            }
+        }
+        let mut layers = layers;
+        if ALL && let Some(layers) = layers.as_deref_mut() {
             // A miss sees every light (there is nothing to shadow).
             let lights = frame.scene.lights.len();
-            for k in lanes(!self.hits.found & lanes::mask::first(n)) {
+            for k in lanes(!self.hits.found & batch.used) {
                 let i = layers.at(k, 0);
                 layers.vis[i..i + lights].iter_mut().for_each(|v| *v += 1.0);
             }
         }
-        if self.shade::<ALL>(frame) {
-            self.trace_shadows::<ALL>(frame, layers, counts);
+        self.sample = NO_SUMS;
+        if self.shade::<ALL>(frame, batch) {
+            self.trace_shadows::<ALL>(frame, batch, layers, counts);
+        }
+        self.add_sample::<ALL>(batch);
+        if frame.bounces && self.hits.found != 0 {
+            self.bounce(frame, batch, counts);
         }
     }
 
-    /// The shading stage: ka·Ia and ke (the background where a ray missed) into the sums; for
-    /// each light, its incident light and terms at every hit, the unshadowed parts (if `ALL`)
-    /// into the sample's sums, and a shadow batch queued with the contributions. False when no
-    /// lane hit.
-    fn shade<const ALL: bool>(&mut self, frame: &Frame) -> bool {
+    /// Adds the batch's local parts to the sums: a camera batch's each to its own part; a
+    /// secondary batch's shadowed sum (ambient + emission + diffuse + specular, in that order)
+    /// to its branch's part and (if `ALL`) the unshadowed sum to its unshadowed twin.
+    fn add_sample<const ALL: bool>(&mut self, batch: &RayBatch) {
+        let (sample, sums) = (&self.sample, &mut self.sums);
+        let (shadowed, unshadowed) = match batch.branch {
+            Purpose::Camera => {
+                let parts: &[Part] = if ALL { &CAMERA_PARTS } else { &Part::LOCAL[0] };
+                for p in parts {
+                    add(&mut sums[p.index()], &sample[p.index()]);
+                }
+                return;
+            }
+            Purpose::Reflected => (Part::Reflection, Part::UnshadowedReflection),
+            Purpose::Refracted => (Part::Transmission, Part::UnshadowedTransmission),
+        };
+        let local = |parts: &[Part; 4]| {
+            let [a, e, d, s] = parts.map(|p| &sample[p.index()]);
+            v3::add(&v3::add(&v3::add(a, e), d), s)
+        };
+        add(&mut sums[shadowed.index()], &local(&Part::LOCAL[0]));
+        if ALL {
+            add(&mut sums[unshadowed.index()], &local(&Part::LOCAL[1]));
+        }
+    }
+
+    /// The shading stage: ka·Ia and ke (the background where a ray missed) into the sample's
+    /// parts; for each light, its incident light and terms at every hit, the unshadowed parts
+    /// (if `ALL`) into the sample's parts, and a shadow batch queued with the contributions.
+    /// Everything is weighted by the rays' weights. False when no lane hit.
+    fn shade<const ALL: bool>(&mut self, frame: &Frame, batch: &RayBatch) -> bool {
         let (scene, options) = (frame.scene, frame.options);
         let Tile {
-            camera,
             hits,
             sample,
             shadows,
-            sums,
+            ..
         } = self;
         let hit = lane_mask(hits.found);
-        let weight = &camera.weight;
+        let weight = &batch.weight;
         let ([ka, ke], reflectance) = materials(scene, hits);
         let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
         add(
-            &mut sums[Part::Ambient.index()],
+            &mut sample[Part::Ambient.index()],
             &v3::only(hit, &lit_ambient),
         );
         let background = v3::splat(options.settings.background);
         let emission = v3::select(hit, &v3::mul(&ke, weight), &v3::mul(&background, weight));
-        add(&mut sums[Part::Emission.index()], &emission);
+        add(
+            &mut sample[Part::Emission.index()],
+            &v3::only(lane_mask(batch.used), &emission),
+        );
         if hits.found == 0 {
             return false;
         }
         let surface = Surface {
             position: v3::rows(&hits.position),
             normal: v3::rows(&hits.shading_normal),
-            view: v3::neg(&v3::rows(&camera.rays.directions)),
+            view: v3::neg(&v3::rows(&batch.rays.directions)),
         };
         let geometric = v3::rows(&hits.geometric_normal);
         let lit = Hits {
             surface: &surface,
             geometric: &geometric,
             reflectance: &reflectance,
-            weight: &camera.weight,
+            weight,
             found: hits.found,
             seed: options.settings.seed,
-            pixel: &camera.pixel,
-            sample: camera.sample,
+            pixel: &batch.pixel,
+            sample: batch.sample,
         };
-        *sample = NO_SUMS;
         shadows.clear();
         let mut work = LightWork { shadows, sample };
         for (l, sl) in scene.lights.iter().enumerate() {

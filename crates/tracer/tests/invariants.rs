@@ -1,6 +1,7 @@
 //! Invariants of one render: shadows only take light away, and only where a light is blocked;
 //! ambient and emission ignore shadows; rendering without shadows gives the unshadowed layer;
-//! and the picture is the same bits for any number of threads.
+//! the picture is the same bits for any number of threads; and it is the exact sum of its
+//! layers. Each holds with mirrors and glass too (the sphere Cornell box).
 
 use geometry::BuildPreset;
 use std::path::Path;
@@ -25,6 +26,16 @@ fn spots() -> Scene {
     scene
 }
 
+/// The sphere Cornell box (a mirror ball and a glass ball), small.
+fn spheres() -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-sphere.toml");
+    let mut scene = Scene::load(&path).expect("scene");
+    scene.settings.width = 64;
+    scene.settings.height = 64;
+    scene.settings.spp = 2;
+    scene
+}
+
 fn render(scene: &Scene, threads: usize, shadows: bool) -> Film {
     let options = RenderOptions {
         settings: &scene.settings,
@@ -38,13 +49,24 @@ fn render(scene: &Scene, threads: usize, shadows: bool) -> Film {
 
 #[test]
 fn shadowed_never_exceeds_unshadowed_and_equals_it_where_nothing_is_blocked() {
-    for scene in [cornell(), spots()] {
+    for scene in [cornell(), spots(), spheres()] {
         let film = render(&scene, 2, true);
         let mut blocked_pixels = 0;
         for i in 0..film.pixels() {
             let (s, u) = (film.shadowed(i), film.unshadowed(i));
             assert!(s.cmple(u).all(), "pixel {i}: {s} > {u}");
-            if film.visibility.iter().all(|v| v[i] == 1.0) {
+            let seen_beyond = [Part::Reflection, Part::Transmission]
+                .iter()
+                .any(|&p| film.part(p)[i] != glam::Vec3::ZERO);
+            for (shadowed, unshadowed) in [
+                (Part::Reflection, Part::UnshadowedReflection),
+                (Part::Transmission, Part::UnshadowedTransmission),
+            ] {
+                let (s, u) = (film.part(shadowed)[i], film.part(unshadowed)[i]);
+                assert!(s.cmple(u).all(), "pixel {i}: {shadowed:?} {s} > {u}");
+            }
+            // The visibility layers see the camera ray's hit only.
+            if !seen_beyond && film.visibility.iter().all(|v| v[i] == 1.0) {
                 assert_eq!(s, u, "pixel {i} is blocked from no light");
             } else {
                 blocked_pixels += 1;
@@ -59,7 +81,7 @@ fn shadowed_never_exceeds_unshadowed_and_equals_it_where_nothing_is_blocked() {
 
 #[test]
 fn ambient_and_emission_are_unchanged_by_shadows_and_no_shadows_is_the_unshadowed_layer() {
-    for scene in [cornell(), spots()] {
+    for scene in [cornell(), spots(), spheres()] {
         let with = render(&scene, 2, true);
         let without = render(&scene, 2, false);
         assert_eq!(with.part(Part::Ambient), without.part(Part::Ambient));
@@ -71,23 +93,42 @@ fn ambient_and_emission_are_unchanged_by_shadows_and_no_shadows_is_the_unshadowe
 
 #[test]
 fn one_and_two_threads_give_the_same_bits() {
-    for scene in [cornell(), spots()] {
+    for scene in [cornell(), spots(), spheres()] {
         assert_eq!(render(&scene, 1, true), render(&scene, 2, true));
     }
 }
 
 #[test]
 fn layers_sum_exactly_to_the_images() {
-    let scene = spots();
-    let film = render(&scene, 2, true);
-    for i in 0..film.pixels() {
-        assert_eq!(
-            film.shadowed(i),
-            film.part(Part::Ambient)[i]
-                + film.part(Part::Emission)[i]
-                + film.part(Part::Diffuse)[i]
-                + film.part(Part::Specular)[i]
-        );
+    for scene in [spots(), spheres()] {
+        let film = render(&scene, 2, true);
+        let sum = |i: usize, parts: &[Part]| {
+            parts
+                .iter()
+                .map(|&p| film.part(p)[i])
+                .fold(glam::Vec3::ZERO, |a, b| a + b)
+        };
+        for i in 0..film.pixels() {
+            use Part::*;
+            let rgb = [
+                Ambient,
+                Emission,
+                Diffuse,
+                Specular,
+                Reflection,
+                Transmission,
+            ];
+            assert_eq!(film.shadowed(i), sum(i, &rgb));
+            let unshadowed = [
+                Ambient,
+                Emission,
+                UnshadowedDiffuse,
+                UnshadowedSpecular,
+                UnshadowedReflection,
+                UnshadowedTransmission,
+            ];
+            assert_eq!(film.unshadowed(i), sum(i, &unshadowed));
+        }
     }
     // The emissive light panel of the Cornell box shows as emission.
     let film = render(&cornell(), 2, true);
