@@ -225,16 +225,17 @@ fn summary(scene: &Scene, max_depth: u32, stats: &RenderStats, out: &Path) {
         100.0 * r.shadow_blocked as f64 / r.shadow.max(1) as f64,
         stats.mrays_per_second()
     );
-    if r.secondary() + r.stopped_depth + r.stopped_bailout > 0 {
+    if r.secondary() + r.stopped_depth + r.stopped_bailout + r.stopped_budget > 0 {
         eprintln!(
             "{} mirror and {} refracted rays ({:.1}% hit); not traced: {} past max_depth = {}, \
-             {} below the bailout",
+             {} below the bailout, {} over the budget",
             r.reflected,
             r.refracted,
             100.0 * r.secondary_hits as f64 / r.secondary().max(1) as f64,
             r.stopped_depth,
             max_depth,
-            r.stopped_bailout
+            r.stopped_bailout,
+            r.stopped_budget
         );
     }
     if let Some((primary, secondary)) = stats.closest_hit_mrays() {

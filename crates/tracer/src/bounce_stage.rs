@@ -6,7 +6,10 @@
 //! `bailout` in some channel and its depth stays within `max_depth`; the rest are counted by
 //! the rule that stopped them. Rays start off the surface on their own side of it
 //! ([`geometry::offset_ray_origins`]); the refracted batch is queued first, so that the mirror
-//! batch (and all it sends on) is traced first, as a recursive tracer would.
+//! batch (and all it sends on) is traced first, as a recursive tracer would. A camera sample
+//! follows at most [`BRANCH_BUDGET`] secondary rays per pixel, taken in the recursion's order,
+//! so that no scene (glass with a bailout of 0, say, where both rays of every hit go on) makes
+//! the tree of rays grow without bound; the rays refused are counted too.
 
 use crate::batch::{Purpose, RayBatch};
 use crate::stats::RayCounts;
@@ -16,6 +19,9 @@ use glam::Vec3;
 use lanes::{Float, V3, lane_mask, lanes, v3};
 use lighting::{Interface, Optics, split};
 use wide::f32x16;
+
+/// Secondary rays a pixel's camera sample may follow.
+pub(crate) const BRANCH_BUDGET: u32 = 256;
 
 /// The kr, kt, ior and Fresnel choice of each hit lane's material, and the lanes whose
 /// material sends rays on (kr or kt > 0).
@@ -90,21 +96,35 @@ impl Tile {
         let s = split(&at, &optics);
         let refracts = on & !f32x16::bits(s.total);
         let depth = batch.depth + 1;
-        for (purpose, dir, share, lanes_on) in [
-            (Purpose::Refracted, &s.refracted, &s.kt, refracts),
-            (Purpose::Reflected, &s.reflected, &s.kr, on),
-        ] {
+        // The rules, mirror ray first (as the recursion takes them), then queued refracted
+        // batch first, so that the mirror batch is taken next.
+        let mut go = [0u32; 2];
+        for (b, (share, lanes_on)) in [(&s.kr, on), (&s.kt, refracts)].into_iter().enumerate() {
             let weight = v3::mul(&batch.weight, share);
             let live = nonzero(share, lanes_on);
-            let go = heavy(&weight, settings.bailout, live);
-            counts.stopped_bailout += u64::from((live & !go).count_ones());
+            let heavy = heavy(&weight, settings.bailout, live);
+            counts.stopped_bailout += u64::from((live & !heavy).count_ones());
+            if depth > settings.max_depth {
+                counts.stopped_depth += u64::from(heavy.count_ones());
+                continue;
+            }
+            for k in lanes(heavy) {
+                if self.followed[k] < BRANCH_BUDGET {
+                    self.followed[k] += 1;
+                    go[b] |= 1 << k;
+                } else {
+                    counts.stopped_budget += 1;
+                }
+            }
+        }
+        for (purpose, dir, share, go) in [
+            (Purpose::Refracted, &s.refracted, &s.kt, go[1]),
+            (Purpose::Reflected, &s.reflected, &s.kr, go[0]),
+        ] {
             if go == 0 {
                 continue;
             }
-            if depth > settings.max_depth {
-                counts.stopped_depth += u64::from(go.count_ones());
-                continue;
-            }
+            let weight = v3::mul(&batch.weight, share);
             let origins = offset_ray_origins(&position, &geometric, dir);
             self.pending.push(RayBatch {
                 rays: RayPacket {

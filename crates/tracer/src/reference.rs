@@ -3,6 +3,7 @@
 //! mirror ray first), summed in the same order as the packet renderer. The tiled packet render
 //! must give the same film, bit for bit.
 
+use crate::bounce_stage::BRANCH_BUDGET;
 use crate::film::{Film, Layers, Parts, luminance};
 use crate::parts::Part;
 use crate::render::shadow_reach;
@@ -39,7 +40,7 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
                 branch: None,
             };
             let mut layers = Some((&mut film.visibility, &mut film.blocked));
-            trace(scene, &ray, &path, &mut sum, &mut layers);
+            trace(scene, &ray, &path, &mut sum, &mut layers, &mut 0);
         }
         film.set(i, &sum.map(|p| p * inv));
         for l in 0..lights {
@@ -69,7 +70,14 @@ type LightLayers<'a> = Option<(&'a mut Vec<Vec<f32>>, &'a mut Vec<Vec<f32>>)>;
 
 /// One ray: its hit's local parts into `sum` (its own parts for a camera ray, its branch's
 /// for a secondary one), then its mirror ray and its refracted ray, each traced the same way.
-fn trace(scene: &Scene, ray: &Ray, path: &Path, sum: &mut Parts, layers: &mut LightLayers) {
+fn trace(
+    scene: &Scene,
+    ray: &Ray,
+    path: &Path,
+    sum: &mut Parts,
+    layers: &mut LightLayers,
+    followed: &mut u32,
+) {
     let i = path.pixel as usize;
     let mut local: Parts = [Vec3::ZERO; Part::COUNT];
     let mut add = |part: Part, v: Vec3| local[part.index()] += v;
@@ -142,24 +150,30 @@ fn trace(scene: &Scene, ray: &Ray, path: &Path, sum: &mut Parts, layers: &mut Li
     let entering = ray.direction.dot(hit.geometric_normal) < 0.0;
     let (r, kr, t, kt) = split_one(ray.direction, hit.shading_normal, entering, m);
     let s = &scene.settings;
-    let mut no_layers = None;
+    // The rules, mirror ray first; then each ray followed, mirror ray first.
+    let mut next = Vec::new();
     for (mirror, dir, share) in [(true, Some(r), kr), (false, t, kt)] {
         let Some(dir) = dir else { continue };
         let weight = w * share;
         if share.max_element() <= 0.0 || weight.max_element() < s.bailout {
             continue;
         }
-        if path.depth + 1 > s.max_depth {
+        if path.depth + 1 > s.max_depth || *followed >= BRANCH_BUDGET {
             continue;
         }
+        *followed += 1;
         let origin = offset_ray_origin(hit.position, hit.geometric_normal, dir);
-        let next = Path {
+        let p = Path {
             weight,
             depth: path.depth + 1,
             branch: Some(path.branch.unwrap_or(mirror)),
             ..*path
         };
-        trace(scene, &Ray::new(origin, dir), &next, sum, &mut no_layers);
+        next.push((Ray::new(origin, dir), p));
+    }
+    let mut no_layers = None;
+    for (ray, p) in &next {
+        trace(scene, ray, p, sum, &mut no_layers, followed);
     }
 }
 
@@ -352,6 +366,12 @@ mod tests {
         scene
     }
 
+    /// Every bounce followed that the budget allows: no bailout, the deepest recursion.
+    fn deepest(mut scene: Scene) -> Scene {
+        (scene.settings.max_depth, scene.settings.bailout) = (64, 0.0);
+        scene
+    }
+
     #[test]
     fn packet_tiles_render_the_same_bits_as_one_ray_at_a_time() {
         for scene in [
@@ -363,6 +383,7 @@ mod tests {
             scene("soft-shadows.toml", 41, 23, 2),
             scene("cornell-sphere.toml", 38, 35, 2),
             scene("globe.toml", 43, 31, 2),
+            deepest(scene("cornell-sphere.toml", 13, 11, 1)),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,

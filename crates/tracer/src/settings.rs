@@ -99,8 +99,12 @@ impl Settings {
 
     /// Checks the image size and sample count; `prefix` names where they came from.
     pub fn validate(&self, prefix: &str) -> Result<(), TracerError> {
+        // On the command line (`--`), keys are spelled with hyphens: `--max-depth`.
         let bad = |key: &str, message: String| TracerError::Setting {
-            key: format!("{prefix}{key}"),
+            key: match prefix {
+                "--" => format!("--{}", key.replace('_', "-")),
+                _ => format!("{prefix}{key}"),
+            },
             message,
         };
         for (key, v) in [("width", self.width), ("height", self.height)] {

@@ -26,6 +26,9 @@ pub struct RayCounts {
     pub stopped_depth: u64,
     /// Mirror and refracted rays not traced because their weight fell below the bailout.
     pub stopped_bailout: u64,
+    /// Mirror and refracted rays not traced because their camera sample had followed its
+    /// budget of them.
+    pub stopped_budget: u64,
     /// Nanoseconds spent finding camera rays' closest hits (measured only in scenes with
     /// mirrors or glass; 0 elsewhere).
     pub primary_nanos: u64,
@@ -51,6 +54,7 @@ impl AddAssign for RayCounts {
         self.secondary_hits += o.secondary_hits;
         self.stopped_depth += o.stopped_depth;
         self.stopped_bailout += o.stopped_bailout;
+        self.stopped_budget += o.stopped_budget;
         self.primary_nanos += o.primary_nanos;
         self.secondary_nanos += o.secondary_nanos;
     }

@@ -94,6 +94,8 @@ pub(crate) struct Tile {
     pub(crate) sample: [Rows; Part::COUNT],
     /// Mirror and refracted batches waiting to be traced, the next on top.
     pub(crate) pending: Vec<RayBatch>,
+    /// Per lane, the secondary rays followed so far in this camera sample.
+    pub(crate) followed: [u32; PACKET],
     /// The sample's shadow batches.
     pub(crate) shadows: ShadowQueue,
     /// Each pixel's sums over its samples, one lane per pixel and one entry per part. A lane
@@ -151,6 +153,7 @@ impl Tile {
             hits: HitRows::EMPTY,
             sample: NO_SUMS,
             pending: Vec::new(),
+            followed: [0; PACKET],
             shadows: ShadowQueue::with_capacity(lights),
             sums: NO_SUMS,
         }
@@ -173,6 +176,7 @@ impl Tile {
     ) {
         self.camera.used = lanes::mask::first(layers.pixels.len());
         let camera = self.camera;
+        self.followed = [0; PACKET];
         self.trace_batch::<ALL>(frame, &camera, Some(layers), counts);
         while let Some(batch) = self.pending.pop() {
             self.trace_batch::<ALL>(frame, &batch, None, counts);

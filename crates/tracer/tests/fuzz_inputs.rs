@@ -52,6 +52,14 @@ const TOKENS: &[&str] = &[
     "\u{0}",
     "é",
     "size = [1, 2, 3, 4]",
+    "kr = [1, 1, 1]",
+    "kt = [1, 0, 0]",
+    "ior = 0",
+    "fresnel = true",
+    "max_depth = 64",
+    "bailout = 0",
+    "Tf 1 1 1",
+    "illum 7",
 ];
 
 /// One edit of a text: insert a token or a byte, delete or repeat a span, or cut the end.
