@@ -6,6 +6,8 @@
 //! with a shadow ray per hit. Output is a table, or with `--json` one JSON object per line like
 //! the peer's.
 
+mod reflect;
+
 use crate::Failure;
 use crate::commands::memory::{self, Job};
 use clap::{Args, ValueEnum};
@@ -62,6 +64,9 @@ pub enum Workload {
     /// diagonal) at the peer's light, against the point light's shadow rays, and the whole frame
     /// with that light against the hard-shadow frame (not part of `all`).
     Soft,
+    /// Mirror rays: the render frame with the mesh on a mirror floor (kr 0.7), against the same
+    /// frame on a matte floor (not part of `all`).
+    Reflect,
     /// The BVH build alone (every run measures it).
     Build,
     /// Every ray workload.
@@ -169,8 +174,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let want =
-        |w: Workload| args.workload == w || (args.workload == Workload::All && w != Workload::Soft);
+    let extra = |w: Workload| matches!(w, Workload::Soft | Workload::Reflect);
+    let want = |w: Workload| args.workload == w || (args.workload == Workload::All && !extra(w));
     // Each workload's best time per thread count, for the scaling lines.
     let mut bests: Vec<(&str, Vec<Duration>)> = Vec::new();
     let mut primary = vec![PrimaryResult::default(); np];
@@ -294,6 +299,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             args,
             &report,
         ));
+    }
+    if want(Workload::Reflect) {
+        bests.extend(reflect::reflect(&scene, &setup, &pools, args, &report)?);
     }
     // Two or more thread counts, one of them 1: how many times faster each other one ran.
     if let Some(one) = threads.iter().position(|&n| n == 1) {

@@ -11,7 +11,10 @@
 //! - **random**: W·H rays with origins uniform in the bounding box enlarged by 5 % + 1e-3 per side
 //!   and directions uniform on the sphere, from SplitMix64 seeded with 1234;
 //! - **soft** (ours, no peer): 16 occlusion rays per primary hit from the shadow workload's
-//!   origins to points of a sphere light of radius 2 % of diag at the light's position.
+//!   origins to points of a sphere light of radius 2 % of diag at the light's position;
+//! - **reflect** (ours, no peer): the render workload's frame with a mirror floor under the
+//!   mesh: a square of side 4·diag at the box's lowest y, kd 0.2, kr 0.7 (grey), so that every
+//!   hit on it sends a mirror ray that sees the mesh from below.
 //!
 //! These rules are the benchmark's, not the renderer's: `penumbra bench` and the criterion
 //! benches use them; the tracer knows nothing of them.
@@ -144,6 +147,44 @@ impl PeerSetup {
             material_names: vec!["default".into()],
             lights: vec![light],
             bvh,
+            warnings: Vec::new(),
+            load_time: Duration::ZERO,
+        })
+    }
+
+    /// `scene` (the peer's view of the mesh, [`PeerSetup::scene`]) standing on a floor at the
+    /// box's lowest y, a mirror (the reflect workload's, see the crate's rules) or, with
+    /// `mirror` false, the same floor matte; the hierarchy rebuilt with `preset`.
+    pub fn on_floor(
+        &self,
+        scene: &Scene,
+        mirror: bool,
+        preset: geometry::BuildPreset,
+    ) -> Result<Scene, geometry::BvhError> {
+        let (lo, hi) = (self.lo.as_vec3(), self.hi.as_vec3());
+        let side = 4.0 * (hi - lo).length();
+        let centre = (lo + hi) * 0.5;
+        let mut floor = geometry::primitives::quad(side, side);
+        let at = Vec3::new(centre.x, lo.y, centre.z);
+        floor.positions.iter_mut().for_each(|p| *p += at);
+        let mut geometry = scene.bvh.geometry().clone();
+        let mut materials = scene.materials.clone();
+        geometry.add("floor", &floor, materials.len() as u32);
+        materials.push(Material {
+            kr: Vec3::splat(if mirror { 0.7 } else { 0.0 }),
+            ..Material::matte(Vec3::splat(0.2))
+        });
+        let mut names = scene.material_names.clone();
+        names.push("floor".into());
+        Ok(Scene {
+            path: scene.path.clone(),
+            camera: scene.camera,
+            settings: scene.settings.clone(),
+            ambient: scene.ambient,
+            materials,
+            material_names: names,
+            lights: scene.lights.clone(),
+            bvh: Bvh::build(geometry, preset)?,
             warnings: Vec::new(),
             load_time: Duration::ZERO,
         })
