@@ -70,9 +70,19 @@ impl LightScramble {
 }
 
 /// Sobol's second dimension for index i, most significant digit first: direction numbers
-/// v_1 = ½, v_{k+1} = v_k ⊕ v_k/2.
-fn sobol_second(mut i: u32) -> u32 {
-    let (mut v, mut r) = (1u32 << 31, 0u32);
+/// v_1 = ½, v_{k+1} = v_k ⊕ v_k/2, r = ⊕ of v_k over the set bits k of i. Linear over GF(2),
+/// so it is read byte by byte from [`SOBOL_BYTES`] (the index is a full 32-bit scrambled
+/// number, whose bits one by one took half of a soft-shadowed frame's time).
+#[inline]
+fn sobol_second(i: u32) -> u32 {
+    let t = &SOBOL_BYTES;
+    let b = i.to_le_bytes().map(usize::from);
+    t[0][b[0]] ^ t[1][b[1]] ^ t[2][b[2]] ^ t[3][b[3]]
+}
+
+/// The definition of [`sobol_second`], bit by bit, starting at direction number `v` for bit 0.
+const fn sobol_bits(mut i: u32, mut v: u32) -> u32 {
+    let mut r = 0u32;
     while i != 0 {
         if i & 1 != 0 {
             r ^= v;
@@ -82,6 +92,28 @@ fn sobol_second(mut i: u32) -> u32 {
     }
     r
 }
+
+/// [`sobol_bits`] of each value of each byte of an index: table k holds byte k's part.
+const SOBOL_BYTES: [[u32; 256]; 4] = {
+    let mut t = [[0u32; 256]; 4];
+    let mut v = 1u32 << 31;
+    let mut k = 0;
+    while k < 4 {
+        let mut b = 0;
+        while b < 256 {
+            t[k][b] = sobol_bits(b as u32, v);
+            b += 1;
+        }
+        // The direction number of bit 8(k + 1).
+        let mut step = 0;
+        while step < 8 {
+            v ^= v >> 1;
+            step += 1;
+        }
+        k += 1;
+    }
+    t
+};
 
 /// A nested uniform (Owen) scramble of the digits of x (most significant first), by Laine and
 /// Karras's hash permutation of the reversed bits.
@@ -146,6 +178,18 @@ mod tests {
         assert_ne!(light_sample(3, 0, 1, 0), light_sample(3, 1, 1, 0));
         assert_ne!(light_sample(3, 0, 1, 0), light_sample(3, 0, 2, 0));
         assert_ne!(light_sample(3, 0, 1, 0), light_sample(4, 0, 1, 0));
+    }
+
+    #[test]
+    fn the_byte_tables_are_the_bit_by_bit_definition() {
+        let mut rng = lanes::SplitMix64(5);
+        let some = (0..20_000).map(|_| rng.next_u64() as u32);
+        for i in (0..70_000u32)
+            .chain([u32::MAX, 1 << 31, 0x8000_0001])
+            .chain(some)
+        {
+            assert_eq!(sobol_second(i), sobol_bits(i, 1 << 31), "{i:#x}");
+        }
     }
 
     #[test]
