@@ -25,6 +25,7 @@ mod render;
 mod sampler;
 mod scene;
 mod scene_file;
+mod scene_materials;
 mod scene_objects;
 mod settings;
 mod shadow_stage;
