@@ -14,12 +14,12 @@ use crate::batch::ShadowBatch;
 use crate::batch::ShadowQueue;
 use crate::parts::Part;
 use crate::render::shadow_reach;
-use crate::sampler::LightScramble;
+use crate::sampler::{LightScramble, LightScrambles};
 use crate::scene::SceneLight;
 use crate::tile::add;
 use geometry::{PACKET, offset_ray_origins};
 use glam::Vec3;
-use lanes::{Float, V3, lane_mask, lanes, v3};
+use lanes::{Float, V3, lane_mask, v3};
 use lighting::{Area, Illumination, Incidence, Reflectance, Surface, Terms, terms};
 use wide::f32x16;
 
@@ -50,32 +50,28 @@ impl Hits<'_> {
         }
     }
 
-    /// Each lane's scrambles of light `l`'s samples.
-    fn scrambles(&self, l: usize) -> [LightScramble; PACKET] {
-        std::array::from_fn(|k| LightScramble::new(self.seed, self.pixel[k], l as u32))
+    /// Each lane's scrambles of light `l`'s samples, gathered for sixteen points at once.
+    fn scrambles(&self, l: usize) -> LightScrambles {
+        let each = std::array::from_fn(|k| LightScramble::new(self.seed, self.pixel[k], l as u32));
+        LightScrambles::new(&each)
     }
 
     /// Sample `index` of the light's shape around `position`, in the lanes of `mask`: each
-    /// lane's point of [0, 1)² from its scramble, the sixteen shape points at once.
+    /// lane's point of [0, 1)² from its scramble (½, ½ in the other lanes), the sixteen shape
+    /// points at once.
     fn points(
         &self,
         area: &Area,
         position: Vec3,
-        scrambles: &[LightScramble; PACKET],
+        scrambles: &LightScrambles,
         index: u32,
         mask: u32,
     ) -> V3<f32x16> {
-        let (mut u, mut v) = ([0.5f32; PACKET], [0.5f32; PACKET]);
         let run = self.sample * area.samples + index;
-        for k in lanes(mask) {
-            [u[k], v[k]] = scrambles[k].point(run);
-        }
-        area.points(
-            position,
-            &self.surface.position,
-            [f32x16::new(u), f32x16::new(v)],
-            mask,
-        )
+        let [u, v] = scrambles.points(run);
+        let (on, half) = (lane_mask(mask), f32x16::splat(0.5));
+        let uv = [on.bitselect(u, half), on.bitselect(v, half)];
+        area.points(position, &self.surface.position, uv, mask)
     }
 }
 

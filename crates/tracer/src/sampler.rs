@@ -9,6 +9,8 @@
 //! neighbouring pixels share no pattern; a pixel's camera samples take consecutive runs of the
 //! sequence, so all its light samples together stay stratified.
 
+use wide::{f32x16, u32x16};
+
 /// The offset in [0, 1)² of sample `s` of `n` in pixel (x, y).
 pub fn sample_offset(x: u32, y: u32, s: u32, n: u32, seed: u64) -> (f32, f32) {
     if n <= 1 {
@@ -67,6 +69,91 @@ impl LightScramble {
             to_unit(owen(sobol_second(i), self.y)),
         ]
     }
+}
+
+/// Sixteen pixels' [`LightScramble`]s for one light, whose points are worked out sixteen at
+/// once with the same integer operations (so each lane is the same bits as
+/// [`LightScramble::point`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LightScrambles {
+    shuffle: u32x16,
+    x: u32x16,
+    y: u32x16,
+}
+
+impl LightScrambles {
+    /// The lanes' scrambles gathered.
+    pub fn new(s: &[LightScramble; 16]) -> Self {
+        let row = |f: fn(&LightScramble) -> u32| u32x16::new(std::array::from_fn(|k| f(&s[k])));
+        LightScrambles {
+            shuffle: row(|s| s.shuffle),
+            x: row(|s| s.x),
+            y: row(|s| s.y),
+        }
+    }
+
+    /// Sample `index` of each lane's sequence: [`LightScramble::point`] in every lane.
+    #[inline]
+    pub fn points(&self, index: u32) -> [f32x16; 2] {
+        // owen(index, shuffle), the index's reversal shared by every lane.
+        let i = reverse16(laine_karras16(
+            u32x16::splat(index.reverse_bits()) + self.shuffle,
+        ));
+        [
+            to_unit16(owen16(reverse16(i), self.x)),
+            to_unit16(owen16(sobol_second16(i), self.y)),
+        ]
+    }
+}
+
+/// `u32::reverse_bits` in each lane: swaps of ever larger digit groups.
+#[inline(always)]
+fn reverse16(x: u32x16) -> u32x16 {
+    let swap = |x: u32x16, m: u32, s: u32| {
+        let m = u32x16::splat(m);
+        ((x >> s) & m) | ((x & m) << s)
+    };
+    let x = swap(x, 0x5555_5555, 1);
+    let x = swap(x, 0x3333_3333, 2);
+    let x = swap(x, 0x0f0f_0f0f, 4);
+    let x = swap(x, 0x00ff_00ff, 8);
+    (x >> 16) | (x << 16)
+}
+
+/// The hash permutation of [`owen`], between its reversals, in each lane.
+#[inline(always)]
+fn laine_karras16(mut v: u32x16) -> u32x16 {
+    for c in [0x6c50_b47c, 0xb82f_1e52, 0xc7af_e638, 0x8d22_f6e6] {
+        v ^= v * u32x16::splat(c);
+    }
+    v
+}
+
+/// [`owen`] in each lane.
+#[inline(always)]
+fn owen16(x: u32x16, seed: u32x16) -> u32x16 {
+    reverse16(laine_karras16(reverse16(x) + seed))
+}
+
+/// [`sobol_second`] in each lane, bit by bit (the direction numbers are every lane's).
+#[inline(always)]
+fn sobol_second16(mut i: u32x16) -> u32x16 {
+    let (mut v, mut r) = (1u32 << 31, u32x16::ZERO);
+    for _ in 0..32 {
+        let bit = (i & u32x16::ONE).simd_eq(u32x16::ONE);
+        r ^= bit & u32x16::splat(v);
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    r
+}
+
+/// [`to_unit`] in each lane (24-bit integers and a power of two: exact).
+#[inline(always)]
+fn to_unit16(x: u32x16) -> f32x16 {
+    let top: u32x16 = x >> 8u32;
+    let top = wide::i32x16::new(top.to_array().map(|v| v as i32));
+    top.round_float() * f32x16::splat(1.0 / (1u32 << 24) as f32)
 }
 
 /// Sobol's second dimension for index i, most significant digit first: direction numbers
@@ -189,6 +276,19 @@ mod tests {
             .chain(some)
         {
             assert_eq!(sobol_second(i), sobol_bits(i, 1 << 31), "{i:#x}");
+        }
+    }
+
+    #[test]
+    fn sixteen_lanes_at_once_are_each_lanes_point() {
+        let scrambles: [LightScramble; 16] =
+            std::array::from_fn(|k| LightScramble::new(7, 1000 + 37 * k as u32, 2));
+        let wide = LightScrambles::new(&scrambles);
+        for index in (0..300).chain([u32::MAX, 1 << 31, 123_456_789]) {
+            let [u, v] = wide.points(index);
+            for (k, s) in scrambles.iter().enumerate() {
+                assert_eq!([u.as_array()[k], v.as_array()[k]], s.point(index));
+            }
         }
     }
 
