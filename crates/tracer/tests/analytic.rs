@@ -2,32 +2,18 @@
 //! at every pixel; a spot's lit disc ends at its cutoff angle; a sphere's shadow under a
 //! directional light falls where geometry says.
 
-use geometry::BuildPreset;
 use glam::Vec3;
-use std::path::Path;
-use tracer::{Film, Part, RenderOptions, Scene};
+use tracer::{Film, Part, Scene};
 
+mod common;
+
+use common::pixel_ray;
+
+/// The scene of `text` and its render.
 fn render(text: &str) -> (Scene, Film) {
-    let scene = Scene::from_text(text, Path::new("test.toml"), BuildPreset::Medium).expect("scene");
-    let options = RenderOptions {
-        settings: &scene.settings,
-        threads: 2,
-        shadows: true,
-        layers: tracer::Layers::All,
-        progress: None,
-    };
-    let (film, _) = tracer::render(&scene, &options).expect("render");
+    let scene = common::scene(text);
+    let (film, _) = common::render(&scene);
     (scene, film)
-}
-
-/// The camera ray through the centre of pixel `i`.
-fn pixel_ray(scene: &Scene, i: usize) -> geometry::Ray {
-    let s = &scene.settings;
-    let (x, y) = (
-        (i as u32 % s.width) as f32 + 0.5,
-        (i as u32 / s.width) as f32 + 0.5,
-    );
-    scene.camera.ray(x, y, s.width, s.height)
 }
 
 const PLANE: &str = r#"

@@ -5,7 +5,7 @@
 
 use geometry::BuildPreset;
 use std::path::Path;
-use tracer::{Film, Part, RenderOptions, Scene};
+use tracer::{Film, Part, Scene};
 
 fn cornell() -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.toml");
@@ -36,15 +36,10 @@ fn spheres() -> Scene {
     scene
 }
 
+mod common;
+
 fn render(scene: &Scene, threads: usize, shadows: bool) -> Film {
-    let options = RenderOptions {
-        settings: &scene.settings,
-        threads,
-        shadows,
-        layers: tracer::Layers::All,
-        progress: None,
-    };
-    tracer::render(scene, &options).expect("render").0
+    common::render_with(scene, threads, shadows).0
 }
 
 #[test]

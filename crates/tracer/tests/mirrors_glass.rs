@@ -8,32 +8,11 @@ use geometry::{BuildPreset, offset_ray_origin};
 use glam::Vec3;
 use lighting::split_one;
 use std::path::Path;
-use tracer::{Film, Part, RenderOptions, RenderStats, Scene};
+use tracer::{Part, Scene};
 
-fn scene(text: &str) -> Scene {
-    Scene::from_text(text, Path::new("test.toml"), BuildPreset::Medium).expect("scene")
-}
+mod common;
 
-fn render(scene: &Scene) -> (Film, RenderStats) {
-    let options = RenderOptions {
-        settings: &scene.settings,
-        threads: 2,
-        shadows: true,
-        layers: tracer::Layers::All,
-        progress: None,
-    };
-    tracer::render(scene, &options).expect("render")
-}
-
-/// The camera ray through the centre of pixel `i`.
-fn pixel_ray(scene: &Scene, i: usize) -> geometry::Ray {
-    let s = &scene.settings;
-    let (x, y) = (
-        (i as u32 % s.width) as f32 + 0.5,
-        (i as u32 / s.width) as f32 + 0.5,
-    );
-    scene.camera.ray(x, y, s.width, s.height)
-}
+use common::{pixel_ray, render, scene};
 
 const MIRROR: &str = r#"
 ambient = [0.1, 0.1, 0.1]

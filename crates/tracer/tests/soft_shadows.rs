@@ -8,7 +8,7 @@ use glam::Vec3;
 use lanes::SplitMix64;
 use std::f64::consts::PI;
 use std::path::Path;
-use tracer::{Film, Part, RenderOptions, Scene};
+use tracer::{Film, Part, Scene};
 
 /// Light: a disk of radius 1 at height 4 facing down; a thin quad at height 2 covers x < 0;
 /// the camera, at height 1, sees the floor under the edge (the fov's rays never reach y = 2).
@@ -42,15 +42,10 @@ samples = {samples}
     Scene::from_text(&text, Path::new("edge.toml"), BuildPreset::Fast).expect("scene")
 }
 
+mod common;
+
 fn render(scene: &Scene, threads: usize) -> Film {
-    let options = RenderOptions {
-        settings: &scene.settings,
-        threads,
-        shadows: true,
-        layers: tracer::Layers::All,
-        progress: None,
-    };
-    tracer::render(scene, &options).expect("render").0
+    common::render_with(scene, threads, true).0
 }
 
 /// The floor point pixel (x, y)'s centre ray meets, and the exact visible fraction there: the
