@@ -9,7 +9,7 @@ use crate::parts::Part;
 use crate::render::shadow_reach;
 use crate::sampler::{light_sample, sample_offset};
 use crate::scene::{Scene, SceneLight};
-use crate::shadow_stage::{Crossings, visibility};
+use crate::shadow_stage::{Crossings, shadows_pass_through, visibility};
 use geometry::{Ray, offset_ray_origin};
 use glam::Vec3;
 use lighting::{Illumination, Incident, LightTerms, SurfacePoint, light_terms, split_one};
@@ -23,6 +23,7 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
     film.visibility = vec![vec![0.0; pixels]; lights];
     film.blocked = vec![vec![0.0; pixels]; lights];
     let inv = 1.0 / s.spp as f32;
+    let see_through = shadows_pass_through(scene, s);
     for i in 0..pixels {
         let (x, y) = (i as u32 % s.width, i as u32 / s.width);
         // The pixel's sums over its samples, one per part.
@@ -38,6 +39,7 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
                 weight: Vec3::ONE,
                 depth: 0,
                 branch: None,
+                see_through,
             };
             let mut layers = Some((&mut film.visibility, &mut film.blocked));
             trace(scene, &ray, &path, &mut sum, &mut layers, &mut 0);
@@ -63,6 +65,8 @@ struct Path {
     depth: u32,
     /// None for a camera ray; else whether its branch began with a mirror bounce.
     branch: Option<bool>,
+    /// Whether shadow rays may pass through surfaces (the frame's, as the renderer's).
+    see_through: bool,
 }
 
 /// The per-light layers a camera ray writes: visibility and blocked luminance.
@@ -219,7 +223,7 @@ fn sample_from(
 fn shadow(scene: &Scene, at: &Point, l: Vec3, distance: f32) -> Vec3 {
     let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, l);
     let reach = shadow_reach(distance);
-    if !scene.materials.iter().any(|m| m.kt != Vec3::ZERO) {
+    if !at.path.see_through {
         let blocked = scene.bvh.occluded(o, l, reach);
         return if blocked { Vec3::ZERO } else { Vec3::ONE };
     }
@@ -372,6 +376,12 @@ mod tests {
         scene
     }
 
+    /// No bounce followed: every surface blocks shadows, glass too.
+    fn local_only(mut scene: Scene) -> Scene {
+        scene.settings.max_depth = 0;
+        scene
+    }
+
     #[test]
     fn packet_tiles_render_the_same_bits_as_one_ray_at_a_time() {
         for scene in [
@@ -384,6 +394,7 @@ mod tests {
             scene("cornell-sphere.toml", 38, 35, 2),
             scene("globe.toml", 43, 31, 2),
             deepest(scene("cornell-sphere.toml", 13, 11, 1)),
+            local_only(scene("globe.toml", 17, 13, 1)),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,

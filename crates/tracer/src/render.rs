@@ -84,6 +84,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     let mut vis = huge_vec(per_light, 0.0f32);
     let mut blocked = huge_vec(per_light, 0.0f32);
     let n = (ww * BAND) as usize;
+    let frame = Frame::new(scene, options);
     let start = Instant::now();
     let (counts, image): (Vec<RayCounts>, _) = pool.install(|| {
         // The picture is taken out while the part layers are borrowed, and put back after.
@@ -109,9 +110,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
                 let band_pixels = band.image.len() as u64;
                 let origin = [wx, wy + b as u32 * BAND];
                 let counts = if all {
-                    render_band::<true>(scene, options, origin, band, stride)
+                    render_band::<true>(&frame, origin, band, stride)
                 } else {
-                    render_band::<false>(scene, options, origin, band, stride)
+                    render_band::<false>(&frame, origin, band, stride)
                 };
                 if let Some(p) = options.progress {
                     p(band_pixels, counts.primary + counts.shadow);
@@ -147,13 +148,12 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
 /// index of a tile is one packet of camera rays, and each light's shadow rays from it one packet.
 /// `ALL` keeps every layer; otherwise only the picture is written.
 fn render_band<const ALL: bool>(
-    scene: &Scene,
-    options: &RenderOptions,
+    frame: &Frame,
     [x0, y0]: [u32; 2],
     band: Band,
     stride: usize,
 ) -> RayCounts {
-    let s = options.settings;
+    let (scene, s) = (frame.scene, frame.options.settings);
     let Band {
         image,
         mut parts,
@@ -167,7 +167,6 @@ fn render_band<const ALL: bool>(
     let lights = scene.lights.len();
     let mut counts = RayCounts::default();
     let mut tile = Tile::new(lights);
-    let frame = Frame::new(scene, options);
     let raster = scene.camera.raster(s.width, s.height);
     for ty in (0..rows).step_by(TILE) {
         for tx in (0..w).step_by(TILE) {
@@ -204,7 +203,7 @@ fn render_band<const ALL: bool>(
                 }
                 // The camera batch's rays and sample index (its weights stay 1).
                 (tile.camera.rays, tile.camera.sample) = (raster.packet(&sx, &sy, n), sample);
-                tile.trace_sample::<ALL>(&frame, &mut layers, &mut counts);
+                tile.trace_sample::<ALL>(frame, &mut layers, &mut counts);
             }
             // The means, as the oracle works them out, lane by lane.
             let means = tile.sums.map(|part| v3::scale(&part, f32x16::splat(inv)));

@@ -25,6 +25,16 @@ use lanes::{V3, lane_mask, lanes, v3};
 use lighting::{Illumination, Terms};
 use wide::f32x16;
 
+/// Whether shadow rays of `scene` rendered with `settings` may pass through surfaces: some
+/// material transmits (kt > 0), and bounces are followed (with `max_depth` = 0 every surface
+/// blocks, as the local model has it).
+pub(crate) fn shadows_pass_through(
+    scene: &crate::scene::Scene,
+    settings: &crate::Settings,
+) -> bool {
+    settings.max_depth > 0 && scene.materials.iter().any(|m| m.kt != Vec3::ZERO)
+}
+
 /// Each lane's transmittance, per channel.
 type Transmittance = V3<f32x16>;
 

@@ -58,7 +58,7 @@ impl<'a> Frame<'a> {
             scene,
             options,
             bounces: any(|m| m.kr != Vec3::ZERO || m.kt != Vec3::ZERO),
-            see_through: any(|m| m.kt != Vec3::ZERO) && options.settings.max_depth > 0,
+            see_through: crate::shadow_stage::shadows_pass_through(scene, options.settings),
         }
     }
 }
