@@ -13,7 +13,7 @@
 
 use crate::batch::{Purpose, RayBatch};
 use crate::stats::RayCounts;
-use crate::tile::{Frame, Tile};
+use crate::tile::{Frame, Tile, shared_material};
 use geometry::{HitRows, PACKET, RayPacket, offset_ray_origins};
 use glam::Vec3;
 use lanes::{Float, V3, lane_mask, lanes, v3};
@@ -27,31 +27,22 @@ pub(crate) const BRANCH_BUDGET: u32 = 256;
 /// material sends rays on (kr or kt > 0).
 fn optics(frame: &Frame, hits: &HitRows) -> (Optics<f32x16>, u32) {
     let materials = &frame.scene.materials;
-    let material = |k: usize| &materials[hits.material[k] as usize];
-    let sends = |k: usize| {
-        let m = material(k);
-        m.kr != Vec3::ZERO || m.kt != Vec3::ZERO
-    };
-    let mut hit = lanes(hits.found);
-    let Some(first) = hit.next() else {
-        return (Optics::of(&materials[0]), 0);
-    };
-    if hit.all(|k| hits.material[k] == hits.material[first]) {
-        let m = material(first);
-        let on = if sends(first) { hits.found } else { 0 };
-        return (Optics::of(m), on);
+    let sends = |m: &lighting::Material| m.kr != Vec3::ZERO || m.kt != Vec3::ZERO;
+    if let Some(id) = shared_material(hits) {
+        let m = &materials[id as usize];
+        return (Optics::of(m), if sends(m) { hits.found } else { 0 });
     }
     let mut rows = [[[0.0f32; PACKET]; 3]; 2];
     let mut ior = [1.0f32; PACKET];
     let (mut fresnel, mut on) = (0u32, 0u32);
     for k in lanes(hits.found) {
-        let m = material(k);
+        let m = &materials[hits.material[k] as usize];
         for (row, v) in rows.iter_mut().zip([m.kr, m.kt]) {
             (row[0][k], row[1][k], row[2][k]) = (v.x, v.y, v.z);
         }
         ior[k] = m.ior;
         fresnel |= u32::from(m.fresnel) << k;
-        on |= u32::from(sends(k)) << k;
+        on |= u32::from(sends(m)) << k;
     }
     let [kr, kt] = rows.map(|r| v3::rows(&r));
     let optics = Optics {

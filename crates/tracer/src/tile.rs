@@ -111,15 +111,19 @@ pub(crate) fn add(sum: &mut Rows, x: &Rows) {
 
 /// The ka, kd and ke rows and the [`Reflectance`] of each hit lane's material. Lanes that
 /// missed hold no meaning.
+/// The material every hit lane shares (the common case: the stages splat it instead of
+/// gathering it lane by lane); `None` when they differ or no lane hit.
+pub(crate) fn shared_material(hits: &HitRows) -> Option<u32> {
+    let mut hit = lanes(hits.found);
+    let first = hits.material[hit.next()?];
+    hit.all(|k| hits.material[k] == first).then_some(first)
+}
+
 fn materials(scene: &Scene, hits: &HitRows) -> ([Rows; 2], Reflectance<f32x16>) {
     let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    let mut hit = lanes(hits.found);
-    let Some(first) = hit.next() else {
-        return ([[f32x16::ZERO; 3]; 2], Reflectance::of(&scene.materials[0]));
-    };
-    if hit.all(|k| hits.material[k] == hits.material[first]) {
-        // One material for the whole packet (the common case): its colours in every lane.
-        let m = material(first);
+    if let Some(id) = shared_material(hits) {
+        // One material for the whole packet: its colours in every lane.
+        let m = &scene.materials[id as usize];
         return ([v3::splat(m.ka), v3::splat(m.ke)], Reflectance::of(m));
     }
     let mut rows = [[[0.0f32; PACKET]; 3]; 4];
