@@ -8,7 +8,7 @@ use crate::PACKET;
 use crate::bvh::{Bvh, Query};
 use crate::hit::Ray;
 use crate::packet::{Packet, RayPacket};
-use crate::packet_leaf::{Nearest, test_group};
+use crate::packet_leaf::test_group;
 use crate::packet_walk::Blocks;
 use glam::{Vec2, Vec3};
 use lanes::lanes;
@@ -86,11 +86,7 @@ impl Bvh {
         blocks: impl FnMut(usize, &Candidate) -> bool,
     ) -> u32 {
         let mut p = Packet::of_rows::<false>(self, rays, 0.0, t_max, used);
-        if p.valid == 0 {
-            return 0;
-        }
-        let (mut filter, mut unused) = (Filter(blocks), Nearest::NONE);
-        self.packet_walk_with::<true, _>(&mut p, &mut unused, &mut filter)
+        self.packet_any_with(&mut p, &mut Filter(blocks))
     }
 }
 

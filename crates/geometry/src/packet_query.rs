@@ -13,7 +13,7 @@ use crate::lane_reduce::lanes_max;
 use crate::near_far::{NearStack, SLOTS};
 use crate::packet::{Packet, RayPacket};
 use crate::packet_leaf::{FoundRows, Nearest, hand_out};
-use crate::packet_walk::FrustumWalk;
+use crate::packet_walk::{Blocks, EveryHit, FrustumWalk};
 use crate::walk::walk;
 use lanes::mask::first;
 
@@ -94,11 +94,17 @@ impl Bvh {
     /// The occluded lanes of an any-hit packet (none when no lane is valid).
     #[inline(always)]
     fn packet_any(&self, p: &mut Packet) -> u32 {
+        self.packet_any_with(p, &mut EveryHit)
+    }
+
+    /// The lanes of an any-hit packet that `blocks` stops (none when no lane is valid).
+    #[inline(always)]
+    pub(crate) fn packet_any_with<B: Blocks>(&self, p: &mut Packet, blocks: &mut B) -> u32 {
         if p.valid == 0 {
             return 0;
         }
         let mut unused = Nearest::NONE;
-        self.packet_walk::<true>(p, &mut unused)
+        self.packet_walk_with::<true, _>(p, &mut unused, blocks)
     }
 }
 
