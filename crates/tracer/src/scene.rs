@@ -91,24 +91,11 @@ impl Scene {
         let mut lights = Vec::new();
         for (i, desc) in file.lights.iter().enumerate() {
             let light = light(desc, i).map_err(|e| ctx.lighting("lights", Some(i), e))?;
-            if lights
-                .iter()
-                .any(|l: &SceneLight| l.light.name == light.name)
-            {
-                return Err(ctx.error(
-                    Some(i),
-                    "lights",
-                    "name",
-                    format!(
-                        "a second light is named `{}`: names must be unique",
-                        light.name
-                    ),
-                ));
-            }
-            lights.push(SceneLight {
+            let light = SceneLight {
                 light,
                 shadows: desc.shadows,
-            });
+            };
+            push_light(&mut lights, light, ("lights", i), &ctx)?;
         }
         let emitters = emitters(&file, &ctx)?;
         let mut geometry = SceneGeometry::new();
@@ -120,24 +107,11 @@ impl Scene {
                 Some(&ke) => {
                     let light = glowing_light(desc, &mesh, ke)
                         .map_err(|e| ctx.lighting("objects", Some(i), e))?;
-                    if lights
-                        .iter()
-                        .any(|l: &SceneLight| l.light.name == light.name)
-                    {
-                        return Err(ctx.error(
-                            Some(i),
-                            "objects",
-                            "name",
-                            format!(
-                                "a light is already named `{}`: names must be unique",
-                                light.name
-                            ),
-                        ));
-                    }
-                    lights.push(SceneLight {
+                    let light = SceneLight {
                         light,
                         shadows: true,
-                    });
+                    };
+                    push_light(&mut lights, light, ("objects", i), &ctx)?;
                 }
                 None => {
                     for (present, key) in [
@@ -222,6 +196,29 @@ impl Scene {
             load_time,
         })
     }
+}
+
+/// Adds a light to the scene's, refusing a name already taken (by a `[[lights]]` table or a
+/// glowing object): the name is the light's layer. `(table, i)` is where it was given.
+fn push_light(
+    lights: &mut Vec<SceneLight>,
+    light: SceneLight,
+    (table, i): (&str, usize),
+    ctx: &Ctx,
+) -> Result<(), TracerError> {
+    if lights.iter().any(|l| l.light.name == light.light.name) {
+        return Err(ctx.error(
+            Some(i),
+            table,
+            "name",
+            format!(
+                "a light is already named `{}`: names must be unique",
+                light.light.name
+            ),
+        ));
+    }
+    lights.push(light);
+    Ok(())
 }
 
 /// The emitter materials (`emitter = true`) by name, with their ke; an emitter without ke is
@@ -496,5 +493,31 @@ fn base_light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
             "type",
             format!("expected \"point\", \"directional\" or \"spot\", found \"{other}\""),
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n\
+        [[lights]]\ntype = \"point\"\nname = \"lamp\"\nposition = [0, 2, 0]\n";
+
+    #[test]
+    fn a_light_name_given_twice_is_refused_where_the_second_stands() {
+        let second = "[[lights]]\ntype = \"point\"\nname = \"lamp\"\nposition = [1, 2, 0]\n";
+        let glowing = "[materials.glow]\nke = [1, 1, 1]\nemitter = true\n\
+            [[objects]]\nname = \"lamp\"\nshape = \"quad\"\nmaterial = \"glow\"\n";
+        for (extra, key) in [(second, "lights[1].name"), (glowing, "objects[0].name")] {
+            let text = format!("{BASE}{extra}");
+            let e = Scene::from_text(&text, Path::new("s.toml"), BuildPreset::Fastest)
+                .err()
+                .expect("refused")
+                .to_string();
+            assert!(e.contains(key) && e.contains("already named `lamp`"), "{e}");
+        }
+        let other = BASE.replace("\"lamp\"", "\"sun\"");
+        let text = format!("{other}{glowing}");
+        assert!(Scene::from_text(&text, Path::new("s.toml"), BuildPreset::Fastest).is_ok());
     }
 }
