@@ -4,36 +4,19 @@
 //! layers. Each holds with mirrors and glass too (the sphere Cornell box).
 
 use geometry::BuildPreset;
-use std::path::Path;
 use tracer::{Film, Part, Scene};
 
 fn cornell() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.toml");
-    let mut scene = Scene::load(&path).expect("scene");
-    scene.settings.width = 96;
-    scene.settings.height = 96;
-    scene.settings.spp = 4;
-    scene
+    common::scene_file("cornell-box.toml", (96, 96, 4), BuildPreset::Medium)
 }
 
 fn spots() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/spotlights.toml");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let mut scene = Scene::from_text(&text, &path, BuildPreset::Fast).expect("scene");
-    scene.settings.width = 80;
-    scene.settings.height = 60;
-    scene.settings.spp = 3;
-    scene
+    common::scene_file("spotlights.toml", (80, 60, 3), BuildPreset::Fast)
 }
 
 /// The sphere Cornell box (a mirror ball and a glass ball), small.
 fn spheres() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-sphere.toml");
-    let mut scene = Scene::load(&path).expect("scene");
-    scene.settings.width = 64;
-    scene.settings.height = 64;
-    scene.settings.spp = 2;
-    scene
+    common::scene_file("cornell-sphere.toml", (64, 64, 2), BuildPreset::Medium)
 }
 
 mod common;

@@ -221,9 +221,7 @@ fn a_red_panes_shadow_keeps_only_red() {
 }
 
 fn spheres(max_depth: u32, bailout: f32) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-sphere.toml");
-    let mut s = Scene::load(&path).expect("scene");
-    (s.settings.width, s.settings.height, s.settings.spp) = (48, 48, 1);
+    let mut s = common::scene_file("cornell-sphere.toml", (48, 48, 1), BuildPreset::Medium);
     (s.settings.max_depth, s.settings.bailout) = (max_depth, bailout);
     s
 }
@@ -237,7 +235,7 @@ fn max_depth_zero_renders_the_local_model_bit_for_bit() {
         "the balls' rays, stopped at depth 0"
     );
     // The same scene whose balls neither reflect nor transmit.
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-sphere.toml");
+    let path = common::scene_path("cornell-sphere.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let local = text
         .replace("kr = [0.95, 0.95, 0.95]", "")

@@ -38,3 +38,23 @@ pub fn pixel_ray(scene: &Scene, i: usize) -> geometry::Ray {
     );
     scene.camera.ray(x, y, s.width, s.height)
 }
+
+/// The path of `scenes/NAME`, the project's own scenes.
+pub fn scene_path(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(name)
+}
+
+/// `scenes/NAME` at `width` × `height` with `spp` samples, its BVH built with `preset`.
+pub fn scene_file(name: &str, (width, height, spp): (u32, u32, u32), preset: BuildPreset) -> Scene {
+    let path = scene_path(name);
+    let text = std::fs::read_to_string(&path).expect("the scene file");
+    let mut scene = Scene::from_text(&text, &path, preset).expect("scene");
+    (
+        scene.settings.width,
+        scene.settings.height,
+        scene.settings.spp,
+    ) = (width, height, spp);
+    scene
+}
