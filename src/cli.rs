@@ -71,6 +71,9 @@ pub struct RenderSettings {
     /// Mirror and glass bounces followed, 0 to 64 (overrides the scene's `max_depth`).
     #[arg(long)]
     pub max_depth: Option<u32>,
+    /// How texture maps are read: mipmap, bilinear or off (overrides the scene's `textures`).
+    #[arg(long)]
+    pub textures: Option<tracer::TextureMode>,
     /// Exposure in stops for PNG output (overrides the scene).
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f32>,

@@ -167,6 +167,7 @@ fn settings(scene: &Scene, a: &RenderSettings) -> Result<Settings, Failure> {
     s.spp = a.spp.unwrap_or(s.spp);
     s.seed = a.seed.unwrap_or(s.seed);
     s.max_depth = a.max_depth.unwrap_or(s.max_depth);
+    s.textures = a.textures.unwrap_or(s.textures);
     s.exposure = a.exposure.unwrap_or(s.exposure);
     s.validate("--")?;
     Ok(s)

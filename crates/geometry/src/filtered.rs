@@ -29,7 +29,7 @@ pub struct Candidate {
 impl Bvh {
     /// The candidate of group `g`'s triangle in lane `lane`, met at t with barycentrics b.
     #[inline(always)]
-    fn candidate(&self, g: usize, lane: usize, t: f32, b: Vec2) -> Candidate {
+    pub(crate) fn candidate(&self, g: usize, lane: usize, t: f32, b: Vec2) -> Candidate {
         Candidate {
             triangle: self.wide().group_triangles[g][lane],
             material: self.lane_attributes(g * 4 + lane).material,

@@ -12,6 +12,7 @@
 use crate::PACKET;
 use crate::bvh::Bvh;
 use crate::packet::RayPacket;
+use crate::packet_leaf::FoundRows;
 use lanes::{Float, V3, lanes, v3};
 use wide::f32x16;
 
@@ -32,6 +33,10 @@ pub struct HitRows {
     pub shading_normal: [[f32; PACKET]; 3],
     /// [`Hit::material`](crate::Hit::material).
     pub material: [u32; PACKET],
+    /// [`Hit::triangle`](crate::Hit::triangle).
+    pub triangle: [u32; PACKET],
+    /// [`Hit::barycentrics`](crate::Hit::barycentrics) (b1, b2), one row each.
+    pub barycentrics: [[f32; PACKET]; 2],
 }
 
 impl HitRows {
@@ -43,6 +48,8 @@ impl HitRows {
         geometric_normal: [[0.0; PACKET]; 3],
         shading_normal: [[0.0; PACKET]; 3],
         material: [0; PACKET],
+        triangle: [0; PACKET],
+        barycentrics: [[0.0; PACKET]; 2],
     };
 }
 
@@ -133,11 +140,22 @@ impl Bvh {
         out: &mut HitRows,
     ) {
         let hits = self.camera_rows(rays, t_min, t_max, used);
+        self.write_rows(&hits, out);
+    }
+
+    /// The rows of traversal's nearest hits, described.
+    pub(crate) fn write_rows(&self, hits: &FoundRows, out: &mut HitRows) {
         out.found = hits.found;
         if hits.found == 0 {
             return;
         }
         out.t = hits.t.to_array();
+        out.barycentrics = [hits.b1.to_array(), hits.b2.to_array()];
+        let triangles = &self.wide().group_triangles;
+        for k in lanes(hits.found) {
+            let slot = hits.slot[k] as usize;
+            out.triangle[k] = triangles[slot / 4][slot % 4];
+        }
         let d = self.describe::<f32x16>(hits.found, &hits.slot, hits.b1, hits.b2);
         out.material = d.material;
         out.position = v3::arrays(&d.position);

@@ -1,7 +1,8 @@
 //! Wavefront MTL materials as plain data: every field the lighting model reads
-//! (Ka, Kd, Ks, Ns, Ke, d, Tr, Tf, Ni, illum, map_Kd). Dissolve follows the MTL convention:
+//! (Ka, Kd, Ks, Ns, Ke, d, Tr, Tf, Ni, illum) and its maps ([`crate::mtl_maps`]). Dissolve follows the MTL convention:
 //! where `d` is absent and `Tr` present, d = 1 − Tr.
 
+use crate::mtl_maps::{MtlMaps, parse_map};
 use std::path::PathBuf;
 
 /// One material from an MTL file, with absent fields as `None`.
@@ -29,8 +30,8 @@ pub struct MtlMaterial {
     pub tf: Option<[f32; 3]>,
     /// Illumination model `illum`.
     pub illum: Option<u8>,
-    /// Diffuse texture `map_Kd`, resolved against the OBJ's folder.
-    pub map_kd: Option<PathBuf>,
+    /// The texture maps (`map_Kd`, `bump`, …), resolved against the OBJ's folder.
+    pub maps: MtlMaps,
     /// Where the material was read, for messages.
     pub source: Option<MtlSource>,
 }
@@ -123,8 +124,22 @@ impl MtlMaterial {
             ni: m.optical_density,
             tf: m.unknown_param.get("Tf").and_then(|s| rgb(s)),
             illum: m.illumination_model,
-            map_kd: m.diffuse_texture.as_ref().map(|p| dir.join(p)),
+            maps: maps(m, dir),
             source: None,
         }
+    }
+}
+
+/// The material's map statements parsed ([`parse_map`]).
+fn maps(m: &tobj::Material, dir: &std::path::Path) -> MtlMaps {
+    let parse = |s: Option<&String>| s.map(|t| parse_map(t, dir));
+    MtlMaps {
+        ka: parse(m.ambient_texture.as_ref()),
+        kd: parse(m.diffuse_texture.as_ref()),
+        ks: parse(m.specular_texture.as_ref()),
+        ns: parse(m.shininess_texture.as_ref()),
+        ke: parse(m.unknown_param.get("map_Ke")),
+        d: parse(m.dissolve_texture.as_ref()),
+        bump: parse(m.normal_texture.as_ref()),
     }
 }

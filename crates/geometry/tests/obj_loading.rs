@@ -97,7 +97,7 @@ fn sibenik_has_73564_triangles_14_used_materials_and_textures() {
     let textured = obj
         .materials
         .iter()
-        .filter(|m| m.map_kd.as_ref().is_some_and(|p| p.exists()))
+        .filter(|m| matches!(&m.maps.kd, Some(Ok(t)) if t.path.exists()))
         .count();
     assert_eq!(textured, 8);
 }

@@ -48,6 +48,8 @@ pub(crate) struct RayBatch {
     pub purpose: Purpose,
     /// Bounces from the camera: 0 for camera rays.
     pub depth: u32,
+    /// Per lane, the ray cone's width where the ray begins (0 at the pinhole).
+    pub cone: [f32; PACKET],
     /// The purpose of the batch's first secondary ancestor (itself, if a camera batch's
     /// child): whether it adds to the reflection or the transmission part.
     pub branch: Purpose,
@@ -63,6 +65,7 @@ impl RayBatch {
         sample: 0,
         purpose: Purpose::Camera,
         depth: 0,
+        cone: [0.0; PACKET],
         branch: Purpose::Camera,
     };
 }

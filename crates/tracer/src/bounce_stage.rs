@@ -129,6 +129,7 @@ impl Tile {
                 sample: batch.sample,
                 purpose,
                 depth,
+                cone: self.cone_at_hit,
                 branch: match batch.branch {
                     Purpose::Camera => purpose,
                     branch => branch,

@@ -46,7 +46,13 @@ impl Camera {
         )
     }
 
-    /// The vertical field of view, in radians.
+    /// A ray cone's spread angle for an image `height` pixels high: the angle one pixel
+    /// subtends at the centre of the screen, 2·tan(fov/2)/height (ray cones' γ).
+    pub fn pixel_spread(&self, height: u32) -> f32 {
+        2.0 * self.tan_half_fov / height as f32
+    }
+
+    /// The vertical field of view in radians.
     pub fn fov_y(&self) -> f32 {
         2.0 * self.tan_half_fov.atan()
     }

@@ -10,6 +10,7 @@ use crate::render::shadow_reach;
 use crate::sampler::{light_sample, sample_offset};
 use crate::scene::{Scene, SceneLight};
 use crate::shadow_stage::{Crossings, shadows_pass_through, visibility};
+use crate::texture_stage::{TextureHit, has_cutouts, in_hole, texture_hit};
 use geometry::{Ray, offset_ray_origin};
 use glam::Vec3;
 use lighting::{Illumination, Incident, LightTerms, SurfacePoint, light_terms, split_one};
@@ -40,6 +41,7 @@ pub(crate) fn render_one_ray_at_a_time(scene: &Scene) -> Film {
                 depth: 0,
                 branch: None,
                 see_through,
+                cone: 0.0,
             };
             let mut layers = Some((&mut film.visibility, &mut film.blocked));
             trace(scene, &ray, &path, &mut sum, &mut layers, &mut 0);
@@ -67,6 +69,8 @@ struct Path {
     branch: Option<bool>,
     /// Whether shadow rays may pass through surfaces (the frame's, as the renderer's).
     see_through: bool,
+    /// The ray cone's width where the ray begins.
+    cone: f32,
 }
 
 /// The per-light layers a camera ray writes: visibility and blocked luminance.
@@ -86,9 +90,39 @@ fn trace(
     let mut local: Parts = [Vec3::ZERO; Part::COUNT];
     let mut add = |part: Part, v: Vec3| local[part.index()] += v;
     let w = path.weight;
-    let hit = scene.bvh.closest_hit(ray, 0.0, f32::INFINITY);
+    let mode = scene.settings.textures;
+    let mut hit = if has_cutouts(scene, mode) {
+        let keep = |c: &geometry::Candidate| !in_hole(scene, mode, c);
+        scene
+            .bvh
+            .closest_hit_filtered(ray, 0.0, f32::INFINITY, keep)
+    } else {
+        scene.bvh.closest_hit(ray, 0.0, f32::INFINITY)
+    };
+    let spread = scene.camera.pixel_spread(scene.settings.height);
+    let cone = hit.as_ref().map_or(0.0, |h| path.cone + spread * h.t);
+    let mut textured_material = None;
+    if let Some(h) = &mut hit {
+        let at = TextureHit {
+            material: h.material,
+            triangle: h.triangle,
+            barycentrics: h.barycentrics,
+            cone_width: cone,
+            direction: ray.direction,
+            geometric: h.geometric_normal,
+            shading: h.shading_normal,
+        };
+        if let Some(t) = texture_hit(scene, mode, &at) {
+            let mut m = scene.materials[h.material as usize].clone();
+            (m.ka, m.kd, m.ks, m.ke, m.ns) = (t.ka, t.kd, t.ks, t.ke, t.ns);
+            h.shading_normal = t.normal;
+            textured_material = Some(m);
+        }
+    }
     if let Some(hit) = &hit {
-        let material = &scene.materials[hit.material as usize];
+        let material = textured_material
+            .as_ref()
+            .unwrap_or(&scene.materials[hit.material as usize]);
         let surface = SurfacePoint {
             position: hit.position,
             normal: hit.shading_normal,
@@ -171,6 +205,7 @@ fn trace(
             weight,
             depth: path.depth + 1,
             branch: Some(path.branch.unwrap_or(mirror)),
+            cone,
             ..*path
         };
         next.push((Ray::new(origin, dir), p));
@@ -223,14 +258,21 @@ fn sample_from(
 fn shadow(scene: &Scene, at: &Point, l: Vec3, distance: f32) -> Vec3 {
     let o = offset_ray_origin(at.hit.position, at.hit.geometric_normal, l);
     let reach = shadow_reach(distance);
+    let mode = scene.settings.textures;
     if !at.path.see_through {
-        let blocked = scene.bvh.occluded(o, l, reach);
+        let blocked = if has_cutouts(scene, mode) {
+            scene
+                .bvh
+                .occluded_filtered(o, l, reach, |c| !in_hole(scene, mode, c))
+        } else {
+            scene.bvh.occluded(o, l, reach)
+        };
         return if blocked { Vec3::ZERO } else { Vec3::ONE };
     }
     let mut crossed = Crossings::NONE;
-    let blocked = scene
-        .bvh
-        .occluded_filtered(o, l, reach, |c| crossed.blocks(c, &scene.materials));
+    let blocked = scene.bvh.occluded_filtered(o, l, reach, |c| {
+        !in_hole(scene, mode, c) && crossed.blocks(c, &scene.materials)
+    });
     if blocked {
         Vec3::ZERO
     } else {
@@ -393,6 +435,9 @@ mod tests {
             scene("soft-shadows.toml", 41, 23, 2),
             scene("cornell-sphere.toml", 38, 35, 2),
             scene("globe.toml", 43, 31, 2),
+            scene("textures.toml", 47, 29, 2),
+            scene("spot.toml", 29, 23, 1),
+            scene("sibenik.toml", 31, 23, 1),
             deepest(scene("cornell-sphere.toml", 13, 11, 1)),
             local_only(scene("globe.toml", 17, 13, 1)),
         ] {

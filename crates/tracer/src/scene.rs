@@ -8,13 +8,17 @@ use crate::light_shape_keys;
 use crate::scene_file::{self, LightDesc, ObjectDesc, SceneFile};
 use crate::scene_materials::{material, mtl_error, mtl_params, over_unity_warning, stand_ins};
 use crate::scene_objects::object_mesh;
+use crate::scene_textures::{mtl_maps, scene_maps};
 use crate::settings::Settings;
+use crate::texture_load::TextureCache;
+use crate::texture_maps::MaterialMaps;
 use geometry::{BuildPreset, Bvh, SceneGeometry};
 use glam::Vec3;
 use lighting::{
     Area, Light, LightingError, Material, RadialAttenuation, Shape, SpotFalloff, Triangles,
 };
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// A light of the scene and whether it casts shadows.
@@ -24,6 +28,17 @@ pub struct SceneLight {
     pub light: Light,
     /// False for POV-Ray's `shadowless`: no shadow rays are cast towards it.
     pub shadows: bool,
+}
+
+/// The textures a scene loaded.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TextureSummary {
+    /// Distinct images (one file read as colour and as data counts twice).
+    pub count: usize,
+    /// Bytes of their mip-map pyramids.
+    pub bytes: usize,
+    /// Time spent reading and decoding them and building their pyramids.
+    pub time: Duration,
 }
 
 /// Everything a render needs.
@@ -40,6 +55,10 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Their names.
     pub material_names: Vec<String>,
+    /// Each material's texture maps, if it has any.
+    pub maps: Vec<Option<Arc<MaterialMaps>>>,
+    /// The textures loaded: how many, their bytes and the time they took.
+    pub textures: TextureSummary,
     /// The lights.
     pub lights: Vec<SceneLight>,
     /// The triangles and their hierarchy.
@@ -82,11 +101,13 @@ impl Scene {
         }
         let mut materials = Vec::new();
         let mut material_names = Vec::new();
+        let (mut maps, mut cache, mut warnings) = (Vec::new(), TextureCache::default(), Vec::new());
         for (name, desc) in &file.materials {
             materials.push(
                 material(desc).map_err(|e| ctx.lighting(&format!("materials.{name}"), None, e))?,
             );
             material_names.push(name.clone());
+            maps.push(scene_maps(name, desc, &ctx, &mut cache, &mut warnings)?);
         }
         let mut lights = Vec::new();
         for (i, desc) in file.lights.iter().enumerate() {
@@ -99,7 +120,6 @@ impl Scene {
         }
         let emitters = emitters(&file, &ctx)?;
         let mut geometry = SceneGeometry::new();
-        let mut warnings = Vec::new();
         for (i, desc) in file.objects.iter().enumerate() {
             let (name, mesh, mtl) = object_mesh(desc, i, &ctx, &mut warnings)?;
             let glowing = desc.material.as_ref().and_then(|m| emitters.get(m));
@@ -158,8 +178,15 @@ impl Scene {
                     let stand_in = stand_ins(desc, i, &mtl, &material_names, &ctx)?;
                     for m in &mtl {
                         let mat = match stand_in.get(m.name.as_str()) {
-                            Some(&id) => materials[id].clone(),
+                            Some(&id) => {
+                                maps.push(maps[id].clone());
+                                materials[id].clone()
+                            }
                             None => {
+                                maps.push(
+                                    mtl_maps(m, &mut cache, &mut warnings)
+                                        .map_err(|e| ctx.error(Some(i), "objects", "mesh", e))?,
+                                );
                                 let mat = Material::from_mtl(&mtl_params(m)).map_err(|e| {
                                     ctx.error(Some(i), "objects", "mesh", mtl_error(m, &e))
                                 })?;
@@ -180,7 +207,13 @@ impl Scene {
         if materials.is_empty() {
             materials.push(Material::default());
             material_names.push("default".into());
+            maps.push(None);
         }
+        let textures = TextureSummary {
+            count: cache.len(),
+            bytes: cache.bytes(),
+            time: cache.time,
+        };
         let load_time = start.elapsed();
         let bvh = Bvh::build(geometry, preset)?;
         Ok(Scene {
@@ -190,6 +223,8 @@ impl Scene {
             ambient,
             materials,
             material_names,
+            maps,
+            textures,
             lights,
             bvh,
             warnings,
@@ -384,6 +419,10 @@ fn settings(file: &SceneFile, ctx: &Ctx) -> Result<Settings, TracerError> {
         region: None,
         max_depth: i.max_depth,
         bailout: i.bailout,
+        textures: i
+            .textures
+            .parse()
+            .map_err(|m| ctx.error(None, "image", "textures", m))?,
     };
     s.validate("image.").map_err(|e| match e {
         TracerError::Setting { key, message } => {

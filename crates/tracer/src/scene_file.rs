@@ -89,6 +89,13 @@ pub struct ImageDesc {
     /// `adc_bailout`).
     #[serde(default = "default_bailout")]
     pub bailout: f32,
+    /// How textures are read: "mipmap" (trilinear, the default), "bilinear" or "off".
+    #[serde(default = "default_textures")]
+    pub textures: String,
+}
+
+fn default_textures() -> String {
+    "mipmap".into()
 }
 
 fn default_max_depth() -> u32 {
@@ -123,6 +130,7 @@ impl Default for ImageDesc {
             seed: 0,
             max_depth: default_max_depth(),
             bailout: default_bailout(),
+            textures: default_textures(),
         }
     }
 }
@@ -159,6 +167,30 @@ pub struct MaterialDesc {
     pub fresnel: Option<bool>,
     /// True: an object of this material is also a light shaped by its triangles, of colour ke.
     pub emitter: Option<bool>,
+    /// Diffuse colour map (sRGB image), relative to the scene file: kd × map.
+    pub kd_map: Option<String>,
+    /// Specular colour map: ks × map.
+    pub ks_map: Option<String>,
+    /// Emission map: ke × map.
+    pub ke_map: Option<String>,
+    /// Cut-out map (linear): below ½ the surface is a hole.
+    pub alpha_map: Option<String>,
+    /// Height map (linear) perturbing the shading normal.
+    pub bump_map: Option<String>,
+    /// Heights are the bump map's values times this (default 1).
+    pub bump_scale: Option<f32>,
+    /// Texture coordinates are multiplied by this: one number, or [u, v] (default 1).
+    pub uv_scale: Option<UvScale>,
+}
+
+/// `uv_scale`: one number for both coordinates, or [u, v].
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum UvScale {
+    /// The same scale for u and v.
+    One(f32),
+    /// Scales for u and v.
+    Each(Vec<f32>),
 }
 
 /// `[[objects]]`: a mesh file or a generated shape, placed by a transform.

@@ -41,6 +41,35 @@ pub struct Settings {
     pub max_depth: u32,
     /// Secondary rays whose weight is below this in every channel are not traced.
     pub bailout: f32,
+    /// How texture maps are read.
+    pub textures: TextureMode,
+}
+
+/// How texture maps are read.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextureMode {
+    /// Trilinear lookups in the mip-map pyramid, the level from the ray cone's footprint.
+    #[default]
+    Mipmap,
+    /// Bilinear lookups in the full image, whatever the footprint (aliases when minified).
+    Bilinear,
+    /// Every map ignored: the materials' constants alone.
+    Off,
+}
+
+impl std::str::FromStr for TextureMode {
+    type Err = String;
+    /// `mipmap`, `bilinear` or `off`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "mipmap" => Ok(TextureMode::Mipmap),
+            "bilinear" => Ok(TextureMode::Bilinear),
+            "off" => Ok(TextureMode::Off),
+            other => Err(format!(
+                "expected \"mipmap\", \"bilinear\" or \"off\", found \"{other}\""
+            )),
+        }
+    }
 }
 
 /// A rectangle of pixels, [x0, x1) × [y0, y1), of a larger image.
@@ -94,6 +123,7 @@ impl Settings {
             region: None,
             max_depth: DEFAULT_MAX_DEPTH,
             bailout: DEFAULT_BAILOUT,
+            textures: TextureMode::Mipmap,
         }
     }
 

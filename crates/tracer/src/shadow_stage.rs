@@ -10,6 +10,7 @@
 //!   terms, and a point light's n = 1 gives the terms or zero);
 //! - `shape` illumination: shadowed = (Σ of each sample's terms × T)·(1/n), the unshadowed
 //!   being (Σ of every sample's terms)·(1/n), added in the same order (so never below);
+//! - a cut-out's holes ([`crate::texture_stage::in_hole`]) let every shadow ray through;
 //! - the visibility layer takes c/n (the channels' mean where they differ), and the blocked
 //!   layer the luminance of unshadowed − shadowed.
 
@@ -18,6 +19,7 @@ use crate::film::luminance;
 use crate::light_stage::{NO_TERMS, add_terms, masked, mean_of};
 use crate::parts::Part;
 use crate::stats::RayCounts;
+use crate::texture_stage::in_hole;
 use crate::tile::{Frame, LightLayers, Tile, add};
 use geometry::PACKET;
 use glam::Vec3;
@@ -47,14 +49,19 @@ fn transmittance(frame: &Frame, b: &ShadowBatch) -> (Transmittance, u32) {
     if b.traced == 0 {
         return (one, 0);
     }
+    let (scene, mode) = (frame.scene, frame.options.settings.textures);
     if !frame.see_through {
-        let blocked = bvh.occluded_rows(&b.rays, b.reach, b.traced);
+        let blocked = if frame.cutouts {
+            bvh.occluded_rows_filtered(&b.rays, b.reach, b.traced, |_, c| !in_hole(scene, mode, c))
+        } else {
+            bvh.occluded_rows(&b.rays, b.reach, b.traced)
+        };
         return (v3::only(lane_mask(!blocked), &one), blocked);
     }
-    let materials = &frame.scene.materials;
+    let materials = &scene.materials;
     let mut crossed = [Crossings::NONE; PACKET];
     let blocked = bvh.occluded_rows_filtered(&b.rays, b.reach, b.traced, |k, c| {
-        crossed[k].blocks(c, materials)
+        !in_hole(scene, mode, c) && crossed[k].blocks(c, materials)
     });
     // Untraced lanes pass everything (1), as in the plain packet's answer.
     let mut rows = [[0.0f32; PACKET]; 3];

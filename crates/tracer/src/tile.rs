@@ -16,6 +16,7 @@ use crate::parts::Part;
 use crate::render::RenderOptions;
 use crate::scene::Scene;
 use crate::stats::RayCounts;
+use crate::texture_stage::{TexturedLanes, has_cutouts, has_shading_maps, in_hole};
 use geometry::{HitRows, PACKET};
 use glam::Vec3;
 use lanes::{V3, lane_mask, lanes, v3};
@@ -48,6 +49,12 @@ pub(crate) struct Frame<'a> {
     pub bounces: bool,
     /// Whether some material transmits (kt > 0): shadow rays may pass through surfaces.
     pub see_through: bool,
+    /// Whether some material has maps that shade (read unless textures are off).
+    pub textured: bool,
+    /// Whether some material has a cut-out map: traversal asks of each hit if it is there.
+    pub cutouts: bool,
+    /// The camera's pixel spread γ, which ray cones widen by per unit of distance.
+    pub spread: f32,
 }
 
 impl<'a> Frame<'a> {
@@ -59,6 +66,9 @@ impl<'a> Frame<'a> {
             options,
             bounces: any(|m| m.kr != Vec3::ZERO || m.kt != Vec3::ZERO),
             see_through: crate::shadow_stage::shadows_pass_through(scene, options.settings),
+            textured: has_shading_maps(scene, options.settings.textures),
+            cutouts: has_cutouts(scene, options.settings.textures),
+            spread: scene.camera.pixel_spread(options.settings.height),
         }
     }
 }
@@ -94,6 +104,10 @@ pub(crate) struct Tile {
     pub(crate) sample: [Rows; Part::COUNT],
     /// Mirror and refracted batches waiting to be traced, the next on top.
     pub(crate) pending: Vec<RayBatch>,
+    /// Per lane, the ray cone's width at the batch's hit.
+    pub(crate) cone_at_hit: [f32; PACKET],
+    /// The batch's textured lanes and their material values.
+    pub(crate) textured: TexturedLanes,
     /// Per lane, the secondary rays followed so far in this camera sample.
     pub(crate) followed: [u32; PACKET],
     /// The sample's shadow batches.
@@ -119,9 +133,13 @@ pub(crate) fn shared_material(hits: &HitRows) -> Option<u32> {
     hit.all(|k| hits.material[k] == first).then_some(first)
 }
 
-fn materials(scene: &Scene, hits: &HitRows) -> ([Rows; 2], Reflectance<f32x16>) {
+fn materials(
+    scene: &Scene,
+    hits: &HitRows,
+    textured: &TexturedLanes,
+) -> ([Rows; 2], Reflectance<f32x16>) {
     let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    if let Some(id) = shared_material(hits) {
+    if let Some(id) = shared_material(hits).filter(|_| textured.mask == 0) {
         // One material for the whole packet: its colours in every lane.
         let m = &scene.materials[id as usize];
         return ([v3::splat(m.ka), v3::splat(m.ke)], Reflectance::of(m));
@@ -135,8 +153,15 @@ fn materials(scene: &Scene, hits: &HitRows) -> ([Rows; 2], Reflectance<f32x16>) 
             (row[0][k], row[1][k], row[2][k]) = (v.x, v.y, v.z);
         }
         ns[k] = m.ns;
+        if textured.mask & (1 << k) != 0 {
+            for (row, t) in rows.iter_mut().zip(&textured.colours) {
+                (row[0][k], row[1][k], row[2][k]) = (t[0][k], t[1][k], t[2][k]);
+            }
+            ns[k] = textured.ns[k];
+        }
         phong |= u32::from(m.specular_model == lighting::SpecularModel::Phong) << k;
-        shiny |= u32::from(m.ks != Vec3::ZERO) << k;
+        shiny |=
+            u32::from(rows[3][0][k] != 0.0 || rows[3][1][k] != 0.0 || rows[3][2][k] != 0.0) << k;
     }
     let [ka, ke, kd, ks] = rows.map(|r| v3::rows(&r));
     let reflectance = Reflectance {
@@ -157,6 +182,8 @@ impl Tile {
             hits: HitRows::EMPTY,
             sample: NO_SUMS,
             pending: Vec::new(),
+            cone_at_hit: [0.0; PACKET],
+            textured: TexturedLanes::NONE,
             followed: [0; PACKET],
             shadows: ShadowQueue::with_capacity(lights),
             sums: NO_SUMS,
@@ -202,7 +229,19 @@ impl Tile {
         // Closest-hit time is measured where there are secondary rays to compare with.
         let timed = frame.bounces && frame.options.settings.max_depth > 0;
         let start = timed.then(std::time::Instant::now);
-        bvh.closest_hit_rows_of(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
+        if frame.cutouts {
+            let (scene, mode) = (frame.scene, frame.options.settings.textures);
+            let keep = |_: usize, c: &geometry::Candidate| !in_hole(scene, mode, c);
+            bvh.closest_hit_rows_filtered(
+                rays,
+                (0.0, f32::INFINITY),
+                batch.used,
+                &mut self.hits,
+                keep,
+            );
+        } else {
+            bvh.closest_hit_rows_of(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
+        }
         let nanos = start.map_or(0, |s| s.elapsed().as_nanos() as u64);
         let (n, found) = (batch.used.count_ones(), self.hits.found.count_ones());
         match batch.purpose {
@@ -232,6 +271,7 @@ impl Tile {
             }
         }
         self.sample = NO_SUMS;
+        self.texture(frame, batch);
         if self.shade::<ALL>(frame, batch) {
             self.trace_shadows::<ALL>(frame, batch, layers, counts);
         }
@@ -281,7 +321,7 @@ impl Tile {
         } = self;
         let hit = lane_mask(hits.found);
         let weight = &batch.weight;
-        let ([ka, ke], reflectance) = materials(scene, hits);
+        let ([ka, ke], reflectance) = materials(scene, hits, &self.textured);
         let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
         add(
             &mut sample[Part::Ambient.index()],

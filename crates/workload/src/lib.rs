@@ -145,6 +145,8 @@ impl PeerSetup {
             ambient: Vec3::splat(0.1),
             materials: vec![Material::default()],
             material_names: vec!["default".into()],
+            maps: vec![None],
+            textures: Default::default(),
             lights: vec![light],
             bvh,
             warnings: Vec::new(),
@@ -176,6 +178,8 @@ impl PeerSetup {
         });
         let mut names = scene.material_names.clone();
         names.push("floor".into());
+        let mut maps = scene.maps.clone();
+        maps.push(None);
         Ok(Scene {
             path: scene.path.clone(),
             camera: scene.camera,
@@ -183,6 +187,8 @@ impl PeerSetup {
             ambient: scene.ambient,
             materials,
             material_names: names,
+            maps,
+            textures: scene.textures,
             lights: scene.lights.clone(),
             bvh: Bvh::build(geometry, preset)?,
             warnings: Vec::new(),

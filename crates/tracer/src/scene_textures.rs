@@ -1,0 +1,172 @@
+//! A scene's texture maps bound to its materials, from MTL map statements (`map_Kd`, `bump`, …
+//! with their options) and from `[materials.NAME]` keys (`kd_map`, `bump_map`, `uv_scale`, …,
+//! paths relative to the scene file). Every image is loaded once ([`TextureCache`]). A map
+//! whose file is missing is a warning and the material keeps its constant (as Blender does); an
+//! unreadable or corrupt one, or a malformed statement, is an error naming the MTL file and
+//! line, or the scene key.
+
+use crate::error::TracerError;
+use crate::scene::Ctx;
+use crate::scene_file::{MaterialDesc, UvScale};
+use crate::texture::Wrap;
+use crate::texture_load::{Encoding, LoadFailure, TextureCache};
+use crate::texture_maps::{MapRef, MaterialMaps};
+use geometry::{MtlMaterial, TextureRef};
+use glam::Vec2;
+use std::sync::Arc;
+
+/// The maps of an MTL material (`None` when it has none), loading what they name.
+pub(crate) fn mtl_maps(
+    m: &MtlMaterial,
+    cache: &mut TextureCache,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Arc<MaterialMaps>>, String> {
+    let at = |keyword: &str| match &m.source {
+        Some(src) => {
+            let line = match keyword {
+                "bump" => src.lines.iter().find(|(w, _)| {
+                    w.eq_ignore_ascii_case("bump") || w.eq_ignore_ascii_case("map_bump")
+                }),
+                _ => src
+                    .lines
+                    .iter()
+                    .find(|(w, _)| w.eq_ignore_ascii_case(keyword)),
+            }
+            .map_or_else(|| src.line_of("newmtl"), |&(_, l)| l);
+            format!(
+                "{}:{line}: `{keyword}` of material `{}`",
+                src.path.display(),
+                m.name
+            )
+        }
+        None => format!("`{keyword}` of material `{}`", m.name),
+    };
+    let mut maps = MaterialMaps {
+        bump_scale: 1.0,
+        ka_follows_kd: m.ka.is_none() && m.maps.ka.is_none(),
+        ..MaterialMaps::default()
+    };
+    let slots = [
+        ("map_Ka", &m.maps.ka, Encoding::Srgb, &mut maps.ka),
+        ("map_Kd", &m.maps.kd, Encoding::Srgb, &mut maps.kd),
+        ("map_Ks", &m.maps.ks, Encoding::Srgb, &mut maps.ks),
+        ("map_Ke", &m.maps.ke, Encoding::Srgb, &mut maps.ke),
+        ("map_Ns", &m.maps.ns, Encoding::Linear, &mut maps.ns),
+        ("map_d", &m.maps.d, Encoding::Linear, &mut maps.alpha),
+        ("bump", &m.maps.bump, Encoding::Linear, &mut maps.bump),
+    ];
+    let mut any = false;
+    for (keyword, statement, encoding, slot) in slots {
+        let Some(statement) = statement else { continue };
+        let r: &TextureRef = statement
+            .as_ref()
+            .map_err(|e| format!("{}: {e}", at(keyword)))?;
+        match cache.get(&r.path, encoding) {
+            Ok(texture) => {
+                *slot = Some(MapRef {
+                    texture,
+                    scale: Vec2::from(r.scale),
+                    offset: Vec2::from(r.offset),
+                    wrap: if r.clamp { Wrap::Clamp } else { Wrap::Repeat },
+                });
+                any = true;
+                if keyword == "bump" {
+                    maps.bump_scale = r.bump_multiplier;
+                }
+            }
+            Err(LoadFailure::Missing) => warnings.push(format!(
+                "{}: texture {} not found; the material's constant is used",
+                at(keyword),
+                r.path.display()
+            )),
+            Err(LoadFailure::Bad(e)) => return Err(format!("{}: {e}", at(keyword))),
+        }
+    }
+    Ok(any.then(|| Arc::new(maps)))
+}
+
+/// The maps of scene material `name` (`None` when it has none).
+pub(crate) fn scene_maps(
+    name: &str,
+    d: &MaterialDesc,
+    ctx: &Ctx,
+    cache: &mut TextureCache,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Arc<MaterialMaps>>, TracerError> {
+    let table = format!("materials.{name}");
+    let error = |key: &str, m: String| ctx.error(None, &table, key, m);
+    let scale = match &d.uv_scale {
+        None => Vec2::ONE,
+        Some(UvScale::One(s)) => Vec2::splat(*s),
+        Some(UvScale::Each(v)) => match v[..] {
+            [u, v] => Vec2::new(u, v),
+            _ => {
+                return Err(error(
+                    "uv_scale",
+                    "expected one number or two, [u, v]".into(),
+                ));
+            }
+        },
+    };
+    if !scale.is_finite() || scale.x == 0.0 || scale.y == 0.0 {
+        return Err(error(
+            "uv_scale",
+            format!("expected finite non-zero numbers, found {scale}"),
+        ));
+    }
+    let bump_scale = d.bump_scale.unwrap_or(1.0);
+    if !bump_scale.is_finite() {
+        return Err(error(
+            "bump_scale",
+            format!("expected a finite number, found {bump_scale}"),
+        ));
+    }
+    let mut maps = MaterialMaps {
+        bump_scale,
+        ka_follows_kd: d.ka.is_none(),
+        ..MaterialMaps::default()
+    };
+    let dir = ctx.path.parent().unwrap_or(std::path::Path::new(""));
+    let slots = [
+        ("kd_map", &d.kd_map, Encoding::Srgb, &mut maps.kd),
+        ("ks_map", &d.ks_map, Encoding::Srgb, &mut maps.ks),
+        ("ke_map", &d.ke_map, Encoding::Srgb, &mut maps.ke),
+        ("alpha_map", &d.alpha_map, Encoding::Linear, &mut maps.alpha),
+        ("bump_map", &d.bump_map, Encoding::Linear, &mut maps.bump),
+    ];
+    let mut any = false;
+    for (key, file, encoding, slot) in slots {
+        let Some(file) = file else { continue };
+        let path = dir.join(file);
+        match cache.get(&path, encoding) {
+            Ok(texture) => {
+                *slot = Some(MapRef {
+                    texture,
+                    scale,
+                    offset: Vec2::ZERO,
+                    wrap: Wrap::Repeat,
+                });
+                any = true;
+            }
+            Err(LoadFailure::Missing) => warnings.push(format!(
+                "{}: `{table}.{key}`: texture {} not found; the material's constant is used",
+                ctx.path.display(),
+                path.display()
+            )),
+            Err(LoadFailure::Bad(e)) => return Err(error(key, e)),
+        }
+    }
+    let named = [&d.kd_map, &d.ks_map, &d.ke_map, &d.alpha_map, &d.bump_map];
+    if named.iter().all(|m| m.is_none()) && (d.uv_scale.is_some() || d.bump_scale.is_some()) {
+        let key = if d.uv_scale.is_some() {
+            "uv_scale"
+        } else {
+            "bump_scale"
+        };
+        return Err(error(
+            key,
+            "applies to a material with a texture map".into(),
+        ));
+    }
+    Ok(any.then(|| Arc::new(maps)))
+}

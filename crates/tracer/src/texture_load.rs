@@ -1,0 +1,179 @@
+//! Image files decoded into [`Texture`]s, each file loaded once per encoding and shared by every
+//! material that names it. PNG, JPEG, TGA and BMP, through the `image` crate's decoders.
+//!
+//! Colour maps (Kd, Ka, Ks, Ke) are sRGB-encoded and decoded to linear exactly:
+//! c ≤ 0.04045: c/12.92; else ((c + 0.055)/1.055)^2.4, with c the stored value / (2^bits − 1).
+//! Scalar maps (Ns, alpha, bump) and every alpha channel are linear: the stored value / (2^bits − 1).
+
+use crate::texture::Texture;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How a map's stored values become linear numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Encoding {
+    /// Colour: RGB decoded from sRGB, alpha linear.
+    Srgb,
+    /// Data: every channel linear.
+    Linear,
+}
+
+/// The sRGB transfer function's inverse, in f64 and rounded once to f32.
+pub(crate) fn srgb_to_linear(c: f64) -> f32 {
+    (if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }) as f32
+}
+
+/// Why a texture could not be had.
+#[derive(Debug)]
+pub(crate) enum LoadFailure {
+    /// The file is not there: the material keeps its constant colour.
+    Missing,
+    /// The file is there but unreadable or not a decodable image.
+    Bad(String),
+}
+
+/// Every texture a scene has loaded, by file and encoding, and the time spent loading them.
+#[derive(Default)]
+pub(crate) struct TextureCache {
+    loaded: HashMap<(PathBuf, Encoding), Arc<Texture>>,
+    /// Time spent reading, decoding and building pyramids.
+    pub time: Duration,
+}
+
+impl TextureCache {
+    /// The texture of `path` decoded as `encoding`, loaded on first use.
+    pub fn get(&mut self, path: &Path, encoding: Encoding) -> Result<Arc<Texture>, LoadFailure> {
+        let key = (path.to_path_buf(), encoding);
+        if let Some(t) = self.loaded.get(&key) {
+            return Ok(t.clone());
+        }
+        let start = Instant::now();
+        let result = load(path, encoding);
+        self.time += start.elapsed();
+        let t = Arc::new(result?);
+        self.loaded.insert(key, t.clone());
+        Ok(t)
+    }
+
+    /// Bytes held by every loaded texture's pyramid.
+    pub fn bytes(&self) -> usize {
+        self.loaded.values().map(|t| t.bytes()).sum()
+    }
+
+    /// How many textures are loaded.
+    pub fn len(&self) -> usize {
+        self.loaded.len()
+    }
+}
+
+/// Reads and decodes one image file.
+fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => LoadFailure::Missing,
+        _ => LoadFailure::Bad(format!("cannot read {}: {e}", path.display())),
+    })?;
+    let image = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| LoadFailure::Bad(format!("cannot read {}: {e}", path.display())))?
+        .decode()
+        .map_err(|e| {
+            LoadFailure::Bad(format!(
+                "{} is not a readable image (PNG, JPEG, TGA or BMP): {e}",
+                path.display()
+            ))
+        })?;
+    let has_alpha = image.color().has_alpha();
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let deep = image.color().bytes_per_pixel() / image.color().channel_count() > 1;
+    let texels: Vec<[f32; 4]> = if deep {
+        let lut: Vec<f32> = (0..=u16::MAX)
+            .map(|c| decode(c as f64 / 65535.0, encoding))
+            .collect();
+        image
+            .into_rgba16()
+            .pixels()
+            .map(|p| {
+                let [r, g, b, a] = p.0;
+                [
+                    lut[r as usize],
+                    lut[g as usize],
+                    lut[b as usize],
+                    a as f32 / 65535.0,
+                ]
+            })
+            .collect()
+    } else {
+        let lut: Vec<f32> = (0..=255u8)
+            .map(|c| decode(c as f64 / 255.0, encoding))
+            .collect();
+        image
+            .into_rgba8()
+            .pixels()
+            .map(|p| {
+                let [r, g, b, a] = p.0;
+                [
+                    lut[r as usize],
+                    lut[g as usize],
+                    lut[b as usize],
+                    a as f32 / 255.0,
+                ]
+            })
+            .collect()
+    };
+    Texture::new(w, h, texels, has_alpha)
+        .ok_or_else(|| LoadFailure::Bad(format!("{} has no pixels", path.display())))
+}
+
+/// A stored value in [0, 1] as a linear number.
+fn decode(c: f64, encoding: Encoding) -> f32 {
+    match encoding {
+        Encoding::Srgb => srgb_to_linear(c),
+        Encoding::Linear => c as f32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_decoding_meets_its_ends_and_its_knee() {
+        assert_eq!(srgb_to_linear(0.0), 0.0);
+        assert_eq!(srgb_to_linear(1.0), 1.0);
+        let knee = 0.04045;
+        assert!((srgb_to_linear(knee) - (knee / 12.92) as f32).abs() < 1e-9);
+        // Mid-grey 188/255 is about 0.5 linear.
+        assert!((srgb_to_linear(188.0 / 255.0) - 0.5029).abs() < 1e-3);
+    }
+
+    #[test]
+    fn files_load_once_and_failures_say_which() {
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("a.png");
+        image::RgbaImage::from_pixel(2, 1, image::Rgba([255, 0, 0, 128]))
+            .save(&png)
+            .unwrap();
+        let mut cache = TextureCache::default();
+        let a = cache.get(&png, Encoding::Srgb).unwrap();
+        let b = cache.get(&png, Encoding::Srgb).unwrap();
+        assert!(Arc::ptr_eq(&a, &b) && cache.len() == 1);
+        assert_eq!(
+            a.bilinear(0.25, 0.5, crate::texture::Wrap::Clamp),
+            [1.0, 0.0, 0.0, 128.0 / 255.0]
+        );
+        let missing = cache.get(&dir.path().join("none.png"), Encoding::Srgb);
+        assert!(matches!(missing, Err(LoadFailure::Missing)));
+        let junk = dir.path().join("junk.png");
+        std::fs::write(&junk, b"not an image").unwrap();
+        match cache.get(&junk, Encoding::Linear) {
+            Err(LoadFailure::Bad(m)) => assert!(m.contains("junk.png"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
