@@ -35,6 +35,8 @@ mod texture;
 mod texture_load;
 mod texture_maps;
 mod texture_stage;
+#[cfg(test)]
+mod texture_tests;
 mod tile;
 mod tonemap;
 

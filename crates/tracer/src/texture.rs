@@ -9,7 +9,8 @@
 //!   last texels' box with what the edge repeats), down to 1 × 1.
 //! - Trilinear: level λ (0 the full image, clamped to the pyramid) blends levels ⌊λ⌋ and ⌊λ⌋ + 1
 //!   by λ's fraction. λ comes from the footprint: a lookup whose footprint spans `width` in
-//!   (u, v) units reads level log2(width · max(w, h)).
+//!   (u, v) units reads level log2(width · √(w·h)), its width in texels (ray cones' Δ₀ term,
+//!   ½·log2 of the texel area per unit of (u, v) area).
 //! - Wrap: repeat (u mod 1) or clamp (to [0, 1]).
 
 /// How coordinates outside [0, 1] are read.
@@ -151,10 +152,10 @@ impl Texture {
         self.levels.iter().map(|l| l.texels.len() * 16).sum()
     }
 
-    /// The pyramid level a footprint `width` wide in (u, v) units reads: log2(width · max(w, h)).
+    /// The pyramid level a footprint `width` wide in (u, v) units reads: log2(width · √(w·h)).
     pub fn level_of(&self, width: f32) -> f32 {
         let (w, h) = self.size();
-        (width * w.max(h) as f32).log2()
+        (width * ((w * h) as f32).sqrt()).log2()
     }
 
     /// The bilinear lookup at (u, v) in the full image.
@@ -232,8 +233,9 @@ mod tests {
         );
         let mid = t.trilinear(0.125, 0.25, 0.5, Wrap::Repeat);
         assert_eq!(mid[0], 0.5 * l0[0] + 0.5 * l1[0]);
-        assert_eq!(t.level_of(1.0 / 8.0), 0.0);
-        assert_eq!(t.level_of(0.5), 2.0);
+        // 8 × 4 texels: √32 texels per unit of (u, v).
+        assert!(t.level_of(1.0 / 32f32.sqrt()).abs() < 1e-6);
+        assert!((t.level_of(4.0 / 32f32.sqrt()) - 2.0).abs() < 1e-6);
     }
 
     #[test]

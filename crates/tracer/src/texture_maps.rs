@@ -37,14 +37,21 @@ pub struct MapRef {
 }
 
 impl MapRef {
+    /// The pyramid level a footprint `width` wide in (u, v) units reads: its width in (s, t),
+    /// width·√|scale_u·scale_v|, in texels.
+    #[inline]
+    pub fn level(&self, width: f32) -> f32 {
+        let stretch = (self.scale.x * self.scale.y).abs().sqrt();
+        self.texture.level_of(width * stretch)
+    }
+
     /// The map at (u, v) for a footprint `width` wide in (u, v) units.
     #[inline]
     pub fn lookup(&self, uv: Vec2, width: f32, mode: TextureMode) -> [f32; 4] {
         let st = uv * self.scale + self.offset;
         match mode {
             TextureMode::Mipmap => {
-                let stretch = (self.scale.x * self.scale.y).abs().sqrt();
-                let level = self.texture.level_of(width * stretch);
+                let level = self.level(width);
                 self.texture.trilinear(st.x, st.y, level, self.wrap)
             }
             _ => self.texture.bilinear(st.x, st.y, self.wrap),

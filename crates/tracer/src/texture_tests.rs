@@ -1,0 +1,115 @@
+//! The texture stage's closed forms, at hits found by the BVH: the mip level a ray cone reads
+//! on a plane at grazing angles, and the tilt a bump map of a linear ramp gives the normal.
+
+use crate::scene::Scene;
+use crate::settings::TextureMode;
+use crate::texture_maps::{Lookup, footprint};
+use crate::texture_stage::{TextureHit, texture_hit};
+use geometry::{BuildPreset, Ray};
+use glam::Vec3;
+use std::path::Path;
+
+/// `text` as a scene file in `dir` (so its maps' relative paths are found there).
+fn scene_in(dir: &Path, text: &str) -> Scene {
+    Scene::from_text(text, &dir.join("s.toml"), BuildPreset::Medium).expect("scene")
+}
+
+/// A grey 8-bit PNG of `w` × `h` whose texel (i, j) (row j from the top) is `value(i, j)`.
+fn grey_png(path: &Path, (w, h): (u32, u32), value: impl Fn(u32, u32) -> u8) {
+    image::GrayImage::from_fn(w, h, |i, j| image::Luma([value(i, j)]))
+        .save(path)
+        .unwrap();
+}
+
+#[test]
+fn the_mip_level_on_a_plane_at_grazing_angles_is_the_footprint_formulas() {
+    let dir = tempfile::tempdir().unwrap();
+    grey_png(&dir.path().join("c.png"), (256, 256), |i, j| {
+        ((i / 8 + j / 8) % 2 * 255) as u8
+    });
+    let (side, k) = (60.0f32, 8.0f32);
+    let scene = scene_in(
+        dir.path(),
+        "[camera]\neye = [0, 1, 5]\ntarget = [0, 1, 0]\nfov = 50\n\
+         [image]\nwidth = 320\nheight = 200\n\
+         [materials.floor]\nkd_map = \"c.png\"\nuv_scale = 8\n\
+         [[objects]]\nshape = \"plane\"\nsize = 60\nmaterial = \"floor\"\n",
+    );
+    let spread = scene.camera.pixel_spread(200);
+    let map = scene.maps[0].as_ref().unwrap().kd.as_ref().unwrap();
+    let mut grazing = 0;
+    for degrees in [60.0f32, 75.0, 80.0, 85.0, 88.0] {
+        // A ray from the eye meeting the floor at `degrees` from its normal.
+        let a = degrees.to_radians();
+        let d = Vec3::new(0.1, -a.cos(), -a.sin()).normalize();
+        let ray = Ray::new(Vec3::new(0.0, 1.0, 5.0), d);
+        let hit = scene
+            .bvh
+            .closest_hit(&ray, 0.0, f32::INFINITY)
+            .expect("the floor");
+        let at = Lookup {
+            frame: scene
+                .bvh
+                .geometry()
+                .uv_frame(hit.triangle, hit.barycentrics),
+            cone_width: spread * hit.t,
+            direction: d,
+            geometric: hit.geometric_normal,
+            shading: hit.shading_normal,
+        };
+        let level = map.level(footprint(&at));
+        // The closed form: the cone's width spread·t stretched by 1/cos θ over the floor, in
+        // texels at 256·k texels per `side` units of floor.
+        let cos = d.y.abs();
+        let expected = (spread * hit.t / cos * 256.0 * k / side).log2(); // √(256·256) = 256
+        assert!(
+            (level - expected).abs() < 1e-4,
+            "{degrees}°: {level} vs {expected}"
+        );
+        grazing += usize::from(level > 1.0);
+    }
+    assert!(grazing >= 3, "grazing rays read coarser levels");
+}
+
+#[test]
+fn a_bump_ramp_tilts_the_normal_by_the_closed_form_angle() {
+    let dir = tempfile::tempdir().unwrap();
+    // Heights 0, 1/255, … 255/255 across 256 texels: a ramp of slope 256/255 per unit of u.
+    grey_png(&dir.path().join("ramp.png"), (256, 1), |i, _| i as u8);
+    let (width, scale) = (2.0f32, 0.05f32);
+    let scene = scene_in(
+        dir.path(),
+        "[camera]\neye = [0, 3, 0.1]\ntarget = [0, 0, 0]\n\
+         [materials.m]\nbump_map = \"ramp.png\"\nbump_scale = 0.05\n\
+         [[objects]]\nshape = \"quad\"\nsize = [2, 1, 1]\nmaterial = \"m\"\n",
+    );
+    let slope = scale * 256.0 / 255.0;
+    let expected = (slope / width).atan();
+    for x in [-0.5f32, -0.2, 0.1, 0.4] {
+        let ray = Ray::new(Vec3::new(x, 1.0, 0.1), -Vec3::Y);
+        let hit = scene
+            .bvh
+            .closest_hit(&ray, 0.0, f32::INFINITY)
+            .expect("the quad");
+        let h = TextureHit {
+            material: hit.material,
+            triangle: hit.triangle,
+            barycentrics: hit.barycentrics,
+            cone_width: 0.0,
+            direction: ray.direction,
+            geometric: hit.geometric_normal,
+            shading: hit.shading_normal,
+        };
+        let n = texture_hit(&scene, TextureMode::Mipmap, &h)
+            .expect("bumped")
+            .normal;
+        let tilt = n.dot(Vec3::Y).clamp(-1.0, 1.0).acos();
+        assert!(
+            (tilt - expected).abs() < 1e-4,
+            "x = {x}: {tilt} vs {expected}"
+        );
+        // Heights rise with u (towards +x): the normal leans back towards −x, in the xy-plane.
+        assert!(n.x < 0.0 && n.z.abs() < 1e-6, "{n}");
+        assert!(texture_hit(&scene, TextureMode::Off, &h).is_none());
+    }
+}
