@@ -4,6 +4,7 @@
 //! Colour maps (Kd, Ka, Ks, Ke) are sRGB-encoded and decoded to linear exactly:
 //! c ≤ 0.04045: c/12.92; else ((c + 0.055)/1.055)^2.4, with c the stored value / (2^bits − 1).
 //! Scalar maps (Ns, alpha, bump) and every alpha channel are linear: the stored value / (2^bits − 1).
+//! 8-bit images stay bytes, decoded through a 256-entry table of these values on reading.
 
 use crate::texture::Texture;
 use std::collections::HashMap;
@@ -91,43 +92,26 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
     let has_alpha = image.color().has_alpha();
     let (w, h) = (image.width() as usize, image.height() as usize);
     let deep = image.color().bytes_per_pixel() / image.color().channel_count() > 1;
-    let texels: Vec<[f32; 4]> = if deep {
+    let texture = if deep {
         let lut: Vec<f32> = (0..=u16::MAX)
             .map(|c| decode(c as f64 / 65535.0, encoding))
             .collect();
-        image
+        let texels = image
             .into_rgba16()
             .pixels()
             .map(|p| {
                 let [r, g, b, a] = p.0;
-                [
-                    lut[r as usize],
-                    lut[g as usize],
-                    lut[b as usize],
-                    a as f32 / 65535.0,
-                ]
+                let a = a as f32 / 65535.0;
+                [lut[r as usize], lut[g as usize], lut[b as usize], a]
             })
-            .collect()
-    } else {
-        let lut: Vec<f32> = (0..=255u8)
-            .map(|c| decode(c as f64 / 255.0, encoding))
             .collect();
-        image
-            .into_rgba8()
-            .pixels()
-            .map(|p| {
-                let [r, g, b, a] = p.0;
-                [
-                    lut[r as usize],
-                    lut[g as usize],
-                    lut[b as usize],
-                    a as f32 / 255.0,
-                ]
-            })
-            .collect()
+        Texture::new(w, h, texels, has_alpha)
+    } else {
+        let lut = std::array::from_fn(|c| decode(c as f64 / 255.0, encoding));
+        let texels = image.into_rgba8().pixels().map(|p| p.0).collect();
+        Texture::from_bytes(w, h, texels, lut, has_alpha)
     };
-    Texture::new(w, h, texels, has_alpha)
-        .ok_or_else(|| LoadFailure::Bad(format!("{} has no pixels", path.display())))
+    texture.ok_or_else(|| LoadFailure::Bad(format!("{} has no pixels", path.display())))
 }
 
 /// A stored value in [0, 1] as a linear number.

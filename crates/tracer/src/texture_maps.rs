@@ -11,8 +11,10 @@
 //! - bump: heights h = bump_scale · (the map's RGB mean) displace the surface along the shading
 //!   normal N (pbrt's bump mapping, without the ∂N terms):
 //!   ∂p/∂u' = ∂p/∂u + (∂h/∂u)·N, ∂p/∂v' = ∂p/∂v + (∂h/∂v)·N, N' = ∂p/∂u' × ∂p/∂v' / |…| turned
-//!   to N's side, with ∂h/∂u = (h(u + Δu, v) − h(u, v))/Δu, Δu half the footprint (at least half
-//!   a texel of the full image). A ramp h = k·u on a flat quad tilts N by atan(k/|∂p/∂u|);
+//!   to N's side, with ∂p/∂u and ∂p/∂v first turned into N's tangent plane, and ∂h/∂u =
+//!   bump_scale · scale_u · ∂h/∂s, the slope read with the height at the footprint's level
+//!   ([`crate::texture::Texture::height`]). A ramp h = k·u
+//!   on a flat quad tilts N by atan(k/|∂p/∂u|);
 //! - alpha (cut-outs): where map_d reads below ½ (its alpha channel if it has one, else its RGB
 //!   mean, bilinearly in the full image) the surface is not there.
 
@@ -56,6 +58,17 @@ impl MapRef {
             }
             _ => self.texture.bilinear(st.x, st.y, self.wrap),
         }
+    }
+
+    /// The map's height and slope (h, ∂h/∂s, ∂h/∂t) at (u, v), as [`MapRef::lookup`] reads.
+    #[inline]
+    pub fn height(&self, uv: Vec2, width: f32, mode: TextureMode) -> [f32; 3] {
+        let st = uv * self.scale + self.offset;
+        let level = match mode {
+            TextureMode::Mipmap => self.level(width),
+            _ => 0.0,
+        };
+        self.texture.height(st.x, st.y, level, self.wrap)
     }
 
     /// True when `other` reads the same texture the same way.
@@ -196,17 +209,9 @@ pub(crate) fn textured(
 
 /// The shading normal after the bump map `b` (the module's formula).
 fn bumped(b: &MapRef, scale: f32, at: &Lookup, width: f32, mode: TextureMode) -> Vec3 {
-    let (w, h) = b.texture.size();
-    let half = |texels: usize, s: f32| {
-        let d = (0.5 * width).max(0.5 / (texels as f32 * s.abs().max(1e-12)));
-        if d.is_finite() { d } else { 0.5 }
-    };
-    let (du, dv) = (half(w, b.scale.x), half(h, b.scale.y));
-    let uv = at.frame.uv;
-    let height = |p: Vec2| scale * b.scalar(p, width, mode);
-    let h0 = height(uv);
-    let dhdu = (height(uv + Vec2::new(du, 0.0)) - h0) / du;
-    let dhdv = (height(uv + Vec2::new(0.0, dv)) - h0) / dv;
+    let [_, ds, dt] = b.height(at.frame.uv, width, mode);
+    let dhdu = scale * b.scale.x * ds;
+    let dhdv = scale * b.scale.y * dt;
     let n = at.shading;
     // The frame turned into the shading normal's plane, so that a flat map leaves N as it is.
     let (su, sv) = (at.frame.dpdu, at.frame.dpdv);
