@@ -2,7 +2,13 @@
 //! a quad and a plane in the xz-plane facing +Y, an axis-aligned box, a capped cylinder along y,
 //! an icosphere (an icosahedron whose faces are split in four `level` times, vertices pushed onto
 //! the sphere) and a UV sphere (`4·2^level` segments around, half as many rings).
-//! All are closed and welded where the shape is closed, so rays cannot slip between triangles.
+//! All are closed, and where a shape's texture coordinates or normals break (a box's edges, a
+//! sphere's or cylinder's seam) the vertices on both sides share their positions bit for bit, so
+//! rays cannot slip between triangles. Every shape has texture coordinates: the quad and plane
+//! [0, 1]² over their face, each box face [0, 1]², a cylinder's side u around (from +x,
+//! counter-clockwise seen from above) and v up, its caps the disc mapped onto [0, 1]², spheres
+//! u = φ/2π around and v = 1 − θ/π from the south pole up (the icosphere's seam split where its
+//! triangles cross it).
 
 use crate::mesh::Mesh;
 use glam::{Vec2, Vec3};
@@ -56,11 +62,16 @@ pub fn cuboid(size: Vec3) -> Mesh {
         [0, 2, 3, 1], // -z
         [4, 5, 7, 6], // +z
     ];
-    let triangles = faces
-        .iter()
-        .flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]])
+    let corners: Vec<Vec3> = positions;
+    // Four vertices a face, so each face has its own texture coordinates.
+    let positions = faces.iter().flatten().map(|&c| corners[c]).collect();
+    let triangles = (0..6u32)
+        .flat_map(|f| [[4 * f, 4 * f + 1, 4 * f + 2], [4 * f, 4 * f + 2, 4 * f + 3]])
         .collect();
-    Mesh::new("box", positions, triangles)
+    let mut mesh = Mesh::new("box", positions, triangles);
+    let face_uv = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+    mesh.uvs = Some((0..6).flat_map(|_| face_uv).collect());
+    mesh
 }
 
 /// A cylinder of the given radius and height along y with `segments` sides and flat caps;
@@ -74,15 +85,19 @@ pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
         let a = 2.0 * PI * i as f32 / n as f32;
         Vec3::new(a.cos(), 0.0, -a.sin())
     };
-    // Side: rings at bottom (2i) and top (2i+1) with radial normals.
-    for i in 0..n {
-        let r = ring(i);
+    let mut uvs = Vec::new();
+    // Side: rings at bottom (2i) and top (2i+1) with radial normals; column n repeats column
+    // 0's positions with u = 1, the seam.
+    for i in 0..=n {
+        let r = ring(i % n);
         positions.extend([r * radius - Vec3::Y * h, r * radius + Vec3::Y * h]);
         normals.extend([r, r]);
+        let u = i as f32 / n as f32;
+        uvs.extend([Vec2::new(u, 0.0), Vec2::new(u, 1.0)]);
     }
     let mut triangles = Vec::new();
     for i in 0..n {
-        let j = (i + 1) % n;
+        let j = i + 1;
         let (b0, t0, b1, t1) = (2 * i, 2 * i + 1, 2 * j, 2 * j + 1);
         triangles.extend([[b0, b1, t1], [b0, t1, t0]]);
     }
@@ -91,9 +106,12 @@ pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
         let base = positions.len() as u32;
         positions.push(Vec3::new(0.0, y, 0.0));
         normals.push(normal);
+        uvs.push(Vec2::splat(0.5));
         for i in 0..n {
-            positions.push(ring(i) * radius + Vec3::new(0.0, y, 0.0));
+            let r = ring(i);
+            positions.push(r * radius + Vec3::new(0.0, y, 0.0));
             normals.push(normal);
+            uvs.push(Vec2::new(0.5 + 0.5 * r.x, 0.5 - 0.5 * r.z));
         }
         for i in 0..n {
             let (a, b) = (base + 1 + i, base + 1 + (i + 1) % n);
@@ -102,6 +120,7 @@ pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
     }
     let mut mesh = Mesh::new("cylinder", positions, triangles);
     mesh.normals = Some(normals);
+    mesh.uvs = Some(uvs);
     mesh
 }
 
@@ -166,32 +185,55 @@ pub fn icosphere(radius: f32, level: u32) -> Mesh {
             })
             .collect();
     }
-    sphere_mesh("icosphere", radius, unit, triangles)
+    let uvs = spherical_uvs(&mut unit, &mut triangles);
+    let mut mesh = sphere_mesh("icosphere", radius, unit, triangles);
+    mesh.uvs = Some(uvs);
+    mesh
 }
 
-/// A welded UV sphere of the given radius with `4·2^level` segments and `2·2^level` rings.
+/// A UV sphere of the given radius with `4·2^level` segments and `2·2^level` rings; the seam's
+/// column and each pole's vertex are repeated (same positions) for their texture coordinates.
 pub fn uv_sphere(radius: f32, level: u32) -> Mesh {
     let segments = 4u32 << level;
     let rings = 2u32 << level;
-    let mut unit = vec![Vec3::Y];
+    let mut unit = Vec::new();
+    let mut uvs = Vec::new();
+    // The poles: one vertex a segment, at the middle of its u range.
+    for s in 0..segments {
+        unit.push(Vec3::Y);
+        uvs.push(Vec2::new((s as f32 + 0.5) / segments as f32, 1.0));
+    }
     for r in 1..rings {
         let theta = PI * r as f32 / rings as f32;
-        for s in 0..segments {
+        let first = unit.len();
+        for s in 0..=segments {
             let phi = 2.0 * PI * s as f32 / segments as f32;
-            unit.push(Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                -theta.sin() * phi.sin(),
+            let p = if s == segments {
+                unit[first] // the seam: column 0's position, bit for bit
+            } else {
+                Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                )
+            };
+            unit.push(p);
+            uvs.push(Vec2::new(
+                s as f32 / segments as f32,
+                1.0 - r as f32 / rings as f32,
             ));
         }
     }
-    unit.push(-Vec3::Y);
-    let south = unit.len() as u32 - 1;
-    let at = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+    let south = unit.len() as u32;
+    for s in 0..segments {
+        unit.push(-Vec3::Y);
+        uvs.push(Vec2::new((s as f32 + 0.5) / segments as f32, 0.0));
+    }
+    let at = |r: u32, s: u32| segments + (r - 1) * (segments + 1) + s;
     let mut triangles = Vec::new();
     for s in 0..segments {
-        triangles.push([0, at(1, s), at(1, s + 1)]);
-        triangles.push([south, at(rings - 1, s + 1), at(rings - 1, s)]);
+        triangles.push([s, at(1, s), at(1, s + 1)]);
+        triangles.push([south + s, at(rings - 1, s + 1), at(rings - 1, s)]);
     }
     for r in 1..rings - 1 {
         for s in 0..segments {
@@ -199,7 +241,41 @@ pub fn uv_sphere(radius: f32, level: u32) -> Mesh {
             triangles.extend([[a, c, d], [a, d, b]]);
         }
     }
-    sphere_mesh("uv_sphere", radius, unit, triangles)
+    let mut mesh = sphere_mesh("uv_sphere", radius, unit, triangles);
+    mesh.uvs = Some(uvs);
+    mesh
+}
+
+/// Spherical texture coordinates for the unit vertices of a sphere, u = φ/2π with
+/// φ = atan2(−z, x) in [0, 2π), v = 1 − θ/π: triangles that cross the seam (their u spanning
+/// more than ½) get copies of their low-u vertices at u + 1, the same positions.
+fn spherical_uvs(unit: &mut Vec<Vec3>, triangles: &mut [[u32; 3]]) -> Vec<Vec2> {
+    let uv = |p: Vec3| {
+        let phi = (-p.z).atan2(p.x).rem_euclid(2.0 * PI);
+        Vec2::new(phi / (2.0 * PI), 1.0 - p.y.clamp(-1.0, 1.0).acos() / PI)
+    };
+    let mut uvs: Vec<Vec2> = unit.iter().map(|&p| uv(p)).collect();
+    let mut copies: HashMap<u32, u32> = HashMap::new();
+    for t in triangles.iter_mut() {
+        let us = t.map(|v| uvs[v as usize].x);
+        let (lo, hi) = (
+            us.iter().copied().fold(1.0, f32::min),
+            us.iter().copied().fold(0.0, f32::max),
+        );
+        if hi - lo <= 0.5 {
+            continue;
+        }
+        for v in t.iter_mut() {
+            if uvs[*v as usize].x < 0.5 {
+                *v = *copies.entry(*v).or_insert_with(|| {
+                    unit.push(unit[*v as usize]);
+                    uvs.push(uvs[*v as usize] + Vec2::X);
+                    unit.len() as u32 - 1
+                });
+            }
+        }
+    }
+    uvs
 }
 
 /// Scales unit-sphere vertices to `radius`, keeping them as the exact normals.
@@ -224,12 +300,18 @@ mod tests {
             .sum()
     }
 
-    /// Every edge of a closed, consistently wound mesh appears once in each direction.
+    /// Every edge of a closed, consistently wound mesh appears once in each direction, its
+    /// vertices welded by position (seams repeat positions bit for bit).
     fn is_closed(m: &Mesh) -> bool {
+        let key = |v: u32| {
+            m.positions[v as usize]
+                .to_array()
+                .map(|x| (x + 0.0).to_bits())
+        };
         let mut edges = HashMap::new();
         for t in &m.triangles {
             for k in 0..3 {
-                *edges.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
+                *edges.entry((key(t[k]), key(t[(k + 1) % 3]))).or_insert(0) += 1;
             }
         }
         edges
@@ -251,7 +333,40 @@ mod tests {
         assert!(is_closed(&b));
         assert!((signed_volume(&b) - 6.0).abs() < 1e-5);
         let c = cylinder(1.0, 2.0, 256);
+        assert!(is_closed(&c));
         assert!((signed_volume(&c) / (2.0 * PI) - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn every_shape_has_texture_coordinates_that_do_not_jump_across_a_triangle() {
+        let shapes = [
+            quad(1.0, 2.0),
+            plane(3.0),
+            cuboid(Vec3::ONE),
+            cylinder(1.0, 2.0, 16),
+            icosphere(1.0, 3),
+            uv_sphere(1.0, 3),
+        ];
+        for m in &shapes {
+            let uvs = m.uvs.as_ref().expect("texture coordinates");
+            assert_eq!(uvs.len(), m.positions.len());
+            assert!(
+                uvs.iter()
+                    .all(|uv| uv.cmpge(Vec2::ZERO).all() && uv.x <= 1.5 && uv.y <= 1.0)
+            );
+            let round = ["cylinder", "icosphere", "uv_sphere"].contains(&m.groups[0].name.as_str());
+            for t in m.triangles.iter().filter(|_| round) {
+                // No triangle wraps around the seam: its u lies within half a turn.
+                let [a, b, c] = t.map(|v| uvs[v as usize]);
+                let span = a.max(b).max(c) - a.min(b).min(c);
+                assert!(span.x <= 0.5, "{:?}: {a} {b} {c}", m.groups[0].name);
+            }
+        }
+        // A sphere's texture coordinates follow its angles: v = 1 − θ/π, u = φ/2π.
+        let s = uv_sphere(1.0, 2);
+        for (p, uv) in s.positions.iter().zip(s.uvs.as_ref().unwrap()) {
+            assert!((uv.y - (1.0 - p.y.clamp(-1.0, 1.0).acos() / PI)).abs() < 1e-5);
+        }
     }
 
     #[test]
