@@ -71,6 +71,20 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
         (b.bvh_bytes + b.mesh_bytes) as f64 / b.triangles.max(1) as f64
     );
     println!("load        {:.3} s", scene.load_time.as_secs_f64());
+    let t = &scene.textures;
+    if t.count > 0 {
+        println!(
+            "textures    {} images, {} bytes with their mip-maps, loaded in {:.3} s",
+            t.count,
+            t.bytes,
+            t.time.as_secs_f64()
+        );
+    }
+    let total = b.bvh_bytes + b.mesh_bytes + t.bytes;
+    println!(
+        "memory      {:.1} MiB in all (BVH, mesh and textures)",
+        total as f64 / (1024.0 * 1024.0)
+    );
     for w in &scene.warnings {
         println!("warning     {w}");
     }

@@ -218,6 +218,15 @@ fn summary(scene: &Scene, max_depth: u32, stats: &RenderStats, out: &Path) {
         stats.render_time.as_secs_f64(),
         stats.threads
     );
+    let t = &scene.textures;
+    if t.count > 0 {
+        eprintln!(
+            "{} textures, {:.1} MiB with their mip-maps, loaded in {:.3} s (part of the load)",
+            t.count,
+            t.bytes as f64 / (1024.0 * 1024.0),
+            t.time.as_secs_f64()
+        );
+    }
     eprintln!(
         "{} primary rays ({:.1}% hit), {} shadow rays ({:.1}% blocked): {:.2} Mrays/s",
         r.primary,
