@@ -164,7 +164,7 @@ mod tests {
     #[test]
     fn the_nearest_kept_triangle_is_found_as_by_testing_every_one() {
         let bvh = layers();
-        let keep = |c: &crate::Candidate| c.triangle % 3 != 0 && c.material != 1;
+        let keep = |c: &crate::Candidate| !c.triangle.is_multiple_of(3) && c.material != 1;
         let mut next = crate::test_rng::signed_uniforms(7);
         for _ in 0..400 {
             let o = Vec3::new(1.5 * next(), 1.5 * next(), 3.0);
@@ -197,7 +197,7 @@ mod tests {
     #[test]
     fn packet_rows_equal_each_lane_alone() {
         let bvh = layers();
-        let keep = |c: &crate::Candidate| c.triangle % 2 == 0;
+        let keep = |c: &crate::Candidate| c.triangle.is_multiple_of(2);
         let mut next = crate::test_rng::signed_uniforms(3);
         for _ in 0..40 {
             let base = Vec3::new(next(), next(), 3.0);

@@ -34,6 +34,7 @@ mod stats;
 mod texture;
 mod texture_load;
 mod texture_maps;
+mod texture_simd;
 mod texture_stage;
 #[cfg(test)]
 mod texture_tests;

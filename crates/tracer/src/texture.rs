@@ -3,21 +3,26 @@
 //!
 //! - Texel (i, j) of a w × h level has its centre at ((i + ½)/w, (j + ½)/h); v = 0 is the
 //!   image's bottom row (OBJ's convention), so row j counts up from the bottom.
-//! - Bilinear: x = u·w − ½, i = ⌊x⌋, f = x − i, and the four texels around (x, y) weighted
-//!   (1 − f)(1 − g), f(1 − g), (1 − f)g, fg; at a texel centre that is the texel itself.
+//! - Bilinear: x = s·w − ½ (s the coordinate wrapped into [0, 1)), i = ⌊x⌋, f = x − i, and the
+//!   four texels around (x, y) weighted (1 − f)(1 − g), f(1 − g), (1 − f)g, fg; at a texel
+//!   centre that is the texel itself.
 //! - Level k + 1 is level k box-filtered to ⌈w/2⌉ × ⌈h/2⌉ (a level of odd size averages the
 //!   last texels' box with what the edge repeats), down to 1 × 1.
 //! - Trilinear: level λ (0 the full image, clamped to the pyramid) blends levels ⌊λ⌋ and ⌊λ⌋ + 1
 //!   by λ's fraction. λ comes from the footprint: a lookup whose footprint spans `width` in
 //!   (u, v) units reads level log2(width · √(w·h)), its width in texels (ray cones' Δ₀ term,
 //!   ½·log2 of the texel area per unit of (u, v) area).
-//! - Wrap: repeat (u mod 1) or clamp (to [0, 1]).
+//! - Wrap: repeat (u mod 1) or clamp (to [0, 1]); NaN and infinities read as 0.
 //! - Heights (a bump map: the mean of the image's RGB) come with their slope in (s, t) units,
 //!   the bilinear interpolant's derivative from the same four texels, blended between levels
 //!   as the values are: one lookup gives the filtered height and slope (exact on a ramp).
-//! - 8-bit images keep their bytes (4 a texel), decoded on reading by a table (sRGB exactly, or
-//!   linear); their coarser levels are the means of the linear values encoded back to the
-//!   nearest byte (as pbrt-v4 stores 8-bit pyramids). Other images keep linear floats.
+//! - Storage: colour images keep linear floats (decoded from sRGB once, exactly); data images
+//!   (heights, alpha, shininess) of 8 bits keep their bytes, read as c/255, their coarser levels
+//!   the means rounded back to bytes.
+//!
+//! The sixteen-lane lookups of a ray batch are in [`crate::texture_simd`].
+
+use glam::Vec4;
 
 /// How coordinates outside [0, 1] are read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,21 +33,21 @@ pub enum Wrap {
     Clamp,
 }
 
-/// The two texel indices along an axis of `n` texels that a coordinate falls between, and its
-/// weight towards the second: x = s·n − ½ with s the coordinate wrapped (its fraction) or
-/// clamped to [0, 1]; the indices ⌊x⌋ and ⌊x⌋ + 1, wrapped or clamped into [0, n).
+/// A coordinate brought into [0, 1]: its fraction (repeat) or clamped; NaN and infinities 0.
 #[inline(always)]
-fn axis(s: f32, n: usize, wrap: Wrap) -> (usize, usize, f32) {
-    let s = match wrap {
-        // NaN and infinities read as 0.
+pub(crate) fn wrap_coordinate(s: f32, wrap: Wrap) -> f32 {
+    match wrap {
         Wrap::Repeat if s.is_finite() => s - s.floor(),
         Wrap::Clamp if s.is_finite() => s.clamp(0.0, 1.0),
         _ => 0.0,
-    };
-    let x = s * n as f32 - 0.5;
-    let x0 = x.floor();
-    let f = x - x0;
-    // x0 ∈ [−1, n − ½]: the index below, then the one above, each brought into [0, n).
+    }
+}
+
+/// The two texel indices along an axis of `n` texels that x = s·n − ½ falls between (its
+/// floor `x0` given), each wrapped or clamped into [0, n).
+#[inline(always)]
+pub(crate) fn indices(x0: f32, n: usize, wrap: Wrap) -> (usize, usize) {
+    // x0 ∈ [−1, n − ½] for s ∈ [0, 1]: the index below, then the one above.
     let i = x0 as i64;
     let last = n as i64 - 1;
     let (i0, i1) = match wrap {
@@ -52,138 +57,87 @@ fn axis(s: f32, n: usize, wrap: Wrap) -> (usize, usize, f32) {
         ),
         Wrap::Clamp => (i.clamp(0, last), (i + 1).clamp(0, last)),
     };
-    (i0 as usize, i1 as usize, f)
+    (i0 as usize, i1 as usize)
 }
 
-/// A level's texels, row-major from the bottom row up: bytes (an 8-bit image, read through the
-/// texture's decoding table) or linear floats.
+/// A level's texels, row-major from the bottom row up.
 #[derive(Clone, Debug)]
 enum Texels {
+    /// An 8-bit data image: c/255.
     Bytes(Vec<[u8; 4]>),
+    /// Linear values.
     Floats(Vec<[f32; 4]>),
 }
 
 /// One level of the pyramid.
 #[derive(Clone, Debug)]
-struct Level {
-    width: usize,
-    height: usize,
+pub(crate) struct Level {
+    pub width: usize,
+    pub height: usize,
     texels: Texels,
 }
 
-/// How stored bytes become linear numbers: RGB by a table (sRGB or linear), alpha as c/255.
-#[derive(Clone, Debug)]
-struct Decode {
-    rgb: Box<[f32; 256]>,
-}
-
-impl Decode {
-    /// Texel `k` of `texels` as linear RGBA.
+impl Level {
+    /// Texel `k` as linear RGBA.
     #[inline(always)]
-    fn texel(&self, texels: &Texels, k: usize) -> [f32; 4] {
-        match texels {
+    pub fn fetch(&self, k: usize) -> Vec4 {
+        match &self.texels {
             Texels::Bytes(t) => {
                 let [r, g, b, a] = t[k];
-                let rgb = &self.rgb;
-                [
-                    rgb[r as usize],
-                    rgb[g as usize],
-                    rgb[b as usize],
-                    a as f32 / 255.0,
-                ]
+                Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
             }
-            Texels::Floats(t) => t[k],
+            Texels::Floats(t) => Vec4::from_array(t[k]),
         }
     }
 
-    /// The byte whose decoded value is nearest `x` (the table is increasing).
-    fn encode(&self, x: f32) -> u8 {
-        let above = self.rgb.partition_point(|&v| v < x).min(255);
-        if above > 0 && (x - self.rgb[above - 1]) <= (self.rgb[above] - x) {
-            above as u8 - 1
-        } else {
-            above as u8
-        }
-    }
-}
-
-/// The four texels around a lookup, linear, and its weights towards the second column and
-/// row.
-struct Corners {
-    t: [[f32; 4]; 4],
-    f: f32,
-    g: f32,
-}
-
-impl Level {
-    /// The four texels around (u, v) and the bilinear weights.
+    /// The four texels around (s, t) ∈ [0, 1]² as indices (i0, j0), (i1, j0), (i0, j1),
+    /// (i1, j1), and the weights (f, g) towards the second of each.
     #[inline(always)]
-    fn corners(&self, decode: &Decode, u: f32, v: f32, wrap: Wrap) -> Corners {
+    pub fn taps(&self, s: f32, t: f32, wrap: Wrap) -> ([usize; 4], f32, f32) {
         let (w, h) = (self.width, self.height);
-        let (i0, i1, f) = axis(u, w, wrap);
-        let (j0, j1, g) = axis(v, h, wrap);
-        let at = |k: usize| decode.texel(&self.texels, k);
-        Corners {
-            t: [
-                at(j0 * w + i0),
-                at(j0 * w + i1),
-                at(j1 * w + i0),
-                at(j1 * w + i1),
-            ],
-            f,
-            g,
-        }
+        let x = s * w as f32 - 0.5;
+        let y = t * h as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let ((i0, i1), (j0, j1)) = (indices(x0, w, wrap), indices(y0, h, wrap));
+        (
+            [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1],
+            x - x0,
+            y - y0,
+        )
     }
 
-    /// The bilinear lookup at (u, v).
-    #[inline]
-    fn bilinear(&self, decode: &Decode, u: f32, v: f32, wrap: Wrap) -> [f32; 4] {
-        let Corners {
-            t: [a, b, c, d],
-            f,
-            g,
-        } = self.corners(decode, u, v, wrap);
-        std::array::from_fn(|k| {
-            (a[k] * (1.0 - f) + b[k] * f) * (1.0 - g) + (c[k] * (1.0 - f) + d[k] * f) * g
-        })
-    }
-
-    /// The height (mean of RGB) at (u, v) and its slope in (s, t) units: the bilinear
-    /// interpolant's derivative, ((h_b − h_a)(1 − g) + (h_d − h_c)·g)·w and likewise along t.
-    #[inline]
-    fn height(&self, decode: &Decode, u: f32, v: f32, wrap: Wrap) -> [f32; 3] {
-        let Corners { t, f, g } = self.corners(decode, u, v, wrap);
-        let [a, b, c, d] = t.map(|x| (x[0] + x[1] + x[2]) / 3.0);
-        let h = (a * (1.0 - f) + b * f) * (1.0 - g) + (c * (1.0 - f) + d * f) * g;
-        let ds = ((b - a) * (1.0 - g) + (d - c) * g) * self.width as f32;
-        let dt = ((c - a) * (1.0 - f) + (d - b) * f) * self.height as f32;
-        [h, ds, dt]
+    /// The weighted sum of four texels: a·(1 − f)(1 − g) + b·f(1 − g) + c·(1 − f)g + d·fg.
+    #[inline(always)]
+    pub fn blend(&self, at: [usize; 4], weights: [f32; 4]) -> Vec4 {
+        let [a, b, c, d] = at.map(|k| self.fetch(k));
+        a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
     }
 
     /// The level above: each texel the mean of the (up to) 2 × 2 linear texels under it,
     /// stored as this level is.
-    fn half(&self, decode: &Decode) -> Level {
+    fn half(&self) -> Level {
         let (w, h) = (self.width.div_ceil(2), self.height.div_ceil(2));
-        let mean = |i: usize, j: usize| -> [f32; 4] {
+        let mean = |k: usize| -> Vec4 {
+            let (i, j) = (k % w, k / w);
             let at = |di: usize, dj: usize| {
                 let x = (2 * i + di).min(self.width - 1);
                 let y = (2 * j + dj).min(self.height - 1);
-                decode.texel(&self.texels, y * self.width + x)
+                self.fetch(y * self.width + x)
             };
-            let [a, b, c, d] = [at(0, 0), at(1, 0), at(0, 1), at(1, 1)];
-            std::array::from_fn(|k| 0.25 * ((a[k] + b[k]) + (c[k] + d[k])))
+            ((at(0, 0) + at(1, 0)) + (at(0, 1) + at(1, 1))) * 0.25
         };
         let texels = match &self.texels {
             Texels::Bytes(_) => Texels::Bytes(
                 (0..w * h)
                     .map(|k| {
-                        let [r, g, b, a] = mean(k % w, k / w);
-                        let alpha = (a * 255.0).round().clamp(0.0, 255.0) as u8;
-                        [decode.encode(r), decode.encode(g), decode.encode(b), alpha]
+                        (mean(k) * 255.0)
+                            .round()
+                            .clamp(Vec4::ZERO, Vec4::splat(255.0))
                     })
+                    .map(|m| m.to_array().map(|c| c as u8))
                     .collect(),
             ),
-            Texels::Floats(_) => Texels::Floats((0..w * h).map(|k| mean(k % w, k / w)).collect()),
+            Texels::Floats(_) => Texels::Floats((0..w * h).map(|k| mean(k).to_array()).collect()),
         };
         Level {
             width: w,
@@ -193,11 +147,16 @@ impl Level {
     }
 }
 
-/// A texture: its pyramid, how its bytes decode and whether the image had alpha.
+/// The bilinear weights of (f, g): (1 − f)(1 − g), f(1 − g), (1 − f)g, fg.
+#[inline(always)]
+pub(crate) fn weights(f: f32, g: f32) -> [f32; 4] {
+    [(1.0 - f) * (1.0 - g), f * (1.0 - g), (1.0 - f) * g, f * g]
+}
+
+/// A texture: its pyramid and whether the image had alpha.
 #[derive(Clone, Debug)]
 pub struct Texture {
     levels: Vec<Level>,
-    decode: Decode,
     /// True when the image had an alpha channel.
     pub has_alpha: bool,
 }
@@ -213,55 +172,38 @@ impl Texture {
         has_alpha: bool,
     ) -> Option<Self> {
         let texels = bottom_up(width, height, top_down)?;
-        let decode = Decode {
-            rgb: Box::new(std::array::from_fn(|c| c as f32 / 255.0)),
-        };
         Some(Self::build(
             width,
             height,
             Texels::Floats(texels),
-            decode,
             has_alpha,
         ))
     }
 
-    /// A texture of 8-bit texels, top row first, whose RGB bytes decode through `rgb` (an
-    /// increasing table: sRGB or linear) and alpha as c/255; its levels are stored as bytes
-    /// too, each the mean of the linear values under it encoded to the nearest byte.
+    /// A texture of 8-bit data texels (each channel read as c/255), top row first; its levels
+    /// are stored as bytes too, each the mean of the values under it rounded to a byte.
     pub fn from_bytes(
         width: usize,
         height: usize,
         top_down: Vec<[u8; 4]>,
-        rgb: [f32; 256],
         has_alpha: bool,
     ) -> Option<Self> {
         let texels = bottom_up(width, height, top_down)?;
-        let decode = Decode { rgb: Box::new(rgb) };
-        Some(Self::build(
-            width,
-            height,
-            Texels::Bytes(texels),
-            decode,
-            has_alpha,
-        ))
+        Some(Self::build(width, height, Texels::Bytes(texels), has_alpha))
     }
 
     /// The pyramid over level 0.
-    fn build(width: usize, height: usize, texels: Texels, decode: Decode, has_alpha: bool) -> Self {
+    fn build(width: usize, height: usize, texels: Texels, has_alpha: bool) -> Self {
         let mut levels = vec![Level {
             width,
             height,
             texels,
         }];
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-            let next = last.half(&decode);
+            let next = last.half();
             levels.push(next);
         }
-        Texture {
-            levels,
-            decode,
-            has_alpha,
-        }
+        Texture { levels, has_alpha }
     }
 
     /// Width and height of the full image.
@@ -274,13 +216,19 @@ impl Texture {
         self.levels.len()
     }
 
+    /// Pyramid level `l`.
+    #[inline(always)]
+    pub(crate) fn level(&self, l: usize) -> &Level {
+        &self.levels[l]
+    }
+
     /// Bytes held by every level.
     pub fn bytes(&self) -> usize {
         let texel = |l: &Level| match &l.texels {
             Texels::Bytes(t) => t.len() * 4,
             Texels::Floats(t) => t.len() * 16,
         };
-        self.levels.iter().map(texel).sum::<usize>() + 1024
+        self.levels.iter().map(texel).sum()
     }
 
     /// The pyramid level a footprint `width` wide in (u, v) units reads: log2(width · √(w·h)).
@@ -289,43 +237,39 @@ impl Texture {
         (width * ((w * h) as f32).sqrt()).log2()
     }
 
-    /// The bilinear lookup at (u, v) in the full image.
-    pub fn bilinear(&self, u: f32, v: f32, wrap: Wrap) -> [f32; 4] {
-        self.levels[0].bilinear(&self.decode, u, v, wrap)
-    }
-
     /// The levels a lookup at `level` blends (clamped to the pyramid; NaN reads the full
     /// image) and the second one's weight.
     #[inline(always)]
-    fn blend(&self, level: f32) -> (usize, f32) {
+    fn blend_of(&self, level: f32) -> (usize, f32) {
         let top = (self.levels.len() - 1) as f32;
         let level = if level > 0.0 { level.min(top) } else { 0.0 };
         let l0 = level.floor();
         (l0 as usize, level - l0)
     }
 
+    /// The bilinear lookup at (u, v) of level `l`.
+    fn bilinear_at(&self, l: usize, u: f32, v: f32, wrap: Wrap) -> Vec4 {
+        let level = &self.levels[l];
+        let (s, t) = (wrap_coordinate(u, wrap), wrap_coordinate(v, wrap));
+        let (at, f, g) = level.taps(s, t, wrap);
+        level.blend(at, weights(f, g))
+    }
+
+    /// The bilinear lookup at (u, v) in the full image.
+    pub fn bilinear(&self, u: f32, v: f32, wrap: Wrap) -> [f32; 4] {
+        self.bilinear_at(0, u, v, wrap).to_array()
+    }
+
     /// The trilinear lookup at (u, v) at pyramid level `level` (clamped to the pyramid; NaN
     /// reads the full image).
     pub fn trilinear(&self, u: f32, v: f32, level: f32, wrap: Wrap) -> [f32; 4] {
-        let (l0, t) = self.blend(level);
-        let a = self.levels[l0].bilinear(&self.decode, u, v, wrap);
+        let (l0, t) = self.blend_of(level);
+        let a = self.bilinear_at(l0, u, v, wrap);
         if t == 0.0 {
-            return a;
+            return a.to_array();
         }
-        let b = self.levels[l0 + 1].bilinear(&self.decode, u, v, wrap);
-        std::array::from_fn(|k| a[k] * (1.0 - t) + b[k] * t)
-    }
-
-    /// The height field's value and slope (h, ∂h/∂s, ∂h/∂t) at (u, v), at pyramid level
-    /// `level` blended as [`Texture::trilinear`] does (`bilinear`: the full image alone).
-    pub fn height(&self, u: f32, v: f32, level: f32, wrap: Wrap) -> [f32; 3] {
-        let (l0, t) = self.blend(level);
-        let a = self.levels[l0].height(&self.decode, u, v, wrap);
-        if t == 0.0 {
-            return a;
-        }
-        let b = self.levels[l0 + 1].height(&self.decode, u, v, wrap);
-        std::array::from_fn(|k| a[k] * (1.0 - t) + b[k] * t)
+        let b = self.bilinear_at(l0 + 1, u, v, wrap);
+        (a * (1.0 - t) + b * t).to_array()
     }
 }
 
@@ -387,8 +331,11 @@ mod tests {
     fn the_pyramid_halves_to_one_texel_that_is_the_mean() {
         let t = ramp(8, 4);
         assert_eq!(t.level_count(), 4); // 8×4, 4×2, 2×1, 1×1
+        // The 1 × 1 level is the mean (read back to within the weights' rounding).
         let top = t.trilinear(0.3, 0.7, 99.0, Wrap::Repeat);
-        assert_eq!(top, [3.5, 1.5, 0.5, 1.0]);
+        for (got, want) in top.iter().zip([3.5, 1.5, 0.5, 1.0]) {
+            assert!((got - want).abs() < 1e-6, "{top:?}");
+        }
         // Halfway between levels 0 and 1 at a texel centre of level 1: the blend of both.
         let (l0, l1) = (
             t.trilinear(0.125, 0.25, 0.0, Wrap::Repeat),
@@ -402,29 +349,17 @@ mod tests {
     }
 
     #[test]
-    fn a_height_ramp_has_its_slope_inside_and_wraps_at_the_edges() {
-        // Heights 0, 1, …, 7 across 8 texels (the same in every channel and row).
-        let texels = (0..8 * 2).map(|k| [(k % 8) as f32; 4]).collect();
-        let t = Texture::new(8, 2, texels, false).unwrap();
-        let [h, ds, dt] = t.height(3.75 / 8.0, 0.25, 0.0, Wrap::Repeat);
-        assert_eq!((h, ds, dt), (3.25, 8.0, 0.0)); // 1 per texel, 8 texels per unit of s
-        // Between the last texel and the first, the ramp wraps: from 7 back to 0.
-        assert_eq!(t.height(0.0, 0.25, 0.0, Wrap::Repeat)[1], -7.0 * 8.0);
-    }
-
-    #[test]
-    fn byte_textures_decode_by_their_table_and_keep_bytes_in_coarser_levels() {
-        let srgb: [f32; 256] =
-            std::array::from_fn(|c| crate::texture_load::srgb_to_linear(c as f64 / 255.0));
-        // Two texels, black and white: their level-1 mean is linear ½, sRGB byte 188.
-        let t = Texture::from_bytes(2, 1, vec![[0, 0, 0, 255], [255, 255, 255, 0]], srgb, true)
-            .unwrap();
+    fn data_bytes_read_as_c_over_255_and_keep_bytes_in_coarser_levels() {
+        // Two texels, 0 and 255: their level-1 mean is 127.5, kept as the byte 128.
+        let t = Texture::from_bytes(2, 1, vec![[0, 0, 0, 255], [255, 51, 255, 0]], true).unwrap();
         assert_eq!(t.bilinear(0.25, 0.5, Wrap::Clamp), [0.0, 0.0, 0.0, 1.0]);
-        assert_eq!(t.bilinear(0.75, 0.5, Wrap::Clamp), [1.0, 1.0, 1.0, 0.0]);
+        assert_eq!(t.bilinear(0.75, 0.5, Wrap::Clamp), [1.0, 0.2, 1.0, 0.0]);
         let top = t.trilinear(0.5, 0.5, 1.0, Wrap::Clamp);
-        assert_eq!(top[0], srgb[188]);
-        assert!((top[0] - 0.5).abs() < 0.003 && (top[3] - 128.0 / 255.0).abs() < 1e-6);
-        assert!(t.bytes() < 4 * 3 + 1100);
+        assert_eq!(
+            top,
+            [128.0 / 255.0, 26.0 / 255.0, 128.0 / 255.0, 128.0 / 255.0]
+        );
+        assert_eq!(t.bytes(), 4 * 3);
     }
 
     #[test]

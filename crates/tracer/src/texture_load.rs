@@ -4,7 +4,7 @@
 //! Colour maps (Kd, Ka, Ks, Ke) are sRGB-encoded and decoded to linear exactly:
 //! c ≤ 0.04045: c/12.92; else ((c + 0.055)/1.055)^2.4, with c the stored value / (2^bits − 1).
 //! Scalar maps (Ns, alpha, bump) and every alpha channel are linear: the stored value / (2^bits − 1).
-//! 8-bit images stay bytes, decoded through a 256-entry table of these values on reading.
+//! Colour maps are stored decoded (linear floats); 8-bit data maps keep their bytes.
 
 use crate::texture::Texture;
 use std::collections::HashMap;
@@ -106,10 +106,25 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
             })
             .collect();
         Texture::new(w, h, texels, has_alpha)
-    } else {
-        let lut = std::array::from_fn(|c| decode(c as f64 / 255.0, encoding));
+    } else if encoding == Encoding::Linear {
         let texels = image.into_rgba8().pixels().map(|p| p.0).collect();
-        Texture::from_bytes(w, h, texels, lut, has_alpha)
+        Texture::from_bytes(w, h, texels, has_alpha)
+    } else {
+        let lut: [f32; 256] = std::array::from_fn(|c| decode(c as f64 / 255.0, encoding));
+        let texels = image
+            .into_rgba8()
+            .pixels()
+            .map(|p| {
+                let [r, g, b, a] = p.0;
+                [
+                    lut[r as usize],
+                    lut[g as usize],
+                    lut[b as usize],
+                    a as f32 / 255.0,
+                ]
+            })
+            .collect();
+        Texture::new(w, h, texels, has_alpha)
     };
     texture.ok_or_else(|| LoadFailure::Bad(format!("{} has no pixels", path.display())))
 }

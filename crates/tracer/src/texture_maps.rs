@@ -20,10 +20,12 @@
 
 use crate::settings::TextureMode;
 use crate::texture::{Texture, Wrap};
-use geometry::UvFrame;
+use crate::texture_simd;
 use glam::{Vec2, Vec3};
+use lanes::{Float, V3, v3};
 use lighting::Material;
 use std::sync::Arc;
+use wide::f32x16;
 
 /// One map of a material: its texture and how (u, v) reach it.
 #[derive(Clone, Debug)]
@@ -47,48 +49,10 @@ impl MapRef {
         self.texture.level_of(width * stretch)
     }
 
-    /// The map at (u, v) for a footprint `width` wide in (u, v) units.
-    #[inline]
-    pub fn lookup(&self, uv: Vec2, width: f32, mode: TextureMode) -> [f32; 4] {
-        let st = uv * self.scale + self.offset;
-        match mode {
-            TextureMode::Mipmap => {
-                let level = self.level(width);
-                self.texture.trilinear(st.x, st.y, level, self.wrap)
-            }
-            _ => self.texture.bilinear(st.x, st.y, self.wrap),
-        }
-    }
-
-    /// The map's height and slope (h, ∂h/∂s, ∂h/∂t) at (u, v), as [`MapRef::lookup`] reads.
-    #[inline]
-    pub fn height(&self, uv: Vec2, width: f32, mode: TextureMode) -> [f32; 3] {
-        let st = uv * self.scale + self.offset;
-        let level = match mode {
-            TextureMode::Mipmap => self.level(width),
-            _ => 0.0,
-        };
-        self.texture.height(st.x, st.y, level, self.wrap)
-    }
-
     /// True when `other` reads the same texture the same way.
     fn same(&self, other: &MapRef) -> bool {
         Arc::ptr_eq(&self.texture, &other.texture)
             && (self.scale, self.offset, self.wrap) == (other.scale, other.offset, other.wrap)
-    }
-
-    /// The map's RGB at (u, v), as a colour.
-    #[inline]
-    fn rgb(&self, uv: Vec2, width: f32, mode: TextureMode) -> Vec3 {
-        let [r, g, b, _] = self.lookup(uv, width, mode);
-        Vec3::new(r, g, b)
-    }
-
-    /// The mean of the map's RGB at (u, v): a scalar map's value.
-    #[inline]
-    fn scalar(&self, uv: Vec2, width: f32, mode: TextureMode) -> f32 {
-        let [r, g, b, _] = self.lookup(uv, width, mode);
-        (r + g + b) / 3.0
     }
 
     /// A cut-out's alpha at (u, v): the alpha channel, or the RGB mean of an image without one,
@@ -142,7 +106,8 @@ impl MaterialMaps {
     }
 }
 
-/// A hit's material after its maps, and its shading normal after the bump map.
+/// A hit's material after its maps, and its shading normal after the bump map (the oracle's).
+#[cfg(test)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Textured {
     pub ka: Vec3,
@@ -153,53 +118,98 @@ pub(crate) struct Textured {
     pub normal: Vec3,
 }
 
-/// What a hit reads of its maps: where it is in texture space, how wide its ray cone is there
-/// (world units), the ray's direction and the hit's normals.
-pub(crate) struct Lookup {
-    pub frame: UvFrame,
-    pub cone_width: f32,
-    pub direction: Vec3,
-    pub geometric: Vec3,
-    pub shading: Vec3,
+/// Sixteen lanes' hits on one material, as the maps read them: texture coordinates, the
+/// footprint's width in (u, v) units (the module's formula), the shading normal and the
+/// triangles' texture frames.
+pub(crate) struct LaneLookup {
+    pub uv: [f32x16; 2],
+    pub width: f32x16,
+    pub shading: V3<f32x16>,
+    pub dpdu: V3<f32x16>,
+    pub dpdv: V3<f32x16>,
 }
 
-/// The footprint's width in (u, v) units (the module's formula).
-pub(crate) fn footprint(at: &Lookup) -> f32 {
-    let cos = at.geometric.dot(at.direction).abs().max(1e-4);
-    at.cone_width / cos * at.frame.uv_per_length
+/// A material's values after its maps for the lanes of `mask`, one row per channel.
+pub(crate) struct LaneMaterial {
+    pub ka: V3<f32x16>,
+    pub kd: V3<f32x16>,
+    pub ks: V3<f32x16>,
+    pub ke: V3<f32x16>,
+    pub ns: f32x16,
+    pub normal: V3<f32x16>,
 }
 
-/// The module's rules applied to material `m` at a hit.
-pub(crate) fn textured(
+impl MapRef {
+    /// The lookups of the lanes of `mask` at `at`'s coordinates and footprints.
+    fn lookup16(&self, at: &LaneLookup, mode: TextureMode, mask: u32) -> [f32x16; 4] {
+        let (s, t, level) = self.place16(at, mode);
+        texture_simd::trilinear(&self.texture, (s, t), level, self.wrap, mask)
+    }
+
+    /// (s, t) and the pyramid level of sixteen lookups.
+    #[inline(always)]
+    fn place16(&self, at: &LaneLookup, mode: TextureMode) -> (f32x16, f32x16, f32x16) {
+        let s = at.uv[0] * f32x16::splat(self.scale.x) + f32x16::splat(self.offset.x);
+        let t = at.uv[1] * f32x16::splat(self.scale.y) + f32x16::splat(self.offset.y);
+        let level = match mode {
+            TextureMode::Mipmap => {
+                let (w, h) = self.texture.size();
+                let stretch = (self.scale.x * self.scale.y).abs().sqrt();
+                let texels = stretch * ((w * h) as f32).sqrt();
+                texture_simd::log2(at.width * f32x16::splat(texels))
+            }
+            _ => f32x16::ZERO,
+        };
+        (s, t, level)
+    }
+
+    /// The map's RGB for the lanes of `mask`.
+    fn rgb16(&self, at: &LaneLookup, mode: TextureMode, mask: u32) -> V3<f32x16> {
+        let [r, g, b, _] = self.lookup16(at, mode, mask);
+        [r, g, b]
+    }
+}
+
+/// Each channel of `k` times the map's (k where there is no map).
+fn times(k: Vec3, map: Option<&V3<f32x16>>) -> V3<f32x16> {
+    let k = v3::splat(k);
+    map.map_or(k, |m| v3::mul(&k, m))
+}
+
+/// The module's rules applied to material `m` at the lanes of `mask`.
+pub(crate) fn textured16(
     maps: &MaterialMaps,
     m: &Material,
-    at: &Lookup,
+    at: &LaneLookup,
     mode: TextureMode,
-) -> Textured {
-    let uv = at.frame.uv;
-    let width = footprint(at);
-    let colour =
-        |map: &Option<MapRef>, k: Vec3| map.as_ref().map_or(k, |t| k * t.rgb(uv, width, mode));
-    let kd_map = maps.kd.as_ref().map(|t| t.rgb(uv, width, mode));
-    let kd = kd_map.map_or(m.kd, |c| m.kd * c);
+    mask: u32,
+) -> LaneMaterial {
+    let kd_map = maps.kd.as_ref().map(|t| t.rgb16(at, mode, mask));
     let ka = match (&maps.ka, maps.ka_follows_kd) {
         // The same image read the same way as kd's (as MTL files often have it): its value.
-        (Some(t), _) if maps.kd.as_ref().is_some_and(|d| d.same(t)) => m.ka * kd_map.unwrap(),
-        (Some(t), _) => m.ka * t.rgb(uv, width, mode),
-        (None, true) => kd_map.map_or(m.ka, |c| m.ka * c),
-        (None, false) => m.ka,
+        (Some(t), _) if maps.kd.as_ref().is_some_and(|d| d.same(t)) => times(m.ka, kd_map.as_ref()),
+        (Some(t), _) => times(m.ka, Some(&t.rgb16(at, mode, mask))),
+        (None, true) => times(m.ka, kd_map.as_ref()),
+        (None, false) => v3::splat(m.ka),
     };
-    let ns = maps
-        .ns
-        .as_ref()
-        .map_or(m.ns, |t| m.ns * t.scalar(uv, width, mode));
+    let colour = |map: &Option<MapRef>, k: Vec3| match map {
+        Some(t) => times(k, Some(&t.rgb16(at, mode, mask))),
+        None => v3::splat(k),
+    };
+    let ns = match &maps.ns {
+        Some(t) => {
+            let [r, g, b, _] = t.lookup16(at, mode, mask);
+            f32x16::splat(m.ns) * ((r + g + b) / f32x16::splat(3.0))
+        }
+        None => f32x16::splat(m.ns),
+    };
     let normal = match &maps.bump {
-        Some(b) => bumped(b, maps.bump_scale, at, width, mode),
+        Some(b) => bumped16(b, maps.bump_scale, at, mode, mask),
         None => at.shading,
     };
-    Textured {
+    LaneMaterial {
         ka,
-        kd,
+        kd: times(m.kd, kd_map.as_ref()),
         ks: colour(&maps.ks, m.ks),
         ke: colour(&maps.ke, m.ke),
         ns,
@@ -207,19 +217,29 @@ pub(crate) fn textured(
     }
 }
 
-/// The shading normal after the bump map `b` (the module's formula).
-fn bumped(b: &MapRef, scale: f32, at: &Lookup, width: f32, mode: TextureMode) -> Vec3 {
-    let [_, ds, dt] = b.height(at.frame.uv, width, mode);
-    let dhdu = scale * b.scale.x * ds;
-    let dhdv = scale * b.scale.y * dt;
-    let n = at.shading;
+/// a × b, lane by lane.
+fn cross(a: &V3<f32x16>, b: &V3<f32x16>) -> V3<f32x16> {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// The shading normals after the bump map `b` (the module's formula).
+fn bumped16(b: &MapRef, scale: f32, at: &LaneLookup, mode: TextureMode, mask: u32) -> V3<f32x16> {
+    let (s, t, level) = b.place16(at, mode);
+    let [_, ds, dt] = texture_simd::trilinear_heights(&b.texture, (s, t), level, b.wrap, mask);
+    let dhdu = f32x16::splat(scale * b.scale.x) * ds;
+    let dhdv = f32x16::splat(scale * b.scale.y) * dt;
+    let n = &at.shading;
     // The frame turned into the shading normal's plane, so that a flat map leaves N as it is.
-    let (su, sv) = (at.frame.dpdu, at.frame.dpdv);
-    let dpdu = su - n * n.dot(su) + dhdu * n;
-    let dpdv = sv - n * n.dot(sv) + dhdv * n;
-    match dpdu.cross(dpdv).try_normalize() {
-        Some(b) if b.dot(n) < 0.0 => -b,
-        Some(b) => b,
-        None => n,
-    }
+    let tangent = |d: &V3<f32x16>, dh: f32x16| {
+        let along = v3::dot(n, d);
+        v3::add(&v3::sub(d, &v3::scale(n, along)), &v3::scale(n, dh))
+    };
+    let c = cross(&tangent(&at.dpdu, dhdu), &tangent(&at.dpdv, dhdv));
+    let unit = v3::normalize_or(&c, n);
+    let behind = v3::dot(&unit, n).lt(f32x16::ZERO);
+    v3::select(behind, &v3::neg(&unit), &unit)
 }

@@ -3,8 +3,7 @@
 
 use crate::scene::Scene;
 use crate::settings::TextureMode;
-use crate::texture_maps::{Lookup, footprint};
-use crate::texture_stage::{TextureHit, texture_hit};
+use crate::texture_stage::{TextureHit, TextureHits, TexturedLanes, texture_hit, texture_lanes};
 use geometry::{BuildPreset, Ray};
 use glam::Vec3;
 use std::path::Path;
@@ -47,17 +46,27 @@ fn the_mip_level_on_a_plane_at_grazing_angles_is_the_footprint_formulas() {
             .bvh
             .closest_hit(&ray, 0.0, f32::INFINITY)
             .expect("the floor");
-        let at = Lookup {
-            frame: scene
-                .bvh
-                .geometry()
-                .uv_frame(hit.triangle, hit.barycentrics),
-            cone_width: spread * hit.t,
-            direction: d,
-            geometric: hit.geometric_normal,
-            shading: hit.shading_normal,
+        // The texture stage's footprint for this hit, as lane 5 of a batch.
+        let row = |v: Vec3| {
+            let mut r = [[0.0f32; 16]; 3];
+            (r[0][5], r[1][5], r[2][5]) = (v.x, v.y, v.z);
+            r
         };
-        let level = map.level(footprint(&at));
+        let lane5 = |x: f32| std::array::from_fn(|k| if k == 5 { x } else { 0.0 });
+        let hits = TextureHits {
+            found: 1 << 5,
+            material: &[hit.material; 16],
+            triangle: &[hit.triangle; 16],
+            barycentrics: &[lane5(hit.barycentrics.x), lane5(hit.barycentrics.y)],
+            cone: &lane5(spread * hit.t),
+            direction: &row(d),
+            geometric: &row(hit.geometric_normal),
+            shading: &row(hit.shading_normal),
+        };
+        let mut out = TexturedLanes::NONE;
+        texture_lanes(&scene, TextureMode::Mipmap, &hits, &mut out);
+        assert_eq!(out.mask, 1 << 5);
+        let level = map.level(out.width[5]);
         // The closed form: the cone's width spread·t stretched by 1/cos θ over the floor, in
         // texels at 256·k texels per `side` units of floor.
         let cos = d.y.abs();

@@ -1,0 +1,227 @@
+//! Sixteen texture lookups at once, one per lane of a ray batch ([`crate::texture`]'s rules):
+//! the coordinates wrapped, the mip level clamped and split, the bilinear positions and
+//! weights worked out for all lanes together; only the texel reads are lane by lane. The
+//! one-ray oracle reads through the same functions with one lane in use, so both give the same
+//! bits.
+
+use crate::texture::{Texture, Wrap, indices};
+use glam::Vec4;
+use lanes::{Float, lanes};
+use wide::f32x16;
+
+/// Sixteen values per channel.
+pub(crate) type Rows4 = [f32x16; 4];
+
+/// Coordinates brought into [0, 1]: their fraction (repeat) or clamped; NaN and infinities 0.
+#[inline(always)]
+pub(crate) fn wrapped(s: f32x16, wrap: Wrap) -> f32x16 {
+    let v = match wrap {
+        Wrap::Repeat => s - s.floor(),
+        Wrap::Clamp => s.max(f32x16::ZERO).min(f32x16::ONE),
+    };
+    f32x16::select(s.is_finite(), v, f32x16::ZERO)
+}
+
+/// log2 of each lane (NaN for negative lanes, −∞ for zero).
+#[inline(always)]
+pub(crate) fn log2(x: f32x16) -> f32x16 {
+    x.ln() * f32x16::splat(std::f32::consts::LOG2_E)
+}
+
+/// Per lane, the first level a lookup at `level` reads (clamped to the pyramid; NaN, negative
+/// and −∞ read the full image) and the second level's weight.
+#[inline(always)]
+fn split_levels(t: &Texture, level: f32x16) -> ([usize; 16], f32x16) {
+    let top = f32x16::splat((t.level_count() - 1) as f32);
+    let level = f32x16::select(level.gt(f32x16::ZERO), level.min(top), f32x16::ZERO);
+    let l0 = level.floor();
+    (l0.to_array().map(|l| l as usize), level - l0)
+}
+
+/// Where the lanes of `mask` read their levels `l`: the four texel indices and the bilinear
+/// positions (f, g) of each.
+struct Taps {
+    at: [[usize; 4]; 16],
+    f: f32x16,
+    g: f32x16,
+    width: [f32; 16],
+    height: [f32; 16],
+}
+
+#[inline(always)]
+fn taps(t: &Texture, l: &[usize; 16], (s, tt): (f32x16, f32x16), wrap: Wrap, mask: u32) -> Taps {
+    let (mut width, mut height) = ([1.0f32; 16], [1.0f32; 16]);
+    for k in lanes(mask) {
+        let level = t.level(l[k]);
+        (width[k], height[k]) = (level.width as f32, level.height as f32);
+    }
+    let half = f32x16::splat(0.5);
+    let x = s * f32x16::new(width) - half;
+    let y = tt * f32x16::new(height) - half;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (xa, ya) = (x0.to_array(), y0.to_array());
+    let mut at = [[0usize; 4]; 16];
+    for k in lanes(mask) {
+        let level = t.level(l[k]);
+        let (w, h) = (level.width, level.height);
+        let ((i0, i1), (j0, j1)) = (indices(xa[k], w, wrap), indices(ya[k], h, wrap));
+        at[k] = [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1];
+    }
+    Taps {
+        at,
+        f: x - x0,
+        g: y - y0,
+        width,
+        height,
+    }
+}
+
+/// The bilinear weights of the taps, per lane: (1 − f)(1 − g), f(1 − g), (1 − f)g, fg.
+#[inline(always)]
+fn tap_weights(p: &Taps) -> [[f32; 16]; 4] {
+    let (f, g, one) = (p.f, p.g, f32x16::ONE);
+    [
+        ((one - f) * (one - g)).to_array(),
+        (f * (one - g)).to_array(),
+        ((one - f) * g).to_array(),
+        (f * g).to_array(),
+    ]
+}
+
+/// Rows from per-lane vectors.
+#[inline(always)]
+fn rows(v: &[Vec4; 16]) -> Rows4 {
+    std::array::from_fn(|c| f32x16::new(std::array::from_fn(|k| v[k][c])))
+}
+
+/// The bilinear lookups of the lanes of `mask`, lane k in level `l[k]`.
+fn bilinear(t: &Texture, l: &[usize; 16], st: (f32x16, f32x16), wrap: Wrap, mask: u32) -> Rows4 {
+    let p = taps(t, l, st, wrap, mask);
+    let w = tap_weights(&p);
+    let mut v = [Vec4::ZERO; 16];
+    for k in lanes(mask) {
+        v[k] = t
+            .level(l[k])
+            .blend(p.at[k], [w[0][k], w[1][k], w[2][k], w[3][k]]);
+    }
+    rows(&v)
+}
+
+/// The trilinear lookups of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`.
+pub(crate) fn trilinear(
+    t: &Texture,
+    (s, tt): (f32x16, f32x16),
+    level: f32x16,
+    wrap: Wrap,
+    mask: u32,
+) -> Rows4 {
+    let st = (wrapped(s, wrap), wrapped(tt, wrap));
+    let (l0, frac) = split_levels(t, level);
+    let a = bilinear(t, &l0, st, wrap, mask);
+    let second = f32x16::bits(frac.gt(f32x16::ZERO)) & mask;
+    if second == 0 {
+        return a;
+    }
+    let l1 = l0.map(|l| (l + 1).min(t.level_count() - 1));
+    let b = bilinear(t, &l1, st, wrap, second);
+    // Lanes without a second level have frac = 0 and b = 0: a exactly.
+    std::array::from_fn(|c| a[c] * (f32x16::ONE - frac) + b[c] * frac)
+}
+
+/// Heights (the mean of RGB) and their slopes (h, ∂h/∂s, ∂h/∂t) of level `l[k]` per lane: the
+/// bilinear interpolant and its derivative, ((h_b − h_a)(1 − g) + (h_d − h_c)·g)·w and
+/// ((h_c − h_a)(1 − f) + (h_d − h_b)·f)·h.
+fn heights(
+    t: &Texture,
+    l: &[usize; 16],
+    st: (f32x16, f32x16),
+    wrap: Wrap,
+    mask: u32,
+) -> [f32x16; 3] {
+    let p = taps(t, l, st, wrap, mask);
+    let mut corner = [[0.0f32; 16]; 4];
+    for k in lanes(mask) {
+        let level = t.level(l[k]);
+        for (c, &i) in corner.iter_mut().zip(&p.at[k]) {
+            let x = level.fetch(i);
+            c[k] = (x.x + x.y + x.z) / 3.0;
+        }
+    }
+    let [a, b, c, d] = corner.map(f32x16::new);
+    let (f, g, one) = (p.f, p.g, f32x16::ONE);
+    let h = (a * (one - f) + b * f) * (one - g) + (c * (one - f) + d * f) * g;
+    let ds = ((b - a) * (one - g) + (d - c) * g) * f32x16::new(p.width);
+    let dt = ((c - a) * (one - f) + (d - b) * f) * f32x16::new(p.height);
+    [h, ds, dt]
+}
+
+/// [`heights`] blended between levels as [`trilinear`] blends values.
+pub(crate) fn trilinear_heights(
+    t: &Texture,
+    (s, tt): (f32x16, f32x16),
+    level: f32x16,
+    wrap: Wrap,
+    mask: u32,
+) -> [f32x16; 3] {
+    let st = (wrapped(s, wrap), wrapped(tt, wrap));
+    let (l0, frac) = split_levels(t, level);
+    let a = heights(t, &l0, st, wrap, mask);
+    let second = f32x16::bits(frac.gt(f32x16::ZERO)) & mask;
+    if second == 0 {
+        return a;
+    }
+    let l1 = l0.map(|l| (l + 1).min(t.level_count() - 1));
+    let b = heights(t, &l1, st, wrap, second);
+    std::array::from_fn(|c| a[c] * (f32x16::ONE - frac) + b[c] * frac)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_lanes_read_what_the_one_lane_lookup_reads() {
+        let texels = (0..7 * 5)
+            .map(|k| [(k * 7 % 11) as f32, (k % 7) as f32, 1.0, 0.5])
+            .collect();
+        let t = Texture::new(7, 5, texels, false).unwrap();
+        let s = f32x16::new(std::array::from_fn(|k| -0.7 + 0.13 * k as f32));
+        let tt = f32x16::new(std::array::from_fn(|k| 0.05 + 0.29 * k as f32));
+        let level = f32x16::new(std::array::from_fn(|k| -1.0 + 0.37 * k as f32));
+        for wrap in [Wrap::Repeat, Wrap::Clamp] {
+            let rows = trilinear(&t, (s, tt), level, wrap, 0xffff);
+            for k in 0..16 {
+                let one = t.trilinear(s.to_array()[k], tt.to_array()[k], level.to_array()[k], wrap);
+                for c in 0..4 {
+                    let got = rows[c].to_array()[k];
+                    assert!(
+                        (got - one[c]).abs() < 1e-5,
+                        "lane {k} channel {c}: {got} vs {}",
+                        one[c]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_height_ramp_has_its_slope_inside_and_wraps_at_the_edges() {
+        // Heights 0, 1, …, 7 across 8 texels (the same in every channel and row).
+        let texels = (0..8 * 2).map(|k| [(k % 8) as f32; 4]).collect();
+        let t = Texture::new(8, 2, texels, false).unwrap();
+        let at = |s: f32| {
+            let h = trilinear_heights(
+                &t,
+                (f32x16::splat(s), f32x16::splat(0.25)),
+                f32x16::ZERO,
+                Wrap::Repeat,
+                1,
+            );
+            h.map(|r| r.to_array()[0])
+        };
+        assert_eq!(at(3.75 / 8.0), [3.25, 8.0, 0.0]); // 1 per texel, 8 texels per unit of s
+        // Between the last texel and the first, the ramp wraps: from 7 back to 0.
+        assert_eq!(at(0.0)[1], -7.0 * 8.0);
+        assert!((log2(f32x16::splat(8.0)).to_array()[0] - 3.0).abs() < 1e-6);
+    }
+}
