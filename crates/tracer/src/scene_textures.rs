@@ -53,7 +53,7 @@ pub(crate) fn mtl_maps(
         ("map_Ke", &m.maps.ke, Encoding::Srgb, &mut maps.ke),
         ("map_Ns", &m.maps.ns, Encoding::Linear, &mut maps.ns),
         ("map_d", &m.maps.d, Encoding::Linear, &mut maps.alpha),
-        ("bump", &m.maps.bump, Encoding::Linear, &mut maps.bump),
+        ("bump", &m.maps.bump, Encoding::Height, &mut maps.bump),
     ];
     let mut any = false;
     for (keyword, statement, encoding, slot) in slots {
@@ -132,7 +132,7 @@ pub(crate) fn scene_maps(
         ("ks_map", &d.ks_map, Encoding::Srgb, &mut maps.ks),
         ("ke_map", &d.ke_map, Encoding::Srgb, &mut maps.ke),
         ("alpha_map", &d.alpha_map, Encoding::Linear, &mut maps.alpha),
-        ("bump_map", &d.bump_map, Encoding::Linear, &mut maps.bump),
+        ("bump_map", &d.bump_map, Encoding::Height, &mut maps.bump),
     ];
     let mut any = false;
     for (key, file, encoding, slot) in slots {

@@ -17,8 +17,8 @@
 //!   the bilinear interpolant's derivative from the same four texels, blended between levels
 //!   as the values are: one lookup gives the filtered height and slope (exact on a ramp).
 //! - Storage: colour images keep linear floats (decoded from sRGB once, exactly); data images
-//!   (heights, alpha, shininess) of 8 bits keep their bytes, read as c/255, their coarser levels
-//!   the means rounded back to bytes.
+//!   (alpha, shininess) of 8 bits keep their bytes, read as c/255, their coarser levels the
+//!   means rounded back to bytes; bump maps keep one float a texel, the mean of its RGB.
 //!
 //! The sixteen-lane lookups of a ray batch are in [`crate::texture_simd`].
 
@@ -67,6 +67,8 @@ enum Texels {
     Bytes(Vec<[u8; 4]>),
     /// Linear values.
     Floats(Vec<[f32; 4]>),
+    /// A height field: one value a texel (the mean of the image's RGB).
+    Heights(Vec<f32>),
 }
 
 /// One level of the pyramid.
@@ -87,6 +89,19 @@ impl Level {
                 Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
             }
             Texels::Floats(t) => Vec4::from_array(t[k]),
+            Texels::Heights(t) => Vec4::new(t[k], t[k], t[k], 1.0),
+        }
+    }
+
+    /// Texel `k`'s height: the mean of its RGB.
+    #[inline(always)]
+    pub fn height_at(&self, k: usize) -> f32 {
+        match &self.texels {
+            Texels::Heights(t) => t[k],
+            _ => {
+                let x = self.fetch(k);
+                (x.x + x.y + x.z) / 3.0
+            }
         }
     }
 
@@ -138,6 +153,7 @@ impl Level {
                     .collect(),
             ),
             Texels::Floats(_) => Texels::Floats((0..w * h).map(|k| mean(k).to_array()).collect()),
+            Texels::Heights(_) => Texels::Heights((0..w * h).map(|k| mean(k).x).collect()),
         };
         Level {
             width: w,
@@ -192,6 +208,13 @@ impl Texture {
         Some(Self::build(width, height, Texels::Bytes(texels), has_alpha))
     }
 
+    /// A height field of `width` × `height` heights, top row first: one float a texel, its
+    /// levels the means of the heights under them.
+    pub fn heights(width: usize, height: usize, top_down: Vec<f32>) -> Option<Self> {
+        let texels = bottom_up(width, height, top_down)?;
+        Some(Self::build(width, height, Texels::Heights(texels), false))
+    }
+
     /// The pyramid over level 0.
     fn build(width: usize, height: usize, texels: Texels, has_alpha: bool) -> Self {
         let mut levels = vec![Level {
@@ -227,6 +250,7 @@ impl Texture {
         let texel = |l: &Level| match &l.texels {
             Texels::Bytes(t) => t.len() * 4,
             Texels::Floats(t) => t.len() * 16,
+            Texels::Heights(t) => t.len() * 4,
         };
         self.levels.iter().map(texel).sum()
     }

@@ -19,6 +19,8 @@ pub(crate) enum Encoding {
     Srgb,
     /// Data: every channel linear.
     Linear,
+    /// Heights for bump mapping: linear, the mean of RGB kept ([`Texture::heights`]).
+    Height,
 }
 
 /// The sRGB transfer function's inverse, in f64 and rounded once to f32.
@@ -106,6 +108,16 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
             })
             .collect();
         Texture::new(w, h, texels, has_alpha)
+    } else if encoding == Encoding::Height {
+        let texels = image
+            .into_rgba8()
+            .pixels()
+            .map(|p| {
+                let [r, g, b, _] = p.0.map(|c| c as f32 / 255.0);
+                (r + g + b) / 3.0
+            })
+            .collect();
+        Texture::heights(w, h, texels)
     } else if encoding == Encoding::Linear {
         let texels = image.into_rgba8().pixels().map(|p| p.0).collect();
         Texture::from_bytes(w, h, texels, has_alpha)
@@ -133,7 +145,7 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
 fn decode(c: f64, encoding: Encoding) -> f32 {
     match encoding {
         Encoding::Srgb => srgb_to_linear(c),
-        Encoding::Linear => c as f32,
+        Encoding::Linear | Encoding::Height => c as f32,
     }
 }
 

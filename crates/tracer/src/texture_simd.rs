@@ -143,8 +143,7 @@ fn heights(
     for k in lanes(mask) {
         let level = t.level(l[k]);
         for (c, &i) in corner.iter_mut().zip(&p.at[k]) {
-            let x = level.fetch(i);
-            c[k] = (x.x + x.y + x.z) / 3.0;
+            c[k] = level.height_at(i);
         }
     }
     let [a, b, c, d] = corner.map(f32x16::new);

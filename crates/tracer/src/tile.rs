@@ -139,10 +139,28 @@ fn materials(
     textured: &TexturedLanes,
 ) -> ([Rows; 2], Reflectance<f32x16>) {
     let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    if let Some(id) = shared_material(hits).filter(|_| textured.mask == 0) {
-        // One material for the whole packet: its colours in every lane.
+    if let Some(id) = shared_material(hits) {
+        // One material for the whole packet: its colours in every lane, the textured lanes'
+        // own where its maps gave them.
         let m = &scene.materials[id as usize];
-        return ([v3::splat(m.ka), v3::splat(m.ke)], Reflectance::of(m));
+        let plain = Reflectance::of(m);
+        if textured.mask == 0 {
+            return ([v3::splat(m.ka), v3::splat(m.ke)], plain);
+        }
+        let on = lane_mask(textured.mask);
+        let pick = |t: &[[f32; PACKET]; 3], k: Vec3| v3::select(on, &v3::rows(t), &v3::splat(k));
+        let constants = [m.ka, m.ke, m.kd, m.ks];
+        let [ka, ke, kd, ks] = std::array::from_fn(|i| pick(&textured.colours[i], constants[i]));
+        let zero = f32x16::ZERO;
+        let lit = !(ks[0].simd_eq(zero) & ks[1].simd_eq(zero) & ks[2].simd_eq(zero));
+        let reflectance = Reflectance {
+            kd,
+            ks,
+            ns: f32x16::select(on, f32x16::new(textured.ns), f32x16::splat(m.ns)),
+            phong: plain.phong,
+            shiny: lit,
+        };
+        return ([ka, ke], reflectance);
     }
     let mut rows = [[[0.0f32; PACKET]; 3]; 4];
     let mut ns = [0.0f32; PACKET];
