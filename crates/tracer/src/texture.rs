@@ -76,6 +76,8 @@ enum Texels {
 pub(crate) struct Level {
     pub width: usize,
     pub height: usize,
+    /// The width and height as floats.
+    pub size: (f32, f32),
     texels: Texels,
 }
 
@@ -158,6 +160,7 @@ impl Level {
         Level {
             width: w,
             height: h,
+            size: (w as f32, h as f32),
             texels,
         }
     }
@@ -220,6 +223,7 @@ impl Texture {
         let mut levels = vec![Level {
             width,
             height,
+            size: (width as f32, height as f32),
             texels,
         }];
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {

@@ -4,7 +4,7 @@
 //! one-ray oracle reads through the same functions with one lane in use, so both give the same
 //! bits.
 
-use crate::texture::{Texture, Wrap, indices};
+use crate::texture::{Level, Texture, Wrap, indices};
 use glam::Vec4;
 use lanes::{Float, lanes};
 use wide::f32x16;
@@ -38,53 +38,59 @@ fn split_levels(t: &Texture, level: f32x16) -> ([usize; 16], f32x16) {
     (l0.to_array().map(|l| l as usize), level - l0)
 }
 
-/// Where the lanes of `mask` read their levels `l`: the four texel indices and the bilinear
-/// positions (f, g) of each.
-struct Taps {
-    at: [[usize; 4]; 16],
+/// Where the lanes of `mask` read one of their two levels: per lane the level, its size, the
+/// floor of the texel position (x0, y0) and the bilinear positions (f, g).
+struct Place {
+    level: [usize; 16],
+    width: f32x16,
+    height: f32x16,
+    x0: [f32; 16],
+    y0: [f32; 16],
     f: f32x16,
     g: f32x16,
-    width: [f32; 16],
-    height: [f32; 16],
 }
 
+/// The places of (s, t) in the lanes' levels `l`.
 #[inline(always)]
-fn taps(t: &Texture, l: &[usize; 16], (s, tt): (f32x16, f32x16), wrap: Wrap, mask: u32) -> Taps {
-    let (mut width, mut height) = ([1.0f32; 16], [1.0f32; 16]);
+fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16), mask: u32) -> Place {
+    let (mut w, mut h) = ([1.0f32; 16], [1.0f32; 16]);
     for k in lanes(mask) {
-        let level = t.level(l[k]);
-        (width[k], height[k]) = (level.width as f32, level.height as f32);
+        (w[k], h[k]) = t.level(l[k]).size;
     }
+    let (width, height) = (f32x16::new(w), f32x16::new(h));
     let half = f32x16::splat(0.5);
-    let x = s * f32x16::new(width) - half;
-    let y = tt * f32x16::new(height) - half;
+    let x = s * width - half;
+    let y = tt * height - half;
     let (x0, y0) = (x.floor(), y.floor());
-    let (xa, ya) = (x0.to_array(), y0.to_array());
-    let mut at = [[0usize; 4]; 16];
-    for k in lanes(mask) {
-        let level = t.level(l[k]);
-        let (w, h) = (level.width, level.height);
-        let ((i0, i1), (j0, j1)) = (indices(xa[k], w, wrap), indices(ya[k], h, wrap));
-        at[k] = [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1];
-    }
-    Taps {
-        at,
-        f: x - x0,
-        g: y - y0,
+    Place {
+        level: l,
         width,
         height,
+        x0: x0.to_array(),
+        y0: y0.to_array(),
+        f: x - x0,
+        g: y - y0,
     }
 }
 
-/// The bilinear weights of the taps, per lane: (1 − f)(1 − g), f(1 − g), (1 − f)g, fg.
+/// The four texel indices of lane k's place.
 #[inline(always)]
-fn tap_weights(p: &Taps) -> [[f32; 16]; 4] {
+fn taps<'t>(t: &'t Texture, p: &Place, k: usize, wrap: Wrap) -> (&'t Level, [usize; 4]) {
+    let level = t.level(p.level[k]);
+    let (w, h) = (level.width, level.height);
+    let ((i0, i1), (j0, j1)) = (indices(p.x0[k], w, wrap), indices(p.y0[k], h, wrap));
+    (level, [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1])
+}
+
+/// The bilinear weights of a place, each times `scale`: (1 − f)(1 − g), f(1 − g), (1 − f)g, fg.
+#[inline(always)]
+fn weights(p: &Place, scale: f32x16) -> [[f32; 16]; 4] {
     let (f, g, one) = (p.f, p.g, f32x16::ONE);
     [
-        ((one - f) * (one - g)).to_array(),
-        (f * (one - g)).to_array(),
-        ((one - f) * g).to_array(),
-        (f * g).to_array(),
+        ((one - f) * (one - g) * scale).to_array(),
+        (f * (one - g) * scale).to_array(),
+        ((one - f) * g * scale).to_array(),
+        (f * g * scale).to_array(),
     ]
 }
 
@@ -94,20 +100,17 @@ fn rows(v: &[Vec4; 16]) -> Rows4 {
     std::array::from_fn(|c| f32x16::new(std::array::from_fn(|k| v[k][c])))
 }
 
-/// The bilinear lookups of the lanes of `mask`, lane k in level `l[k]`.
-fn bilinear(t: &Texture, l: &[usize; 16], st: (f32x16, f32x16), wrap: Wrap, mask: u32) -> Rows4 {
-    let p = taps(t, l, st, wrap, mask);
-    let w = tap_weights(&p);
-    let mut v = [Vec4::ZERO; 16];
-    for k in lanes(mask) {
-        v[k] = t
-            .level(l[k])
-            .blend(p.at[k], [w[0][k], w[1][k], w[2][k], w[3][k]]);
-    }
-    rows(&v)
+/// The lanes' two levels (the second the next one up, or the top again) and the second's weight.
+#[inline(always)]
+fn two_levels(t: &Texture, level: f32x16) -> ([usize; 16], [usize; 16], f32x16) {
+    let (l0, frac) = split_levels(t, level);
+    let top = t.level_count() - 1;
+    (l0, l0.map(|l| (l + 1).min(top)), frac)
 }
 
-/// The trilinear lookups of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`.
+/// The trilinear lookups of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`:
+/// each lane's eight taps weighted by their bilinear weights times (1 − λ's fraction) and the
+/// fraction, and summed in one pass (a lane whose fraction is 0 reads one level).
 pub(crate) fn trilinear(
     t: &Texture,
     (s, tt): (f32x16, f32x16),
@@ -116,45 +119,38 @@ pub(crate) fn trilinear(
     mask: u32,
 ) -> Rows4 {
     let st = (wrapped(s, wrap), wrapped(tt, wrap));
-    let (l0, frac) = split_levels(t, level);
-    let a = bilinear(t, &l0, st, wrap, mask);
-    let second = f32x16::bits(frac.gt(f32x16::ZERO)) & mask;
-    if second == 0 {
-        return a;
+    let (l0, l1, frac) = two_levels(t, level);
+    let (a, b) = (place(t, l0, st, mask), place(t, l1, st, mask));
+    let (wa, wb) = (weights(&a, f32x16::ONE - frac), weights(&b, frac));
+    let second = f32x16::bits(frac.gt(f32x16::ZERO));
+    let mut v = [Vec4::ZERO; 16];
+    for k in lanes(mask) {
+        let (level, at) = taps(t, &a, k, wrap);
+        let mut sum = level.blend(at, [wa[0][k], wa[1][k], wa[2][k], wa[3][k]]);
+        if second & (1 << k) != 0 {
+            let (level, at) = taps(t, &b, k, wrap);
+            sum += level.blend(at, [wb[0][k], wb[1][k], wb[2][k], wb[3][k]]);
+        }
+        v[k] = sum;
     }
-    let l1 = l0.map(|l| (l + 1).min(t.level_count() - 1));
-    let b = bilinear(t, &l1, st, wrap, second);
-    // Lanes without a second level have frac = 0 and b = 0: a exactly.
-    std::array::from_fn(|c| a[c] * (f32x16::ONE - frac) + b[c] * frac)
+    rows(&v)
 }
 
-/// Heights (the mean of RGB) and their slopes (h, ∂h/∂s, ∂h/∂t) of level `l[k]` per lane: the
-/// bilinear interpolant and its derivative, ((h_b − h_a)(1 − g) + (h_d − h_c)·g)·w and
-/// ((h_c − h_a)(1 − f) + (h_d − h_b)·f)·h.
-fn heights(
-    t: &Texture,
-    l: &[usize; 16],
-    st: (f32x16, f32x16),
-    wrap: Wrap,
-    mask: u32,
-) -> [f32x16; 3] {
-    let p = taps(t, l, st, wrap, mask);
-    let mut corner = [[0.0f32; 16]; 4];
-    for k in lanes(mask) {
-        let level = t.level(l[k]);
-        for (c, &i) in corner.iter_mut().zip(&p.at[k]) {
-            c[k] = level.height_at(i);
-        }
-    }
-    let [a, b, c, d] = corner.map(f32x16::new);
+/// Heights (the mean of RGB) and their slopes (h, ∂h/∂s, ∂h/∂t) at a place, from its four
+/// corners' heights: the bilinear interpolant and its derivative,
+/// ((h_b − h_a)(1 − g) + (h_d − h_c)·g)·w and ((h_c − h_a)(1 − f) + (h_d − h_b)·f)·h.
+#[inline(always)]
+fn slopes(p: &Place, corners: &[[f32; 16]; 4]) -> [f32x16; 3] {
+    let [a, b, c, d] = corners.map(f32x16::new);
     let (f, g, one) = (p.f, p.g, f32x16::ONE);
     let h = (a * (one - f) + b * f) * (one - g) + (c * (one - f) + d * f) * g;
-    let ds = ((b - a) * (one - g) + (d - c) * g) * f32x16::new(p.width);
-    let dt = ((c - a) * (one - f) + (d - b) * f) * f32x16::new(p.height);
+    let ds = ((b - a) * (one - g) + (d - c) * g) * p.width;
+    let dt = ((c - a) * (one - f) + (d - b) * f) * p.height;
     [h, ds, dt]
 }
 
-/// [`heights`] blended between levels as [`trilinear`] blends values.
+/// The heights and slopes (h, ∂h/∂s, ∂h/∂t) of the lanes of `mask`, blended between levels as
+/// [`trilinear`] blends values.
 pub(crate) fn trilinear_heights(
     t: &Texture,
     (s, tt): (f32x16, f32x16),
@@ -163,15 +159,28 @@ pub(crate) fn trilinear_heights(
     mask: u32,
 ) -> [f32x16; 3] {
     let st = (wrapped(s, wrap), wrapped(tt, wrap));
-    let (l0, frac) = split_levels(t, level);
-    let a = heights(t, &l0, st, wrap, mask);
+    let (l0, l1, frac) = two_levels(t, level);
+    let (a, b) = (place(t, l0, st, mask), place(t, l1, st, mask));
     let second = f32x16::bits(frac.gt(f32x16::ZERO)) & mask;
-    if second == 0 {
-        return a;
+    let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
+    for k in lanes(mask) {
+        let (level, at) = taps(t, &a, k, wrap);
+        for (c, &i) in ca.iter_mut().zip(&at) {
+            c[k] = level.height_at(i);
+        }
+        if second & (1 << k) != 0 {
+            let (level, at) = taps(t, &b, k, wrap);
+            for (c, &i) in cb.iter_mut().zip(&at) {
+                c[k] = level.height_at(i);
+            }
+        }
     }
-    let l1 = l0.map(|l| (l + 1).min(t.level_count() - 1));
-    let b = heights(t, &l1, st, wrap, second);
-    std::array::from_fn(|c| a[c] * (f32x16::ONE - frac) + b[c] * frac)
+    let ha = slopes(&a, &ca);
+    if second == 0 {
+        return ha;
+    }
+    let hb = slopes(&b, &cb);
+    std::array::from_fn(|c| ha[c] * (f32x16::ONE - frac) + hb[c] * frac)
 }
 
 #[cfg(test)]
