@@ -104,6 +104,16 @@ const SCENES: &[(&str, &str)] = &[
     ("[materials.m]|ns = -1", "ns"),
     ("[materials.m]|ns = nan", "ns"),
     ("[materials.m]|specular = \"glossy\"", "specular"),
+    ("[materials.m]|uv_scale = [1, 2, 3]", "uv_scale"),
+    ("[materials.m]|uv_scale = 0", "uv_scale"),
+    ("[materials.m]|bump_scale = nan", "bump_scale"),
+    ("[materials.m]|kd_map = 3", "kd_map"),
+    ("[materials.m]|kd_map = \"junk.png\"", "materials.m.kd_map"),
+    (
+        "[materials.m]|bump_map = \"junk.png\"",
+        "materials.m.bump_map",
+    ),
+    ("[image]|textures = \"fancy\"", "textures"),
     ("[materials.m]|ior = 0", "ior"),
     ("[materials.m]|ior = -1.5", "ior"),
     ("[materials.m]|kt = [2, 0, 0, 0]", "kt"),
@@ -213,6 +223,17 @@ const MESHES: &[(&str, &str)] = &[
     ("", ":1"),
 ];
 
+/// Bad MTL map statements (each on line 3 of its MTL file, whose image is corrupt or whose
+/// options are malformed), and what the message must name besides the file and line.
+const MAPS: &[(&str, &str)] = &[
+    ("map_Kd junk.png", "map_Kd"),
+    ("map_Ka junk.png", "map_Ka"),
+    ("bump -bm x junk.png", "-bm"),
+    ("map_d -clamp maybe junk.png", "-clamp"),
+    ("map_Ks -zz 1 junk.png", "-zz"),
+    ("map_Ns -s", "-s"),
+];
+
 /// Bad command lines: the arguments after the scene, and what the message must name.
 const COMMANDS: &[(&[&str], &str)] = &[
     (&["--width", "0"], "--width"),
@@ -222,6 +243,7 @@ const COMMANDS: &[(&[&str], &str)] = &[
     (&["--spp", "100000"], "--spp"),
     (&["--max-depth", "65"], "--max-depth"),
     (&["--max-depth", "x"], "--max-depth"),
+    (&["--textures", "fancy"], "--textures"),
     (&["--threads", "2000"], "--threads"),
     (&["--threads", "-1"], "-1"),
     (&["--exposure", "nan"], "--exposure"),
@@ -330,6 +352,32 @@ fn every_malformed_input_exits_2_naming_where_and_writes_nothing() {
             .replace("shape = \"sphere\"\nradius = 1\nsubdivisions = 2\n", "");
         std::fs::write(&path, text).unwrap();
         let want = vec![format!("{name}.obj{line}"), "objects[0].mesh".into()];
+        cases.push(Case {
+            name,
+            scene: path,
+            extra: vec![],
+            want,
+        });
+    }
+    std::fs::write(
+        dir.path().join("junk.png"),
+        b"\x89PNG\r\n\x1a\nnot an image",
+    )
+    .unwrap();
+    for (i, (statement, what)) in MAPS.iter().enumerate() {
+        let name = format!("map{i}");
+        let obj = format!(
+            "mtllib {name}.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n"
+        );
+        std::fs::write(dir.path().join(format!("{name}.obj")), obj).unwrap();
+        let mtl = format!("newmtl a\nKd 1 1 1\n{statement}\n");
+        std::fs::write(dir.path().join(format!("{name}.mtl")), mtl).unwrap();
+        let path = dir.path().join(format!("{name}.toml"));
+        let text = scene(&format!("[[objects]]|mesh = \"{name}.obj\""))
+            .replace("shape = \"sphere\"\nradius = 1\nsubdivisions = 2\n", "")
+            .replace("material = \"m\"\n", "");
+        std::fs::write(&path, text).unwrap();
+        let want = vec![format!("{name}.mtl:3"), what.to_string()];
         cases.push(Case {
             name,
             scene: path,

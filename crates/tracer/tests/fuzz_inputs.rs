@@ -60,6 +60,14 @@ const TOKENS: &[&str] = &[
     "bailout = 0",
     "Tf 1 1 1",
     "illum 7",
+    "kd_map = \"missing.png\"",
+    "uv_scale = [0, 1]",
+    "bump_scale = -1e39",
+    "textures = \"bilinear\"",
+    "map_Kd -s 1e39 x.png",
+    "bump -bm nan x.png",
+    "map_d -clamp on",
+    "vt 1e39 nan",
 ];
 
 /// One edit of a text: insert a token or a byte, delete or repeat a span, or cut the end.
