@@ -44,12 +44,11 @@ pub(crate) fn wrap_coordinate(s: f32, wrap: Wrap) -> f32 {
 }
 
 /// The two texel indices along an axis of `n` texels that x = s·n − ½ falls between (its
-/// floor `x0` given), each wrapped or clamped into [0, n).
+/// floor `i` given, a whole number in [−1, n] for s ∈ [0, 1]), each wrapped or clamped into
+/// [0, n).
 #[inline(always)]
-pub(crate) fn indices(x0: f32, n: usize, wrap: Wrap) -> (usize, usize) {
-    // x0 ∈ [−1, n − ½] for s ∈ [0, 1]: the index below, then the one above.
-    let i = x0 as i64;
-    let last = n as i64 - 1;
+pub(crate) fn indices(i: i32, n: usize, wrap: Wrap) -> (usize, usize) {
+    let (i, last) = (i as i64, n as i64 - 1);
     let (i0, i1) = match wrap {
         Wrap::Repeat => (
             if i < 0 { last } else { i.min(last) },
@@ -115,7 +114,7 @@ impl Level {
         let x = s * w as f32 - 0.5;
         let y = t * h as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
-        let ((i0, i1), (j0, j1)) = (indices(x0, w, wrap), indices(y0, h, wrap));
+        let ((i0, i1), (j0, j1)) = (indices(x0 as i32, w, wrap), indices(y0 as i32, h, wrap));
         (
             [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1],
             x - x0,

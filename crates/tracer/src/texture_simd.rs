@@ -35,7 +35,9 @@ fn split_levels(t: &Texture, level: f32x16) -> ([usize; 16], f32x16) {
     let top = f32x16::splat((t.level_count() - 1) as f32);
     let level = f32x16::select(level.gt(f32x16::ZERO), level.min(top), f32x16::ZERO);
     let l0 = level.floor();
-    (l0.to_array().map(|l| l as usize), level - l0)
+    // Whole numbers in [0, top]: the SIMD conversion is exact.
+    let l = l0.trunc_int().to_array();
+    (std::array::from_fn(|k| l[k] as usize), level - l0)
 }
 
 /// Where the lanes of `mask` read one of their two levels: per lane the level, its size, the
@@ -44,8 +46,8 @@ struct Place {
     level: [usize; 16],
     width: f32x16,
     height: f32x16,
-    x0: [f32; 16],
-    y0: [f32; 16],
+    x0: [i32; 16],
+    y0: [i32; 16],
     f: f32x16,
     g: f32x16,
 }
@@ -66,8 +68,9 @@ fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16), mask: u32) -> P
         level: l,
         width,
         height,
-        x0: x0.to_array(),
-        y0: y0.to_array(),
+        // Whole numbers in [−1, n] (the coordinates are in [0, 1]): converted exactly.
+        x0: x0.trunc_int().to_array(),
+        y0: y0.trunc_int().to_array(),
         f: x - x0,
         g: y - y0,
     }
