@@ -106,6 +106,7 @@ const SCENES: &[(&str, &str)] = &[
     ("[materials.m]|specular = \"glossy\"", "specular"),
     ("[materials.m]|uv_scale = [1, 2, 3]", "uv_scale"),
     ("[materials.m]|uv_scale = 0", "uv_scale"),
+    ("[materials.m]|wrap = \"mirror\"", "wrap"),
     ("[materials.m]|bump_scale = nan", "bump_scale"),
     ("[materials.m]|kd_map = 3", "kd_map"),
     ("[materials.m]|kd_map = \"junk.png\"", "materials.m.kd_map"),

@@ -181,6 +181,8 @@ pub struct MaterialDesc {
     pub bump_scale: Option<f32>,
     /// Texture coordinates are multiplied by this: one number, or [u, v] (default 1).
     pub uv_scale: Option<UvScale>,
+    /// How the maps read outside [0, 1]: "repeat" (the default) or "clamp".
+    pub wrap: Option<String>,
 }
 
 /// `uv_scale`: one number for both coordinates, or [u, v].

@@ -114,6 +114,14 @@ pub(crate) fn scene_maps(
             format!("expected finite non-zero numbers, found {scale}"),
         ));
     }
+    let wrap = match d.wrap.as_deref() {
+        None | Some("repeat") => Wrap::Repeat,
+        Some("clamp") => Wrap::Clamp,
+        Some(other) => {
+            let m = format!("expected \"repeat\" or \"clamp\", found \"{other}\"");
+            return Err(error("wrap", m));
+        }
+    };
     let bump_scale = d.bump_scale.unwrap_or(1.0);
     if !bump_scale.is_finite() {
         return Err(error(
@@ -144,7 +152,7 @@ pub(crate) fn scene_maps(
                     texture,
                     scale,
                     offset: Vec2::ZERO,
-                    wrap: Wrap::Repeat,
+                    wrap,
                 });
                 any = true;
             }
@@ -157,12 +165,16 @@ pub(crate) fn scene_maps(
         }
     }
     let named = [&d.kd_map, &d.ks_map, &d.ke_map, &d.alpha_map, &d.bump_map];
-    if named.iter().all(|m| m.is_none()) && (d.uv_scale.is_some() || d.bump_scale.is_some()) {
-        let key = if d.uv_scale.is_some() {
-            "uv_scale"
-        } else {
-            "bump_scale"
-        };
+    let modifiers = [
+        (d.uv_scale.is_some(), "uv_scale"),
+        (d.bump_scale.is_some(), "bump_scale"),
+        (d.wrap.is_some(), "wrap"),
+    ];
+    if let Some(&(_, key)) = modifiers
+        .iter()
+        .find(|m| m.0)
+        .filter(|_| named.iter().all(|m| m.is_none()))
+    {
         return Err(error(
             key,
             "applies to a material with a texture map".into(),

@@ -72,6 +72,34 @@ fn a_quad_mapped_one_to_one_onto_the_texels_shows_each_texels_linear_value() {
     }
 }
 
+#[test]
+fn scaled_coordinates_repeat_or_clamp_as_the_material_says() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two texels, black then white, over a 4 × 1 quad whose coordinates are doubled: the four
+    // pixels read s = 0.25, 0.75, 1.25, 1.75.
+    image::RgbImage::from_fn(2, 1, |i, _| image::Rgb([255 * i as u8; 3]))
+        .save(dir.path().join("bw.png"))
+        .unwrap();
+    for (wrap, want) in [
+        ("repeat", [0.0, 1.0, 0.0, 1.0]),
+        ("clamp", [0.0, 1.0, 1.0, 1.0]),
+    ] {
+        let text = format!(
+            "ambient = [1, 1, 1]\n\
+             [camera]\neye = [0, 1000, 0]\ntarget = [0, 0, 0]\nup = [0, 0, -1]\nfov = 0.05729578\n\
+             [image]\nwidth = 4\nheight = 1\nspp = 1\n\
+             [materials.m]\nkd = [1, 1, 1]\nkd_map = \"bw.png\"\nuv_scale = [2, 1]\nwrap = \"{wrap}\"\n\
+             [[objects]]\nshape = \"quad\"\nsize = [4, 1, 1]\nmaterial = \"m\"\n"
+        );
+        let scene = scene_in(dir.path(), &text).unwrap();
+        let (film, _) = render(&scene);
+        let got: Vec<f32> = film.part(Part::Ambient).iter().map(|c| c.x).collect();
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-4, "{wrap}: {got:?}");
+        }
+    }
+}
+
 /// A floor under a 2 × 2 cut-out panel at height 1 (holes where its map is transparent: discs
 /// of radius 0.3 at the centres of a 4 × 4 grid of cells), lit straight down.
 fn cut_out_scene(dir: &Path, eye: [f32; 3], target: [f32; 3], textures: &str) -> Scene {
