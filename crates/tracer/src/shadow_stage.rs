@@ -60,8 +60,9 @@ fn transmittance(frame: &Frame, b: &ShadowBatch) -> (Transmittance, u32) {
     }
     let materials = &scene.materials;
     let mut crossed = [Crossings::NONE; PACKET];
+    let cutouts = frame.cutouts;
     let blocked = bvh.occluded_rows_filtered(&b.rays, b.reach, b.traced, |k, c| {
-        !in_hole(scene, mode, c) && crossed[k].blocks(c, materials)
+        !(cutouts && in_hole(scene, mode, c)) && crossed[k].blocks(c, materials)
     });
     // Untraced lanes pass everything (1), as in the plain packet's answer.
     let mut rows = [[0.0f32; PACKET]; 3];

@@ -268,13 +268,14 @@ impl Tile {
     /// The texture stage of a batch whose closest hits are in: each hit's cone width, and the
     /// textured lanes' values and bumped normals (the module's rules).
     pub(crate) fn texture(&mut self, frame: &Frame, batch: &RayBatch) {
+        self.textured.mask = 0;
+        if !frame.textured {
+            // Nothing reads the cones (the secondary batches' widths included).
+            return;
+        }
         let hits = &mut self.hits;
         for k in lanes(hits.found) {
             self.cone_at_hit[k] = batch.cone[k] + frame.spread * hits.t[k];
-        }
-        self.textured.mask = 0;
-        if !frame.textured {
-            return;
         }
         let lanes_in = TextureHits {
             found: hits.found,
