@@ -13,45 +13,43 @@ use crate::hit::{Hit, Ray};
 use crate::hit_rows::HitRows;
 use crate::near_far::{NearStack, SLOTS};
 use crate::packet::RayPacket;
-use crate::tri4::Ray4;
-use crate::walk::{Walker, walk};
-use crate::wide::{Node8, SlabRay, WIDTH, Wide};
+use crate::walk::{Single, Walker, walk};
+use crate::wide::{Node8, WIDTH, Wide};
 use glam::{Vec2, Vec3};
 use lanes::lanes;
 use wide::f32x16;
 
-/// One ray's closest-hit walk, keeping only the triangles `keep` accepts.
+/// One ray's closest-hit walk, keeping only the triangles `keep` accepts: the single ray's
+/// walk ([`Single`]'s boxes, reach and prefetches) with its own leaf test.
 struct Kept<K> {
-    query: Query,
-    slab: SlabRay,
-    ray4: Ray4,
-    best: Option<Found>,
+    ray: Single,
     keep: K,
 }
 
 impl<K: FnMut(&Candidate) -> bool> Walker for Kept<K> {
     #[inline(always)]
-    fn enter(&mut self, _: &Wide, node: &Node8) -> (u32, [f32; WIDTH]) {
-        node.hit(&self.slab)
+    fn enter(&mut self, wide: &Wide, node: &Node8) -> (u32, [f32; WIDTH]) {
+        self.ray.enter(wide, node)
     }
 
     fn leaf(&mut self, bvh: &Bvh, first: usize, count: usize) {
         let wide = bvh.wide();
+        let r = &mut self.ray;
         for g in first..first + count {
-            let h = wide.groups[g].intersect(&self.ray4, self.query.tmin, self.slab.t_max);
+            let h = wide.groups[g].intersect(&r.ray4, r.query.tmin, r.slab.t_max);
             let (ts, b1, b2) = (h.t.to_array(), h.b1.to_array(), h.b2.to_array());
             for lane in lanes(h.mask) {
                 let lane = lane & 3;
                 let t = ts[lane];
-                if self.best.is_some() && t >= self.slab.t_max {
+                if r.best.is_some() && t >= r.slab.t_max {
                     continue;
                 }
                 let barycentrics = Vec2::new(b1[lane], b2[lane]);
                 if !(self.keep)(&bvh.candidate(g, lane, t, barycentrics)) {
                     continue;
                 }
-                self.slab.t_max = t;
-                self.best = Some(Found {
+                r.slab.t_max = t;
+                r.best = Some(Found {
                     t,
                     group: g,
                     lane,
@@ -63,12 +61,12 @@ impl<K: FnMut(&Candidate) -> bool> Walker for Kept<K> {
 
     #[inline(always)]
     fn reach(&self) -> f32 {
-        self.slab.t_max
+        self.ray.reach()
     }
 
     #[inline(always)]
     fn pushed(&self, wide: &Wide, child: u32) {
-        wide.prefetch(child);
+        self.ray.pushed(wide, child)
     }
 }
 
@@ -76,15 +74,12 @@ impl Bvh {
     /// Where the filtered walk of a checked query found its nearest kept triangle.
     fn closest_kept(&self, r: Query, keep: impl FnMut(&Candidate) -> bool) -> Option<Found> {
         let mut w = Kept {
-            slab: SlabRay::new(r.origin, r.direction, r.tmin, r.tmax),
-            ray4: Ray4::new(r.origin, r.direction),
-            query: r,
-            best: None,
+            ray: Single::new(r),
             keep,
         };
         let mut slots = SLOTS;
         walk::<_, false>(self, &mut w, &mut NearStack::new(&mut slots), 0);
-        w.best
+        w.ray.best
     }
 
     /// The nearest hit with t in [t_min, t_max] among the triangles `keep` accepts (as

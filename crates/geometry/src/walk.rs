@@ -60,8 +60,8 @@ pub(crate) fn walk<W: Walker, const YIELD: bool>(
 /// groups four triangles at once, the nearest hit so far.
 pub(crate) struct Single {
     pub query: Query,
-    slab: SlabRay,
-    ray4: Ray4,
+    pub slab: SlabRay,
+    pub ray4: Ray4,
     pub best: Option<Found>,
 }
 
