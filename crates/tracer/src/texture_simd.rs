@@ -5,7 +5,7 @@
 //! bits.
 
 use crate::texture::{Level, Texture, Wrap, indices};
-use glam::Vec4;
+
 use lanes::{Float, lanes};
 use wide::f32x16;
 
@@ -97,12 +97,6 @@ fn weights(p: &Place, scale: f32x16) -> [[f32; 16]; 4] {
     ]
 }
 
-/// Rows from per-lane vectors.
-#[inline(always)]
-fn rows(v: &[Vec4; 16]) -> Rows4 {
-    std::array::from_fn(|c| f32x16::new(std::array::from_fn(|k| v[k][c])))
-}
-
 /// The lanes' two levels (the second the next one up, or the top again) and the second's weight.
 #[inline(always)]
 fn two_levels(t: &Texture, level: f32x16) -> ([usize; 16], [usize; 16], f32x16) {
@@ -126,7 +120,7 @@ pub(crate) fn trilinear(
     let (a, b) = (place(t, l0, st, mask), place(t, l1, st, mask));
     let (wa, wb) = (weights(&a, f32x16::ONE - frac), weights(&b, frac));
     let second = f32x16::bits(frac.gt(f32x16::ZERO));
-    let mut v = [Vec4::ZERO; 16];
+    let mut v = [[0.0f32; 16]; 4];
     for k in lanes(mask) {
         let (level, at) = taps(t, &a, k, wrap);
         let mut sum = level.blend(at, [wa[0][k], wa[1][k], wa[2][k], wa[3][k]]);
@@ -134,9 +128,11 @@ pub(crate) fn trilinear(
             let (level, at) = taps(t, &b, k, wrap);
             sum += level.blend(at, [wb[0][k], wb[1][k], wb[2][k], wb[3][k]]);
         }
-        v[k] = sum;
+        // Straight into the channels' rows (indexing a Vec4 by a variable channel is a match).
+        let [r, g, b, a] = sum.to_array();
+        (v[0][k], v[1][k], v[2][k], v[3][k]) = (r, g, b, a);
     }
-    rows(&v)
+    v.map(f32x16::new)
 }
 
 /// Heights (the mean of RGB) and their slopes (h, ∂h/∂s, ∂h/∂t) at a place, from its four
