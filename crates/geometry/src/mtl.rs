@@ -48,13 +48,19 @@ pub struct MtlSource {
 impl MtlSource {
     /// The line of the first statement `keyword` (case-insensitive), else of `newmtl`.
     pub fn line_of(&self, keyword: &str) -> usize {
-        let find = |k: &str| {
+        self.line_of_any(&[keyword])
+    }
+
+    /// The line of the first statement that is any of `keywords` (case-insensitive; a keyword
+    /// and its synonyms, as `bump` and `map_Bump`), else of `newmtl`.
+    pub fn line_of_any(&self, keywords: &[&str]) -> usize {
+        let find = |ks: &[&str]| {
             self.lines
                 .iter()
-                .find(|(w, _)| w.eq_ignore_ascii_case(k))
+                .find(|(w, _)| ks.iter().any(|k| w.eq_ignore_ascii_case(k)))
                 .map(|&(_, l)| l)
         };
-        find(keyword).or_else(|| find("newmtl")).unwrap_or(0)
+        find(keywords).or_else(|| find(&["newmtl"])).unwrap_or(0)
     }
 
     /// The block of `newmtl name` in `text` (the file at `path`), if it is there.

@@ -9,7 +9,7 @@ use crate::error::TracerError;
 use crate::scene::Ctx;
 use crate::scene_file::{MaterialDesc, UvScale};
 use crate::texture::Wrap;
-use crate::texture_load::{Encoding, LoadFailure, TextureCache};
+use crate::texture_load::{Encoding, TextureCache};
 use crate::texture_maps::{MapRef, MaterialMaps};
 use geometry::{MtlMaterial, TextureRef};
 use glam::Vec2;
@@ -23,21 +23,13 @@ pub(crate) fn mtl_maps(
 ) -> Result<Option<Arc<MaterialMaps>>, String> {
     let at = |keyword: &str| match &m.source {
         Some(src) => {
-            let line = match keyword {
-                "bump" => src.lines.iter().find(|(w, _)| {
-                    w.eq_ignore_ascii_case("bump") || w.eq_ignore_ascii_case("map_bump")
-                }),
-                _ => src
-                    .lines
-                    .iter()
-                    .find(|(w, _)| w.eq_ignore_ascii_case(keyword)),
-            }
-            .map_or_else(|| src.line_of("newmtl"), |&(_, l)| l);
-            format!(
-                "{}:{line}: `{keyword}` of material `{}`",
-                src.path.display(),
-                m.name
-            )
+            let synonyms: &[&str] = match keyword {
+                "bump" => &["bump", "map_Bump"],
+                k => &[k],
+            };
+            let line = src.line_of_any(synonyms);
+            let path = src.path.display();
+            format!("{path}:{line}: `{keyword}` of material `{}`", m.name)
         }
         None => format!("`{keyword}` of material `{}`", m.name),
     };
@@ -61,25 +53,19 @@ pub(crate) fn mtl_maps(
         let r: &TextureRef = statement
             .as_ref()
             .map_err(|e| format!("{}: {e}", at(keyword)))?;
-        match cache.get(&r.path, encoding) {
-            Ok(texture) => {
-                *slot = Some(MapRef {
-                    texture,
-                    scale: Vec2::from(r.scale),
-                    offset: Vec2::from(r.offset),
-                    wrap: if r.clamp { Wrap::Clamp } else { Wrap::Repeat },
-                });
-                any = true;
-                if keyword == "bump" {
-                    maps.bump_scale = r.bump_multiplier;
-                }
+        let place = at(keyword);
+        let loaded = cache.load_or_warn(&r.path, encoding, &place, warnings);
+        if let Some(texture) = loaded.map_err(|e| format!("{place}: {e}"))? {
+            *slot = Some(MapRef {
+                texture,
+                scale: Vec2::from(r.scale),
+                offset: Vec2::from(r.offset),
+                wrap: if r.clamp { Wrap::Clamp } else { Wrap::Repeat },
+            });
+            any = true;
+            if keyword == "bump" {
+                maps.bump_scale = r.bump_multiplier;
             }
-            Err(LoadFailure::Missing) => warnings.push(format!(
-                "{}: texture {} not found; the material's constant is used",
-                at(keyword),
-                r.path.display()
-            )),
-            Err(LoadFailure::Bad(e)) => return Err(format!("{}: {e}", at(keyword))),
         }
     }
     Ok(any.then(|| Arc::new(maps)))
@@ -145,23 +131,16 @@ pub(crate) fn scene_maps(
     let mut any = false;
     for (key, file, encoding, slot) in slots {
         let Some(file) = file else { continue };
-        let path = dir.join(file);
-        match cache.get(&path, encoding) {
-            Ok(texture) => {
-                *slot = Some(MapRef {
-                    texture,
-                    scale,
-                    offset: Vec2::ZERO,
-                    wrap,
-                });
-                any = true;
-            }
-            Err(LoadFailure::Missing) => warnings.push(format!(
-                "{}: `{table}.{key}`: texture {} not found; the material's constant is used",
-                ctx.path.display(),
-                path.display()
-            )),
-            Err(LoadFailure::Bad(e)) => return Err(error(key, e)),
+        let place = format!("{}: `{table}.{key}`", ctx.path.display());
+        let loaded = cache.load_or_warn(&dir.join(file), encoding, &place, warnings);
+        if let Some(texture) = loaded.map_err(|e| error(key, e))? {
+            *slot = Some(MapRef {
+                texture,
+                scale,
+                offset: Vec2::ZERO,
+                wrap,
+            });
+            any = true;
         }
     }
     let named = [&d.kd_map, &d.ks_map, &d.ke_map, &d.alpha_map, &d.bump_map];

@@ -258,10 +258,11 @@ impl Texture {
         self.levels.iter().map(texel).sum()
     }
 
-    /// The pyramid level a footprint `width` wide in (u, v) units reads: log2(width · √(w·h)).
-    pub fn level_of(&self, width: f32) -> f32 {
+    /// Texels per unit of (u, v), √(w·h): a footprint `width` wide in (u, v) units reads
+    /// pyramid level log2(width · √(w·h)).
+    pub fn texels_across(&self) -> f32 {
         let (w, h) = self.size();
-        (width * ((w * h) as f32).sqrt()).log2()
+        ((w * h) as f32).sqrt()
     }
 
     /// The levels a lookup at `level` blends (clamped to the pyramid; NaN reads the full
@@ -371,8 +372,7 @@ mod tests {
         let mid = t.trilinear(0.125, 0.25, 0.5, Wrap::Repeat);
         assert_eq!(mid[0], 0.5 * l0[0] + 0.5 * l1[0]);
         // 8 × 4 texels: √32 texels per unit of (u, v).
-        assert!(t.level_of(1.0 / 32f32.sqrt()).abs() < 1e-6);
-        assert!((t.level_of(4.0 / 32f32.sqrt()) - 2.0).abs() < 1e-6);
+        assert_eq!(t.texels_across(), 32f32.sqrt());
     }
 
     #[test]

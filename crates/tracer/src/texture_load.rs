@@ -64,6 +64,29 @@ impl TextureCache {
         Ok(t)
     }
 
+    /// [`TextureCache::get`] for a map named at `place` (a scene key, or an MTL file and line):
+    /// `None` with a warning where the file is missing (the material keeps its constant), the
+    /// reason where it cannot be read.
+    pub fn load_or_warn(
+        &mut self,
+        path: &Path,
+        encoding: Encoding,
+        place: &str,
+        warnings: &mut Vec<String>,
+    ) -> Result<Option<Arc<Texture>>, String> {
+        match self.get(path, encoding) {
+            Ok(texture) => Ok(Some(texture)),
+            Err(LoadFailure::Missing) => {
+                warnings.push(format!(
+                    "{place}: texture {} not found; the material's constant is used",
+                    path.display()
+                ));
+                Ok(None)
+            }
+            Err(LoadFailure::Bad(e)) => Err(e),
+        }
+    }
+
     /// Bytes held by every loaded texture's pyramid.
     pub fn bytes(&self) -> usize {
         self.loaded.values().map(|t| t.bytes()).sum()

@@ -41,12 +41,12 @@ pub struct MapRef {
 }
 
 impl MapRef {
-    /// The pyramid level a footprint `width` wide in (u, v) units reads: its width in (s, t),
-    /// width·√|scale_u·scale_v|, in texels.
-    #[inline]
-    pub fn level(&self, width: f32) -> f32 {
+    /// The pyramid levels footprints `width` wide in (u, v) units read: log2 of their widths
+    /// in (s, t), width·√|scale_u·scale_v|, in texels.
+    #[inline(always)]
+    pub(crate) fn level16(&self, width: f32x16) -> f32x16 {
         let stretch = (self.scale.x * self.scale.y).abs().sqrt();
-        self.texture.level_of(width * stretch)
+        texture_simd::log2(width * f32x16::splat(stretch * self.texture.texels_across()))
     }
 
     /// True when `other` reads the same texture the same way.
@@ -152,12 +152,7 @@ impl MapRef {
         let s = at.uv[0] * f32x16::splat(self.scale.x) + f32x16::splat(self.offset.x);
         let t = at.uv[1] * f32x16::splat(self.scale.y) + f32x16::splat(self.offset.y);
         let level = match mode {
-            TextureMode::Mipmap => {
-                let (w, h) = self.texture.size();
-                let stretch = (self.scale.x * self.scale.y).abs().sqrt();
-                let texels = stretch * ((w * h) as f32).sqrt();
-                texture_simd::log2(at.width * f32x16::splat(texels))
-            }
+            TextureMode::Mipmap => self.level16(at.width),
             _ => f32x16::ZERO,
         };
         (s, t, level)

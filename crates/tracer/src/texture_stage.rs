@@ -36,8 +36,6 @@ pub(crate) struct TexturedLanes {
     pub ns: [f32; PACKET],
     /// The shading normals, bumped where a bump map says.
     pub normal: Rows3,
-    /// The footprint's width in (u, v) units.
-    pub width: [f32; PACKET],
 }
 
 impl TexturedLanes {
@@ -47,7 +45,6 @@ impl TexturedLanes {
         colours: [[[0.0; PACKET]; 3]; 4],
         ns: [0.0; PACKET],
         normal: [[0.0; PACKET]; 3],
-        width: [0.0; PACKET],
     };
 }
 
@@ -67,7 +64,7 @@ pub(crate) struct TextureHits<'a> {
 /// The texture frames of the lanes of `mask` ([`geometry::UvFrame`]'s formulas, sixteen at
 /// once), and their footprints' widths in (u, v) units (the cone's width over |N_g·D|, times
 /// the triangle's (u, v) units per unit of length).
-fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
+pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
     let g = scene.bvh.geometry();
     let (mut p, mut t) = ([[[0.0f32; PACKET]; 3]; 3], [[[0.0f32; PACKET]; 2]; 3]);
     for k in lanes(mask) {
@@ -181,7 +178,6 @@ pub(crate) fn texture_lanes(
         }
         put(&mut out.normal, &t.normal);
         out.ns = f32x16::select(on, t.ns, f32x16::new(out.ns)).to_array();
-        out.width = f32x16::select(on, at.width, f32x16::new(out.width)).to_array();
         out.mask |= same;
     }
 }

@@ -3,7 +3,9 @@
 
 use crate::scene::Scene;
 use crate::settings::TextureMode;
-use crate::texture_stage::{TextureHit, TextureHits, TexturedLanes, texture_hit, texture_lanes};
+use crate::texture_stage::{
+    TextureHit, TextureHits, TexturedLanes, lookups, texture_hit, texture_lanes,
+};
 use geometry::{BuildPreset, Ray};
 use glam::Vec3;
 use std::path::Path;
@@ -46,7 +48,7 @@ fn the_mip_level_on_a_plane_at_grazing_angles_is_the_footprint_formulas() {
             .bvh
             .closest_hit(&ray, 0.0, f32::INFINITY)
             .expect("the floor");
-        // The texture stage's footprint for this hit, as lane 5 of a batch.
+        // This hit as lane 5 of a batch.
         let row = |v: Vec3| {
             let mut r = [[0.0f32; 16]; 3];
             (r[0][5], r[1][5], r[2][5]) = (v.x, v.y, v.z);
@@ -66,7 +68,9 @@ fn the_mip_level_on_a_plane_at_grazing_angles_is_the_footprint_formulas() {
         let mut out = TexturedLanes::NONE;
         texture_lanes(&scene, TextureMode::Mipmap, &hits, &mut out);
         assert_eq!(out.mask, 1 << 5);
-        let level = map.level(out.width[5]);
+        // The level the kd lookup reads: the stage's footprint, then the map's level of it.
+        let at = lookups(&scene, &hits, 1 << 5);
+        let level = map.level16(at.width).to_array()[5];
         // The closed form: the cone's width spread·t stretched by 1/cos θ over the floor, in
         // texels at 256·k texels per `side` units of floor.
         let cos = d.y.abs();
