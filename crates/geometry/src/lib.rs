@@ -22,6 +22,8 @@ mod mtl_maps;
 mod near_far;
 mod normals;
 mod obj;
+mod obj_chunk;
+mod obj_models;
 mod offset;
 mod packet;
 mod packet_leaf;

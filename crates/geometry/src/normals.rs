@@ -8,6 +8,18 @@ use glam::Vec3;
 /// A vertex that no non-degenerate triangle touches gets the zero vector.
 pub fn angle_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut normals = vec![Vec3::ZERO; positions.len()];
+    angle_weighted_normals_into(positions, triangles, &mut normals, 0);
+    normals
+}
+
+/// The same for the vertices `base..base + out.len()`, which `triangles` alone refer to.
+pub(crate) fn angle_weighted_normals_into(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    out: &mut [Vec3],
+    base: usize,
+) {
+    out.iter_mut().for_each(|n| *n = Vec3::ZERO);
     for tri in triangles {
         let p = tri.map(|i| positions[i as usize]);
         let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
@@ -18,11 +30,10 @@ pub fn angle_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec
             let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
             let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
             let angle = a.dot(b).clamp(-1.0, 1.0).acos();
-            normals[tri[k] as usize] += n * angle;
+            out[tri[k] as usize - base] += n * angle;
         }
     }
-    normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
-    normals
+    out.iter_mut().for_each(|n| *n = n.normalize_or_zero());
 }
 
 #[cfg(test)]
