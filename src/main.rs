@@ -2,7 +2,6 @@
 //! compare shadowed with unshadowed lighting, inspect scenes and measure rays per second.
 //! Exit codes: 0 done, 2 bad input or usage, 1 any other failure.
 
-mod alloc;
 mod bench;
 mod cli;
 mod commands;
@@ -10,10 +9,6 @@ mod progress;
 
 use clap::Parser;
 use std::process::ExitCode;
-
-#[cfg(target_os = "linux")]
-#[global_allocator]
-static ALLOCATOR: alloc::HugeAlloc = alloc::HugeAlloc;
 
 /// A failure with the exit code it deserves.
 pub struct Failure {
