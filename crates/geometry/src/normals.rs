@@ -3,6 +3,7 @@
 //! how a surface happens to be tessellated.
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// Unit vertex normals averaged from the triangles around each vertex, weighted by corner angle.
 /// A vertex that no non-degenerate triangle touches gets the zero vector.
@@ -12,25 +13,50 @@ pub fn angle_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec
     normals
 }
 
-/// The same for the vertices `base..base + out.len()`, which `triangles` alone refer to.
+/// The same for the vertices `base..base + out.len()`, which `triangles` alone refer to. In
+/// parallel over runs of vertices, each run summing what every triangle gives its corners in
+/// the run, in triangle order: the same sums, bit for bit, as one pass over the triangles.
 pub(crate) fn angle_weighted_normals_into(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     out: &mut [Vec3],
     base: usize,
 ) {
+    /// Vertices per run, at least: below it, one pass is quicker than several scans.
+    const RUN: usize = 1 << 16;
+    let runs = (rayon::current_num_threads() * 2)
+        .min(out.len().div_ceil(RUN))
+        .max(1);
+    let size = out.len().div_ceil(runs).max(1);
+    out.par_chunks_mut(size).enumerate().for_each(|(r, run)| {
+        let lo = base + r * size;
+        accumulate(positions, triangles, run, lo);
+    });
+}
+
+/// Adds what each triangle gives its corners among the vertices `lo..lo + out.len()`, then
+/// makes each sum unit.
+fn accumulate(positions: &[Vec3], triangles: &[[u32; 3]], out: &mut [Vec3], lo: usize) {
     out.iter_mut().for_each(|n| *n = Vec3::ZERO);
+    let hi = lo + out.len();
+    let inside = |i: u32| (lo..hi).contains(&(i as usize));
     for tri in triangles {
+        if !tri.iter().any(|&i| inside(i)) {
+            continue;
+        }
         let p = tri.map(|i| positions[i as usize]);
         let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
         if n == Vec3::ZERO {
             continue;
         }
         for k in 0..3 {
+            if !inside(tri[k]) {
+                continue;
+            }
             let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
             let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
             let angle = a.dot(b).clamp(-1.0, 1.0).acos();
-            out[tri[k] as usize - base] += n * angle;
+            out[tri[k] as usize - lo] += n * angle;
         }
     }
     out.iter_mut().for_each(|n| *n = n.normalize_or_zero());
