@@ -45,9 +45,9 @@ pub struct Bvh {
 }
 
 impl Bvh {
-    /// Builds the hierarchy with obvhs's medium preset.
+    /// Builds the hierarchy with the default preset ([`BuildPreset::Fast`]).
     pub fn new(geometry: SceneGeometry) -> Result<Self, BvhError> {
-        Self::build(geometry, BuildPreset::Medium)
+        Self::build(geometry, BuildPreset::default())
     }
 
     /// Builds the hierarchy with the given preset; fails if it is too deep to traverse.

@@ -13,10 +13,11 @@ pub enum BuildPreset {
     Fastest,
     /// As fastest, plus a little reinsertion.
     VeryFast,
-    /// PLOC search radius 6.
-    Fast,
-    /// PLOC search radius 14 (the default: the best tree short of pre-splits).
+    /// PLOC search radius 6 (the default: traversal within 1–2 % of `medium`'s, in two thirds
+    /// of its build time).
     #[default]
+    Fast,
+    /// PLOC search radius 14: the best tree short of pre-splits.
     Medium,
     /// Spatial pre-splits and wide search.
     Slow,

@@ -80,7 +80,7 @@ impl Scene {
             key: String::new(),
             message: format!("cannot read the scene file: {e}"),
         })?;
-        Self::from_text(&text, path, BuildPreset::Medium)
+        Self::from_text(&text, path, BuildPreset::default())
     }
 
     /// Resolves scene text; `path` names it in messages and anchors relative mesh paths.
