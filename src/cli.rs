@@ -48,11 +48,38 @@ pub fn thread_count(s: &str) -> Result<usize, String> {
         .ok_or_else(|| format!("expected 0 (one per core) to {MAX_THREADS} threads"))
 }
 
+/// Where loaded meshes and built BVHs are kept between runs.
+#[derive(Args, Clone)]
+pub struct CacheArgs {
+    /// Keep loaded meshes and built BVHs in DIR (default: $XDG_CACHE_HOME/penumbra, else
+    /// ~/.cache/penumbra), so that a scene rendered again skips loading and building.
+    #[arg(long, value_name = "DIR")]
+    pub cache: Option<PathBuf>,
+    /// Neither read nor write the cache.
+    #[arg(long, conflicts_with = "cache")]
+    pub no_cache: bool,
+}
+
+impl CacheArgs {
+    /// The cache chosen, if any.
+    pub fn cache(&self) -> Option<geometry::Cache> {
+        if self.no_cache {
+            return None;
+        }
+        self.cache
+            .clone()
+            .or_else(geometry::Cache::default_dir)
+            .map(geometry::Cache::new)
+    }
+}
+
 /// Settings shared by `render` and `compare`.
 #[derive(Args, Clone)]
 pub struct RenderSettings {
     /// The scene file (TOML).
     pub scene: PathBuf,
+    #[command(flatten)]
+    pub cache: CacheArgs,
     /// Image width in pixels (overrides the scene).
     #[arg(long)]
     pub width: Option<u32>,
@@ -120,4 +147,6 @@ pub struct CompareArgs {
 pub struct InfoArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
+    #[command(flatten)]
+    pub cache: CacheArgs,
 }

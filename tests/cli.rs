@@ -397,3 +397,39 @@ fn a_render_bigger_than_the_memory_available_exits_2_before_rendering() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_second_render_reads_the_cache_and_makes_the_same_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let render = |out: &str, extra: &[&str]| {
+        let out = dir.path().join(out);
+        let o = penumbra(
+            &[
+                &["render", &cornell(), "-o", out.to_str().unwrap()][..],
+                extra,
+                &SMALL,
+            ]
+            .concat(),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        (std::fs::read(&out).unwrap(), stderr(&o))
+    };
+    let c = cache.to_str().unwrap();
+    let (first, said) = render("a.png", &["--cache", c]);
+    assert!(!said.contains("from the cache"), "{said}");
+    let files = std::fs::read_dir(&cache).unwrap().count();
+    assert_eq!(files, 2, "a mesh and a tree");
+    let (second, said) = render("b.png", &["--cache", c]);
+    assert!(said.contains("(from the cache)"), "{said}");
+    assert_eq!(first, second, "the same bytes from the cache");
+    let (third, said) = render("c.png", &["--no-cache"]);
+    assert!(!said.contains("from the cache"), "{said}");
+    assert_eq!(first, third);
+    let o = penumbra(&["info", &cornell(), "--cache", c]);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("read from the cache"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}

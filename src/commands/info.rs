@@ -7,7 +7,7 @@ use tracer::Scene;
 
 /// Prints the scene's triangles, materials, lights, bounds and BVH statistics.
 pub fn info(args: &InfoArgs) -> Result<(), Failure> {
-    let scene = Scene::load(&args.scene)?;
+    let scene = Scene::load_cached(&args.scene, args.cache.cache().as_ref())?;
     let b = scene.bvh.stats();
     let g = scene.bvh.geometry();
     println!("scene       {}", scene.path.display());
@@ -61,10 +61,15 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
         None => println!("bounds      (empty)"),
     }
     println!(
-        "bvh         {} nodes, depth {}, SAH cost {:.2}, built in {:.3} s; {} bytes BVH + {} bytes mesh ({:.1} bytes/triangle)",
+        "bvh         {} nodes, depth {}, SAH cost {:.2}, {} in {:.3} s; {} bytes BVH + {} bytes mesh ({:.1} bytes/triangle)",
         b.nodes,
         b.depth,
         b.sah_cost,
+        if b.cached {
+            "read from the cache"
+        } else {
+            "built"
+        },
         b.build_time.as_secs_f64(),
         b.bvh_bytes,
         b.mesh_bytes,

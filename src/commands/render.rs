@@ -180,7 +180,7 @@ fn load_and_render(
     layers: Layers,
     job: Job,
 ) -> Result<(Scene, Settings, Film, RenderStats), Failure> {
-    let scene = Scene::load(&a.scene)?;
+    let scene = Scene::load_cached(&a.scene, a.cache.cache().as_ref())?;
     // Warnings are printed even with --quiet, which silences progress and summaries only.
     for w in &scene.warnings {
         eprintln!("warning: {w}");
@@ -210,11 +210,12 @@ fn summary(scene: &Scene, max_depth: u32, stats: &RenderStats, out: &Path) {
     let r = &stats.rays;
     eprintln!("wrote {}", out.display());
     eprintln!(
-        "{} triangles, {} lights; load {:.3} s, BVH {:.3} s, render {:.3} s on {} threads",
+        "{} triangles, {} lights; load {:.3} s, BVH {:.3} s{}, render {:.3} s on {} threads",
         b.triangles,
         scene.lights.len(),
         scene.load_time.as_secs_f64(),
         b.build_time.as_secs_f64(),
+        if b.cached { " (from the cache)" } else { "" },
         stats.render_time.as_secs_f64(),
         stats.threads
     );

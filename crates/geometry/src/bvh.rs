@@ -14,6 +14,8 @@
 //! is handled) and uses the ray's own interval; our stack is checked against the tree's depth at
 //! build time.
 
+use crate::bvh_cache;
+use crate::cache::Cache;
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
 use crate::huge::HugeArray;
@@ -52,27 +54,32 @@ impl Bvh {
 
     /// Builds the hierarchy with the given preset; fails if it is too deep to traverse.
     pub fn build(geometry: SceneGeometry, preset: BuildPreset) -> Result<Self, BvhError> {
+        Self::build_cached(geometry, preset, None)
+    }
+
+    /// Builds the hierarchy as [`Bvh::build`] does, through a cache: a tree built before over
+    /// the same positions and triangles with the same preset is read back instead of built.
+    pub fn build_cached(
+        geometry: SceneGeometry,
+        preset: BuildPreset,
+        cache: Option<&Cache>,
+    ) -> Result<Self, BvhError> {
         let start = Instant::now();
-        let tris: Vec<Triangle> = (0..geometry.triangles.len())
-            .into_par_iter()
-            .map(|i| {
-                let [v0, v1, v2] = geometry.corners(i).map(Vec3A::from);
-                Triangle { v0, v1, v2 }
-            })
-            .collect();
-        let mut binary_time = Duration::ZERO;
-        let wide = if tris.is_empty() {
-            crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), &tris, None)
-        } else {
-            let t = Instant::now();
-            let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
-            binary_time = t.elapsed();
-            if !Wide::leaves_fit(&bvh2) {
-                return Err(BvhError::TooLarge {
-                    triangles: tris.len(),
-                });
+        let key = cache.map(|_| bvh_cache::key(&geometry, preset));
+        let found = cache
+            .zip(key)
+            .and_then(|(c, k)| bvh_cache::read(c, k, &geometry));
+        let cached = found.is_some();
+        let (wide, binary_time, sah_cost) = match found {
+            Some((wide, sah_cost)) => (wide, Duration::ZERO, sah_cost),
+            None => {
+                let (wide, binary_time) = build_wide(&geometry, preset)?;
+                let sah_cost = wide.sah_cost();
+                if let (Some(c), Some(k)) = (cache, key) {
+                    bvh_cache::write(c, k, &wide, sah_cost);
+                }
+                (wide, binary_time, sah_cost)
             }
-            crate::collapse::collapse(&bvh2, &tris, preset.plan_beam())
         };
         check_depth(wide.depth)?;
         let lane_info = lane_info(&wide, &geometry);
@@ -84,9 +91,10 @@ impl Bvh {
                 depth: wide.depth,
                 build_time: start.elapsed(),
                 binary_build_time: binary_time,
-                sah_cost: wide.sah_cost(),
+                sah_cost,
                 bvh_bytes: 0,
                 mesh_bytes: geometry.bytes(),
+                cached,
             },
             geometry,
             wide,
@@ -353,6 +361,38 @@ fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
         };
         geometry.triangles[t as usize]
     })
+}
+
+/// The eight-wide tree over the geometry's triangles, and the time obvhs took for the binary one.
+fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Duration), BvhError> {
+    let tris = build_triangles(geometry);
+    if tris.is_empty() {
+        let empty = crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), &tris, None);
+        return Ok((empty, Duration::ZERO));
+    }
+    let t = Instant::now();
+    let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+    let binary_time = t.elapsed();
+    if !Wide::leaves_fit(&bvh2) {
+        return Err(BvhError::TooLarge {
+            triangles: tris.len(),
+        });
+    }
+    Ok((
+        crate::collapse::collapse(&bvh2, &tris, preset.plan_beam()),
+        binary_time,
+    ))
+}
+
+/// The scene's triangles as obvhs takes them, in the scene's order.
+pub(crate) fn build_triangles(geometry: &SceneGeometry) -> Vec<Triangle> {
+    (0..geometry.triangles.len())
+        .into_par_iter()
+        .map(|i| {
+            let [v0, v1, v2] = geometry.corners(i).map(Vec3A::from);
+            Triangle { v0, v1, v2 }
+        })
+        .collect()
 }
 
 /// Refuses a tree whose traversal could overflow the fixed stack.

@@ -199,7 +199,7 @@ const PACK_AHEAD: usize = 8;
 /// Packs each group's triangles (empty lanes are `u32::MAX`) into its four lanes. The triangles
 /// lie in the scene's order and the groups in the tree's, so each read would miss the cache:
 /// those of the group [`PACK_AHEAD`] later are asked for first, and their misses overlap.
-fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> HugeArray<Tri4> {
+pub(crate) fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> HugeArray<Tri4> {
     HugeArray::from_fn(group_triangles.len(), |g| {
         if let Some(ahead) = group_triangles.get(g + PACK_AHEAD) {
             for &i in ahead.iter().filter(|&&i| i != u32::MAX) {

@@ -6,6 +6,8 @@
 #![deny(missing_docs)]
 
 mod bvh;
+mod bvh_cache;
+mod cache;
 mod collapse;
 mod collapse_plan;
 mod error;
@@ -22,6 +24,7 @@ mod mtl_maps;
 mod near_far;
 mod normals;
 mod obj;
+mod obj_cache;
 mod obj_chunk;
 mod obj_models;
 mod offset;
@@ -44,6 +47,7 @@ mod walk;
 mod wide;
 
 pub use bvh::{Bvh, MAX_TRAVERSAL_DEPTH};
+pub use cache::Cache;
 pub use error::{BvhError, ObjError};
 pub use filtered::Candidate;
 pub use hit::{Hit, Ray, RayHit};
@@ -53,7 +57,7 @@ pub use mesh::{Group, Mesh};
 pub use mtl::{MtlMaterial, MtlSource};
 pub use mtl_maps::{MtlMaps, TextureRef, parse_map};
 pub use normals::angle_weighted_normals;
-pub use obj::{LoadedObj, load_obj, load_obj_str};
+pub use obj::{LoadedObj, load_obj, load_obj_cached, load_obj_str};
 pub use offset::{offset_ray_origin, offset_ray_origins};
 pub use packet::RayPacket;
 pub use preset::BuildPreset;

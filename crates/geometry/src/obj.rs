@@ -6,11 +6,13 @@
 //! meshes without them. MTL files are read through `tobj`. A missing or broken MTL is a warning
 //! with the default material; a malformed OBJ is an error naming the file and the line.
 
+use crate::cache::Cache;
 use crate::error::ObjError;
 use crate::mesh::Mesh;
 use crate::mtl::{MtlMaterial, MtlSource};
+use crate::obj_cache;
 use crate::obj_chunk::{Chunk, Counts, split_points};
-use crate::obj_models::{NO_MATERIAL, assemble};
+use crate::obj_models::{Library, NO_MATERIAL, assemble};
 use rayon::prelude::*;
 use std::io::Read;
 use std::path::Path;
@@ -32,21 +34,43 @@ pub struct LoadedObj {
 
 /// Loads an `.obj` or `.obj.gz` file; MTL and texture paths are relative to its folder.
 pub fn load_obj(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
+    load_obj_cached(path, None)
+}
+
+/// Loads an OBJ file as [`load_obj`] does, through a cache: a file loaded before (the same
+/// bytes, the same MTL texts) is read back from it instead of parsed.
+pub fn load_obj_cached(
+    path: impl AsRef<Path>,
+    cache: Option<&Cache>,
+) -> Result<LoadedObj, ObjError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    if bytes.starts_with(&[0x1f, 0x8b]) {
+    let key = obj_cache::key(&bytes);
+    if let Some(obj) = cache.and_then(|c| obj_cache::read(c, key, path, dir)) {
+        return Ok(obj);
+    }
+    let (obj, recipe) = if bytes.starts_with(&[0x1f, 0x8b]) {
         let (texts, chunks) = parse_gzip(&bytes, path)?;
         let texts: Vec<&str> = texts.iter().map(|t| &t[..]).collect();
-        finish(&texts, chunks, path, dir)
+        finish(&texts, chunks, path, dir)?
     } else {
         let text = std::str::from_utf8(&bytes).map_err(|e| io_error(path, invalid(e)))?;
-        load_obj_str(text, path, dir)
+        load_text(text, path, dir)?
+    };
+    if let Some(c) = cache {
+        obj_cache::write(c, key, &obj.mesh, &recipe);
     }
+    Ok(obj)
 }
 
 /// Loads OBJ text; `path` names it in messages, `dir` is where MTL files are looked up.
 pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, ObjError> {
+    load_text(text, path, dir).map(|(obj, _)| obj)
+}
+
+/// Loads OBJ text, with what a cache needs to make the same result from the mesh alone.
+fn load_text(text: &str, path: &Path, dir: &Path) -> Result<(LoadedObj, Recipe), ObjError> {
     let points = split_points(text.as_bytes(), RUN);
     let texts: Vec<&str> = points.windows(2).map(|w| &text[w[0]..w[1]]).collect();
     let chunks = texts.par_iter().map(|t| Chunk::parse(t, None)).collect();
@@ -128,7 +152,7 @@ fn finish(
     mut chunks: Vec<Chunk>,
     path: &Path,
     dir: &Path,
-) -> Result<LoadedObj, ObjError> {
+) -> Result<(LoadedObj, Recipe), ObjError> {
     let mut counts = Vec::with_capacity(chunks.len());
     let mut total = [0usize; 3];
     for c in &chunks {
@@ -159,33 +183,102 @@ fn finish(
             message: "the file has no faces: expected `v` vertex lines and `f` face lines".into(),
         });
     }
-    let mut warnings = Vec::new();
-    let mut libraries = Vec::new();
+    let mut read = MtlReading::default();
     let models = assemble(&chunks, |name, chunk, line| {
+        read.library(name, lines_before[chunk] + line, path, dir)
+    });
+    drop(chunks);
+    let mesh = models.mesh;
+    let has_area = mesh.triangles.par_iter().any(|t| {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        (b - a).cross(c - a).length_squared() > 0.0
+    });
+    let recipe = Recipe {
+        libraries: read.statements.clone(),
+        mtl_hash: read.hash(),
+        unmaterialed: models.unmaterialed,
+        has_area,
+    };
+    let obj = complete(mesh, models.materials, read, &recipe, path, dir);
+    Ok((obj, recipe))
+}
+
+/// The MTL libraries an OBJ names, as read: the statements, the texts, the warnings.
+#[derive(Default)]
+pub(crate) struct MtlReading {
+    /// Each `mtllib` argument and its line, in order.
+    pub statements: Vec<(String, usize)>,
+    /// Each library read, with its text.
+    pub texts: Vec<(std::path::PathBuf, Option<String>)>,
+    /// What went wrong reading them.
+    pub warnings: Vec<String>,
+}
+
+impl MtlReading {
+    /// Reads the library `name` names at `line`; its materials, unless it is missing or broken.
+    pub fn library(&mut self, name: &str, line: usize, path: &Path, dir: &Path) -> Option<Library> {
+        self.statements.push((name.to_string(), line));
         let file = dir.join(name);
-        let line = lines_before[chunk] + line;
-        let (result, read) = load_mtl(&file, line, path, &mut warnings);
-        if let Some(read) = read {
-            libraries.push((file, read));
-        }
+        let (result, text) = load_mtl(&file, line, path, &mut self.warnings);
+        self.texts.push((file, text));
         result
             .ok()
             .map(|(m, names)| (m, names.into_iter().collect()))
-    });
-    drop(chunks);
-    let mut materials: Vec<MtlMaterial> = models
-        .materials
+    }
+
+    /// A hash of every library's text (or its absence), in order.
+    pub fn hash(&self) -> u64 {
+        let mut h = xxhash_rust::xxh3::Xxh3::new();
+        for (_, text) in &self.texts {
+            match text {
+                Some(t) => {
+                    h.update(&[1]);
+                    h.update(&(t.len() as u64).to_le_bytes());
+                    h.update(t.as_bytes());
+                }
+                None => h.update(&[0]),
+            }
+        }
+        h.digest()
+    }
+}
+
+/// What makes a loaded mesh's materials and warnings again, besides the mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Recipe {
+    /// Each `mtllib` argument and its line, in order.
+    pub libraries: Vec<(String, usize)>,
+    /// [`MtlReading::hash`] of the libraries as they were read.
+    pub mtl_hash: u64,
+    /// The first model without a known material.
+    pub unmaterialed: Option<String>,
+    /// Whether any triangle has an area.
+    pub has_area: bool,
+}
+
+/// The loaded OBJ from its mesh and the materials read: the fallback material where a model
+/// has none, and the warnings.
+pub(crate) fn complete(
+    mut mesh: Mesh,
+    library_materials: Vec<tobj::Material>,
+    read: MtlReading,
+    recipe: &Recipe,
+    path: &Path,
+    dir: &Path,
+) -> LoadedObj {
+    let mut warnings = read.warnings;
+    let mut materials: Vec<MtlMaterial> = library_materials
         .iter()
         .map(|m| {
             let mut mtl = MtlMaterial::from_tobj(m, dir);
-            mtl.source = libraries
-                .iter()
-                .find_map(|(file, text)| MtlSource::find(file, text, &mtl.name));
+            mtl.source = read.texts.iter().find_map(|(file, text)| {
+                text.as_ref()
+                    .and_then(|t| MtlSource::find(file, t, &mtl.name))
+            });
             mtl
         })
         .collect();
-    let mut mesh = models.mesh;
-    if let Some(name) = models.unmaterialed {
+    if let Some(name) = &recipe.unmaterialed {
         if !materials.is_empty() {
             warnings.push(format!(
                 "{}: object `{name}` has no known material; using the default material",
@@ -199,22 +292,18 @@ fn finish(
             .filter(|m| **m == NO_MATERIAL)
             .for_each(|m| *m = fallback);
     }
-    let has_area = mesh.triangles.par_iter().any(|t| {
-        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-        (b - a).cross(c - a).length_squared() > 0.0
-    });
-    if !has_area {
+    if !recipe.has_area {
         warnings.push(format!(
             "{}: every one of its {} triangles is degenerate (no area): nothing of it will be seen",
             path.display(),
             mesh.triangles.len()
         ));
     }
-    Ok(LoadedObj {
+    LoadedObj {
         mesh,
         materials,
         warnings,
-    })
+    }
 }
 
 /// The error of run `bad`, the first with a malformed line or an index out of range: the run

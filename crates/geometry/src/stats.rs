@@ -25,4 +25,7 @@ pub struct BvhStats {
     pub bvh_bytes: usize,
     /// Bytes held by the scene's vertex and triangle attributes.
     pub mesh_bytes: usize,
+    /// Whether the tree was read from the cache rather than built (`build_time` is then the
+    /// time to read it).
+    pub cached: bool,
 }

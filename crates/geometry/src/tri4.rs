@@ -8,7 +8,7 @@ use glam::{Vec3, Vec4};
 use obvhs::rt_triangle::RtTriangle;
 
 /// Four triangles, lane by lane.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub(crate) struct Tri4 {
     v0: [Vec4; 3],

@@ -330,6 +330,33 @@ impl Node8 {
         (self.used, self.child)
     }
 
+    /// The node's slab planes, child references and occupied-slot mask (for the cache).
+    pub fn parts(&self) -> ([[f32; WIDTH]; 6], [u32; WIDTH], u32) {
+        (self.planes, self.child, self.used)
+    }
+
+    /// A node from its parts, if each occupied slot's reference is a leaf within `groups`
+    /// groups or an inner node after `index` and within `nodes` (so that a tree read from a
+    /// file has no cycle and no reference out of bounds).
+    pub fn from_parts(
+        (planes, child, used): ([[f32; WIDTH]; 6], [u32; WIDTH], u32),
+        index: usize,
+        nodes: usize,
+        groups: usize,
+    ) -> Option<Self> {
+        let sound = (0..WIDTH)
+            .filter(|s| used & (1 << s) != 0)
+            .all(|s| match leaf(child[s]) {
+                Some((first, count)) => first + count <= groups,
+                None => (child[s] as usize) > index && (child[s] as usize) < nodes,
+            });
+        (sound && used >> WIDTH == 0).then_some(Node8 {
+            planes,
+            child,
+            used,
+        })
+    }
+
     /// A node with no children.
     pub fn empty() -> Self {
         Node8 {

@@ -12,7 +12,7 @@ use crate::scene_textures::{mtl_maps, scene_maps};
 use crate::settings::Settings;
 use crate::texture_load::TextureCache;
 use crate::texture_maps::MaterialMaps;
-use geometry::{BuildPreset, Bvh, SceneGeometry};
+use geometry::{BuildPreset, Bvh, Cache, SceneGeometry};
 use glam::Vec3;
 use lighting::{
     Area, Light, LightingError, Material, RadialAttenuation, Shape, SpotFalloff, Triangles,
@@ -72,6 +72,12 @@ pub struct Scene {
 impl Scene {
     /// Loads a scene file and everything it references, and builds the BVH.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, TracerError> {
+        Self::load_cached(path, None)
+    }
+
+    /// Loads a scene as [`Scene::load`] does, reading meshes loaded and trees built before from
+    /// the cache (and storing them there the first time).
+    pub fn load_cached(path: impl AsRef<Path>, cache: Option<&Cache>) -> Result<Self, TracerError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| TracerError::Scene {
             path: path.to_path_buf(),
@@ -80,14 +86,28 @@ impl Scene {
             key: String::new(),
             message: format!("cannot read the scene file: {e}"),
         })?;
-        Self::from_text(&text, path, BuildPreset::default())
+        Self::from_text_cached(&text, path, BuildPreset::default(), cache)
     }
 
     /// Resolves scene text; `path` names it in messages and anchors relative mesh paths.
     pub fn from_text(text: &str, path: &Path, preset: BuildPreset) -> Result<Self, TracerError> {
+        Self::from_text_cached(text, path, preset, None)
+    }
+
+    /// Resolves scene text as [`Scene::from_text`] does, through a cache.
+    pub fn from_text_cached(
+        text: &str,
+        path: &Path,
+        preset: BuildPreset,
+        mesh_cache: Option<&Cache>,
+    ) -> Result<Self, TracerError> {
         let start = Instant::now();
         let file = scene_file::parse(text, path)?;
-        let ctx = Ctx { text, path };
+        let ctx = Ctx {
+            text,
+            path,
+            cache: mesh_cache,
+        };
         let camera = camera(&file, &ctx)?;
         let settings = settings(&file, &ctx)?;
         let ambient = finite3(&ctx, "ambient", None, "ambient", file.ambient)?;
@@ -215,7 +235,10 @@ impl Scene {
             time: cache.time,
         };
         let load_time = start.elapsed();
-        let bvh = Bvh::build(geometry, preset)?;
+        let bvh = Bvh::build_cached(geometry, preset, mesh_cache)?;
+        if let Some(c) = mesh_cache {
+            warnings.extend(c.take_warnings());
+        }
         Ok(Scene {
             path: path.to_path_buf(),
             camera,
@@ -308,6 +331,8 @@ fn glowing_light(d: &ObjectDesc, mesh: &geometry::Mesh, ke: Vec3) -> Result<Ligh
 pub(crate) struct Ctx<'a> {
     pub text: &'a str,
     pub path: &'a Path,
+    /// Where loaded meshes and built trees are kept, if anywhere.
+    pub cache: Option<&'a Cache>,
 }
 
 impl Ctx<'_> {
