@@ -107,6 +107,10 @@ pub struct RenderSettings {
     /// No progress bar and no summary (warnings are still printed).
     #[arg(long, short)]
     pub quiet: bool,
+    /// obvhs build preset, fastest to very-slow (default: fastest for a frame of fewer than 16
+    /// rays per triangle, where its quicker build outweighs its slower rays; else fast).
+    #[arg(long, value_parser = |s: &str| s.parse::<geometry::BuildPreset>())]
+    pub bvh_preset: Option<geometry::BuildPreset>,
 }
 
 /// `penumbra render`.

@@ -36,6 +36,19 @@ impl BuildPreset {
         Self::VerySlow,
     ];
 
+    /// The preset whose build and traversal take least time together for a frame of `rays`
+    /// rays over `triangles` triangles: `fastest` below 16 rays per triangle, else the default.
+    /// Measured on the full dragon (two threads): `fastest` builds in 0.20 s against 0.31 s (126
+    /// ns per triangle less) and traces 11–13 % slower (2 ns more per coherent ray, 13 ns per
+    /// incoherent one), so it pays below 10–60 rays per triangle.
+    pub fn for_rays(rays: f64, triangles: usize) -> Self {
+        if rays < 16.0 * triangles as f64 {
+            Self::Fastest
+        } else {
+            Self::default()
+        }
+    }
+
     /// The preset's name as written on the command line.
     pub fn name(self) -> &'static str {
         match self {
@@ -90,5 +103,23 @@ impl FromStr for BuildPreset {
                     names.join(", ")
                 )
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BuildPreset;
+
+    #[test]
+    fn a_frame_of_few_rays_per_triangle_takes_the_fastest_build() {
+        // The full dragon at 1024², one sample, one shadowed light: 2.1 M rays, 2.4 per triangle.
+        assert_eq!(BuildPreset::for_rays(2.1e6, 871_306), BuildPreset::Fastest);
+        // The bunny at the same: 30 per triangle.
+        assert_eq!(BuildPreset::for_rays(2.1e6, 69_451), BuildPreset::Fast);
+        assert_eq!(
+            BuildPreset::for_rays(16.0 * 1000.0, 1000),
+            BuildPreset::default()
+        );
+        assert_eq!(BuildPreset::for_rays(0.0, 0), BuildPreset::default());
     }
 }

@@ -78,6 +78,16 @@ impl Scene {
     /// Loads a scene as [`Scene::load`] does, reading meshes loaded and trees built before from
     /// the cache (and storing them there the first time).
     pub fn load_cached(path: impl AsRef<Path>, cache: Option<&Cache>) -> Result<Self, TracerError> {
+        Self::load_choosing(path, cache, |_, _, _| BuildPreset::default())
+    }
+
+    /// Loads a scene through a cache, its BVH built with the preset `choose` picks from the
+    /// scene's settings, lights and triangle count.
+    pub fn load_choosing(
+        path: impl AsRef<Path>,
+        cache: Option<&Cache>,
+        choose: impl FnOnce(&Settings, &[SceneLight], usize) -> BuildPreset,
+    ) -> Result<Self, TracerError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| TracerError::Scene {
             path: path.to_path_buf(),
@@ -86,19 +96,20 @@ impl Scene {
             key: String::new(),
             message: format!("cannot read the scene file: {e}"),
         })?;
-        Self::from_text_cached(&text, path, BuildPreset::default(), cache)
+        Self::from_text_cached(&text, path, choose, cache)
     }
 
     /// Resolves scene text; `path` names it in messages and anchors relative mesh paths.
     pub fn from_text(text: &str, path: &Path, preset: BuildPreset) -> Result<Self, TracerError> {
-        Self::from_text_cached(text, path, preset, None)
+        Self::from_text_cached(text, path, |_, _, _| preset, None)
     }
 
-    /// Resolves scene text as [`Scene::from_text`] does, through a cache.
+    /// Resolves scene text as [`Scene::from_text`] does, through a cache, with the preset
+    /// `choose` picks.
     pub fn from_text_cached(
         text: &str,
         path: &Path,
-        preset: BuildPreset,
+        choose: impl FnOnce(&Settings, &[SceneLight], usize) -> BuildPreset,
         mesh_cache: Option<&Cache>,
     ) -> Result<Self, TracerError> {
         let start = Instant::now();
@@ -235,6 +246,7 @@ impl Scene {
             time: cache.time,
         };
         let load_time = start.elapsed();
+        let preset = choose(&settings, &lights, geometry.triangles.len());
         let bvh = Bvh::build_cached(geometry, preset, mesh_cache)?;
         if let Some(c) = mesh_cache {
             warnings.extend(c.take_warnings());
