@@ -447,7 +447,8 @@ fn load(
     } else {
         let obj = geometry::load_obj(path).map_err(|e| Failure::input(e.to_string()))?;
         let mut g = SceneGeometry::new();
-        g.add("mesh", &obj.mesh, 0);
+        // A bare mesh is shaded with the one grey material, whatever its MTL says.
+        g.add("mesh", &obj.mesh.with_material(0), 0);
         let bounds = g.bounds().ok_or_else(no_geometry)?;
         let bvh = Bvh::build(g, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?;
         let setup = peer_setup(bounds, args);

@@ -433,3 +433,24 @@ fn a_second_render_reads_the_cache_and_makes_the_same_picture() {
         String::from_utf8_lossy(&o.stdout)
     );
 }
+
+#[test]
+fn bench_renders_a_bare_mesh_of_many_materials() {
+    // The Cornell box's OBJ names eight MTL materials; a bare mesh is shaded with one.
+    let obj = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.obj");
+    let o = penumbra(&[
+        "bench",
+        obj.to_str().unwrap(),
+        "--workload",
+        "render",
+        "--repeats",
+        "1",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
