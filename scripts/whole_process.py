@@ -6,7 +6,8 @@ machine's slow spells fall on every program alike.
 
 penumbra runs three ways: with no cache (a first render, loading and building), writing a
 fresh cache (a first render as a user gets it by default), and from a warm cache (a second
-render: another camera or light, the same meshes). Prints a Markdown table of medians and the
+render: another camera or light, the same meshes), in an order that turns round by round.
+Prints a Markdown table of medians and the
 median per-round ratios against POV-Ray.
 
 Usage: scripts/whole_process.py [--rounds N] [MESH ...]   (needs `apt-get install povray`)
@@ -96,15 +97,18 @@ def main():
                 toml = os.path.join(work, f"{name}.toml")
                 penumbra_scene(mesh, scene, toml)
                 png = os.path.join(work, f"{name}.png")
-                cache = os.path.join(work, f"cache-{name}")
-                shutil.rmtree(cache, ignore_errors=True)
+                fresh = os.path.join(work, f"fresh-{name}")
+                warm = os.path.join(work, f"warm-{name}")
                 base = [PENUMBRA, "render", toml, "-q", "-o", png, "--threads", str(t)]
-                runs = {
-                    "POV-Ray": pov,
-                    "no cache": timed(base + ["--no-cache"]),
-                    "writing the cache": timed(base + ["--cache", cache]),
-                    "from the cache": timed(base + ["--cache", cache]),
-                }
+                if r == 0:
+                    timed(base + ["--cache", warm])  # fills the warm cache, untimed
+                variants = [("no cache", ["--no-cache"]), ("writing the cache", ["--cache", fresh]),
+                            ("from the cache", ["--cache", warm])]
+                runs = {"POV-Ray": pov}
+                # In turn, a different one first each round: the first after POV-Ray ran slower.
+                for k, flags in variants[r % 3:] + variants[:r % 3]:
+                    shutil.rmtree(fresh, ignore_errors=True)
+                    runs[k] = timed(base + flags)
                 for k, s in runs.items():
                     times.setdefault((t, k), []).append(s)
                 print(json.dumps({"mesh": name, "round": r, "threads": t, **runs}), flush=True)

@@ -151,16 +151,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             .collect()
     };
     let (mut scene, (lo, hi), setup, load) = load(&args.input, args)?;
-    let b = *scene.bvh.stats();
+    let triangles = scene.bvh.stats().triangles;
     let report = Report {
         json: args.json,
         label: label(&args.input),
     };
     report.line(
-        json!({"event": "mesh", "file": args.input.display().to_string(), "triangles": b.triangles,
+        json!({"event": "mesh", "file": args.input.display().to_string(), "triangles": triangles,
         "load_s": load.as_secs_f64(), "bbox_min": lo.to_array(), "bbox_max": hi.to_array()}),
     );
-    let builds = build_times(&scene, args);
+    let builds = build_times(&mut scene, args)?;
+    let b = *scene.bvh.stats();
     report.line(json!({"event": "build", "preset": args.bvh_preset.name(), "best_s": builds.best.as_secs_f64(),
         "median_s": builds.median.as_secs_f64(), "binary_bvh_s": builds.binary.as_secs_f64(), "nodes": b.nodes, "depth": b.depth, "sah_cost": b.sah_cost}));
     let np = args.width as usize * args.height as usize;
@@ -394,20 +395,27 @@ fn soft<'a>(
 }
 
 /// Builds the BVH again `--repeats` times, at least 3, to time it (the first came with loading).
-fn build_times(scene: &Scene, args: &BenchArgs) -> Timing {
-    let geometry = scene.bvh.geometry().clone();
-    let runs: Vec<(Duration, Duration)> = (0..args.repeats.max(3))
-        .map(|_| {
-            Bvh::build(geometry.clone(), args.bvh_preset)
-                .map(|b| (b.stats().build_time, b.stats().binary_build_time))
-                .unwrap_or_default()
-        })
-        .collect();
-    Timing {
+fn build_times(scene: &mut Scene, args: &BenchArgs) -> Result<Timing, Failure> {
+    // One tree at a time: the scene's is taken apart for its triangles, each timed build's
+    // taken apart for the next, and the last kept as the scene's.
+    let placeholder = Bvh::build(SceneGeometry::new(), args.bvh_preset).expect("an empty tree");
+    let mut geometry = std::mem::replace(&mut scene.bvh, placeholder).into_geometry();
+    let repeats = args.repeats.max(3);
+    let mut runs: Vec<(Duration, Duration)> = Vec::with_capacity(repeats);
+    for k in 0..repeats {
+        let b = Bvh::build(geometry, args.bvh_preset).map_err(|e| Failure::input(e.to_string()))?;
+        runs.push((b.stats().build_time, b.stats().binary_build_time));
+        if k + 1 == repeats {
+            scene.bvh = b;
+            break;
+        }
+        geometry = b.into_geometry();
+    }
+    Ok(Timing {
         // The binary-BVH part of the fastest build.
         binary: runs.iter().min().map_or(Duration::ZERO, |r| r.1),
         ..Timing::of(runs.iter().map(|r| r.0).collect())
-    }
+    })
 }
 
 /// Loads a mesh or scene, with its bounds and the peer's set-up for them. The bounds are those

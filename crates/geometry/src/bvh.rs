@@ -107,6 +107,11 @@ impl Bvh {
         Ok(bvh)
     }
 
+    /// The triangles, the hierarchy dropped.
+    pub fn into_geometry(self) -> SceneGeometry {
+        self.geometry
+    }
+
     /// The eight-wide hierarchy.
     pub(crate) fn wide(&self) -> &Wide {
         &self.wide
