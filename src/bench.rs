@@ -453,7 +453,8 @@ fn load(
         };
         (scene, bounds, setup)
     } else {
-        let obj = geometry::load_obj(path).map_err(|e| Failure::input(e.to_string()))?;
+        let obj =
+            geometry::load_mesh_cached(path, None).map_err(|e| Failure::input(e.to_string()))?;
         let mut g = SceneGeometry::new();
         // A bare mesh is shaded with the one grey material, whatever its MTL says.
         g.add("mesh", &obj.mesh.with_material(0), 0);

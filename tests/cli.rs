@@ -454,3 +454,37 @@ fn bench_renders_a_bare_mesh_of_many_materials() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_scene_renders_a_ply_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("tet.ply"),
+        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+         property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n\
+         0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+    )
+    .unwrap();
+    let scene = dir.path().join("s.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\neye = [2, 2, 3]\ntarget = [0.3, 0.3, 0.3]\n[image]\nwidth = 24\nheight = 16\n\
+         [[objects]]\nmesh = \"tet.ply\"\n[[lights]]\ntype = \"point\"\nposition = [3, 3, 3]\ncolor = [1, 1, 1]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("t.png");
+    let o = penumbra(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--no-cache",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_luma8();
+    // The tetrahedron covers the middle of the frame, lit; the corner is background.
+    assert!(
+        img.get_pixel(12, 8)[0] > img.get_pixel(0, 0)[0],
+        "the mesh is seen"
+    );
+}

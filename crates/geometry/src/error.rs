@@ -14,6 +14,14 @@ pub enum ObjError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// A binary file's content is malformed (no line to name).
+    #[error("{path}: {message}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What was found and what was expected.
+        message: String,
+    },
     /// A statement on a given line is malformed or refers to something that does not exist.
     #[error("{path}:{line}: {message}")]
     Parse {

@@ -37,6 +37,21 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
     load_obj_cached(path, None)
 }
 
+/// Loads a mesh file: a PLY ([`crate::load_ply`]) for `.ply` and `.ply.gz`, else an OBJ through
+/// the cache ([`load_obj_cached`]).
+pub fn load_mesh_cached(
+    path: impl AsRef<Path>,
+    cache: Option<&Cache>,
+) -> Result<LoadedObj, ObjError> {
+    let path = path.as_ref();
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    if name.ends_with(".ply") || name.ends_with(".ply.gz") {
+        crate::ply::load_ply(path)
+    } else {
+        load_obj_cached(path, cache)
+    }
+}
+
 /// Loads an OBJ file as [`load_obj`] does, through a cache: a file loaded before (the same
 /// bytes, the same MTL texts) is read back from it instead of parsed.
 pub fn load_obj_cached(

@@ -28,7 +28,7 @@ pub(crate) fn object_mesh(
                 }
             }
             let full = ctx.path.parent().unwrap_or(Path::new(".")).join(file);
-            let obj = geometry::load_obj_cached(&full, ctx.cache)
+            let obj = geometry::load_mesh_cached(&full, ctx.cache)
                 .map_err(|e| err("mesh", e.to_string()))?;
             warnings.extend(obj.warnings);
             let name = Path::new(file)
