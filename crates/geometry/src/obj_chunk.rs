@@ -82,6 +82,8 @@ impl Chunk {
     /// Parses `text`, a whole number of lines; with `counts`, face indices are checked against
     /// the file's vertex counts as well, so that an index error gets its line and message.
     pub fn parse(text: &str, counts: Option<&Counts>) -> Chunk {
+        // A byte-order mark (as some Windows tools write) is not part of the first statement.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut chunk = Chunk {
             positions: Vec::with_capacity(text.len() / 40),
             ..Chunk::default()

@@ -263,3 +263,16 @@ fn a_junk_or_faraway_material_library_is_a_warning() {
         up.warnings
     );
 }
+
+#[test]
+fn a_byte_order_mark_and_windows_line_ends_are_read_past() {
+    let obj = load_obj_str(
+        "\u{feff}v 0 0 0\r\nv 1 0 0\r\nv 0 1 \\\r\n0\r\nf 1 2 3\r\n",
+        Path::new("bom.obj"),
+        Path::new("."),
+    )
+    .unwrap();
+    assert_eq!(obj.mesh.triangles.len(), 1);
+    assert_eq!(obj.mesh.positions[0], geometry::Vec3::ZERO);
+    assert_eq!(obj.mesh.positions[2], geometry::Vec3::Y);
+}
