@@ -197,7 +197,9 @@ fn load_and_render(
             geometry::BuildPreset::for_rays(rays * (1.0 + shadow_rays as f64), triangles)
         })
     };
-    let scene = Scene::load_choosing(&a.scene, a.cache.cache().as_ref(), choose)?;
+    // Kept to the end: the cache files are written while the frame renders.
+    let cache = a.cache.cache();
+    let scene = Scene::load_choosing(&a.scene, cache.as_ref(), choose)?;
     // Warnings are printed even with --quiet, which silences progress and summaries only.
     for w in &scene.warnings {
         eprintln!("warning: {w}");
@@ -219,6 +221,9 @@ fn load_and_render(
     };
     let (film, stats) = tracer::render(&scene, &options)?;
     bar.finish_and_clear();
+    for w in cache.iter().flat_map(|c| c.finish()) {
+        eprintln!("warning: {w}");
+    }
     Ok((scene, settings, film, stats))
 }
 
