@@ -7,11 +7,7 @@ use tracer::Scene;
 
 /// Prints the scene's triangles, materials, lights, bounds and BVH statistics.
 pub fn info(args: &InfoArgs) -> Result<(), Failure> {
-    let cache = args.cache.cache();
-    let scene = Scene::load_cached(&args.scene, cache.as_ref())?;
-    for w in cache.iter().flat_map(|c| c.finish()) {
-        eprintln!("warning: {w}");
-    }
+    let scene = Scene::load_cached(&args.scene, args.cache.cache().as_ref())?;
     let b = scene.bvh.stats();
     let g = scene.bvh.geometry();
     println!("scene       {}", scene.path.display());

@@ -197,9 +197,7 @@ fn load_and_render(
             geometry::BuildPreset::for_rays(rays * (1.0 + shadow_rays as f64), triangles)
         })
     };
-    // Kept to the end: the cache files are written while the frame renders.
-    let cache = a.cache.cache();
-    let scene = Scene::load_choosing(&a.scene, cache.as_ref(), choose)?;
+    let scene = Scene::load_choosing(&a.scene, a.cache.cache().as_ref(), choose)?;
     // Warnings are printed even with --quiet, which silences progress and summaries only.
     for w in &scene.warnings {
         eprintln!("warning: {w}");
@@ -221,9 +219,6 @@ fn load_and_render(
     };
     let (film, stats) = tracer::render(&scene, &options)?;
     bar.finish_and_clear();
-    for w in cache.iter().flat_map(|c| c.finish()) {
-        eprintln!("warning: {w}");
-    }
     Ok((scene, settings, film, stats))
 }
 

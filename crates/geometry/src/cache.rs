@@ -4,15 +4,14 @@
 //! XXH3-64 checksum), a table of section lengths, then the sections, each on a 64-byte
 //! boundary so that a memory-mapped file is read in place. A file whose header, length or
 //! checksum is wrong is not trusted: its step runs again, with a warning, and rewrites it. Files
-//! are written on a thread of their own while the caller goes on (building, rendering), to a
-//! temporary name then renamed, so a reader never sees half of one; [`Cache::finish`] waits.
+//! are written to a temporary name and renamed, so a reader never sees half of one.
 
 use memmap2::Mmap;
 use std::fs::File;
 use std::io::{Seek, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
 /// The layout's version: bump it when a section changes.
@@ -24,12 +23,11 @@ const HEADER: usize = 64;
 /// Sections start on multiples of this.
 const ALIGN: usize = 64;
 
-/// Where cache files are kept, the writes under way, and the warnings since last asked.
+/// Where cache files are kept, and the warnings about them since last asked.
 #[derive(Debug)]
 pub struct Cache {
     dir: PathBuf,
-    warnings: Arc<Mutex<Vec<String>>>,
-    writing: Mutex<Vec<std::thread::JoinHandle<()>>>,
+    warnings: Mutex<Vec<String>>,
 }
 
 /// A key hasher seeded with the format, penumbra's version and the kind of step.
@@ -95,8 +93,7 @@ impl Cache {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Cache {
             dir: dir.into(),
-            warnings: Arc::default(),
-            writing: Mutex::default(),
+            warnings: Mutex::new(Vec::new()),
         }
     }
 
@@ -117,21 +114,9 @@ impl Cache {
         &self.dir
     }
 
-    /// The warnings since last asked (damaged files found, files that could not be written),
-    /// without waiting for the writes under way.
+    /// The warnings since last asked (damaged files found, files that could not be written).
     pub fn take_warnings(&self) -> Vec<String> {
         std::mem::take(&mut *self.warnings.lock().expect("no panics holding it"))
-    }
-
-    /// Waits for every write under way; then the warnings since last asked.
-    pub fn finish(&self) -> Vec<String> {
-        let writing = std::mem::take(&mut *self.writing.lock().expect("no panics holding it"));
-        for w in writing {
-            if w.join().is_err() {
-                self.warn("a cache file's writer failed".into());
-            }
-        }
-        self.take_warnings()
     }
 
     /// Records a warning.
@@ -177,31 +162,12 @@ impl Cache {
         }
     }
 
-    /// Stores sections under a key, on a thread of its own (the bytes copied for it); a
-    /// failure is a warning.
+    /// Stores sections under a key; a failure is a warning.
     pub(crate) fn write(&self, kind: &str, key: u128, sections: &[&[u8]]) {
         let path = self.path_of(kind, key);
-        let (dir, kind) = (self.dir.clone(), kind.to_string());
-        let owned: Vec<Vec<u8>> = sections.iter().map(|s| s.to_vec()).collect();
-        let warnings = Arc::clone(&self.warnings);
-        let writer = std::thread::spawn(move || {
-            let sections: Vec<&[u8]> = owned.iter().map(Vec::as_slice).collect();
-            if let Err(e) = write_file(&dir, &path, &kind, key, &sections) {
-                let message = format!("cannot write cache file {}: {e}", path.display());
-                warnings.lock().expect("no panics holding it").push(message);
-            }
-        });
-        self.writing
-            .lock()
-            .expect("no panics holding it")
-            .push(writer);
-    }
-}
-
-impl Drop for Cache {
-    /// Waits for the writes under way, so that none is cut short when the program ends.
-    fn drop(&mut self) {
-        self.finish();
+        if let Err(e) = write_file(&self.dir, &path, kind, key, sections) {
+            self.warn(format!("cannot write cache file {}: {e}", path.display()));
+        }
     }
 }
 

@@ -57,10 +57,9 @@ fn a_tree_read_back_answers_as_the_fresh_build() {
     for preset in [BuildPreset::Fastest, BuildPreset::Fast] {
         let fresh = Bvh::build(scene(), preset).unwrap();
         let first = Bvh::build_cached(scene(), preset, Some(&cache)).unwrap();
-        assert!(!first.stats().cached, "{preset:?}");
-        assert_eq!(cache.finish(), Vec::<String>::new());
         let again = Bvh::build_cached(scene(), preset, Some(&cache)).unwrap();
-        assert!(again.stats().cached, "{preset:?}");
+        assert!(!first.stats().cached && again.stats().cached, "{preset:?}");
+        assert_eq!(cache.take_warnings(), Vec::<String>::new());
         assert_eq!(again.stats().sah_cost, fresh.stats().sah_cost);
         assert_eq!(
             (again.stats().nodes, again.stats().depth),
@@ -102,7 +101,6 @@ fn a_damaged_or_foreign_tree_file_is_rebuilt_with_a_warning() {
     let cache = Cache::new(dir.path());
     let fresh = Bvh::build(scene(), BuildPreset::Fast).unwrap();
     Bvh::build_cached(scene(), BuildPreset::Fast, Some(&cache)).unwrap();
-    cache.finish();
     let path = file_of(dir.path(), "bvh-");
     let good = std::fs::read(&path).unwrap();
     let mut flipped = good.clone();
@@ -119,7 +117,7 @@ fn a_damaged_or_foreign_tree_file_is_rebuilt_with_a_warning() {
         std::fs::write(&path, &bytes).unwrap();
         let bvh = Bvh::build_cached(scene(), BuildPreset::Fast, Some(&cache)).unwrap();
         assert!(!bvh.stats().cached, "{what}: trusted");
-        let warnings = cache.finish();
+        let warnings = cache.take_warnings();
         assert!(
             warnings.len() == 1 && warnings[0].contains("damaged or foreign"),
             "{what}: {warnings:?}"
@@ -136,7 +134,6 @@ fn a_damaged_or_foreign_tree_file_is_rebuilt_with_a_warning() {
     // A sound file of another kind under this name: refused for its kind.
     let mesh_file = {
         load_obj_cached(data("bunny/bunny-npm-lowres.obj"), Some(&cache)).unwrap();
-        cache.finish();
         file_of(dir.path(), "obj-")
     };
     std::fs::copy(&mesh_file, &path).unwrap();
@@ -146,7 +143,7 @@ fn a_damaged_or_foreign_tree_file_is_rebuilt_with_a_warning() {
             .stats()
             .cached
     );
-    assert!(cache.finish()[0].contains("not a `bvh` file"));
+    assert!(cache.take_warnings()[0].contains("not a `bvh` file"));
 }
 
 /// Asserts two meshes are the same, bit for bit.
@@ -186,13 +183,12 @@ fn a_mesh_read_back_is_the_mesh_loaded() {
     ] {
         let fresh = load_obj(data(rel)).unwrap();
         load_obj_cached(data(rel), Some(&cache)).unwrap();
-        cache.finish();
         let back = load_obj_cached(data(rel), Some(&cache)).unwrap();
         assert!(same_mesh(&back.mesh, &fresh.mesh), "{rel}");
         assert_eq!(back.materials, fresh.materials, "{rel}");
         assert_eq!(back.warnings, fresh.warnings, "{rel}");
     }
-    assert_eq!(cache.finish(), Vec::<String>::new());
+    assert_eq!(cache.take_warnings(), Vec::<String>::new());
 }
 
 #[test]
@@ -208,12 +204,10 @@ fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
     )
     .unwrap();
     let first = load_obj_cached(&obj, Some(&cache)).unwrap();
-    cache.finish();
     assert_eq!(first.mesh.material_ids, vec![1]);
     // The library now defines blue first: the cached material indices would be wrong.
     std::fs::write(&mtl, "newmtl blue\nKd 0 0 1\nnewmtl red\nKd 1 0 0\n").unwrap();
     let second = load_obj_cached(&obj, Some(&cache)).unwrap();
-    cache.finish();
     assert_eq!(second.mesh.material_ids, vec![0]);
     assert_eq!(second.materials[0].name, "blue");
     // A changed mesh is another entry.
@@ -226,7 +220,6 @@ fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
         load_obj_cached(&obj, Some(&cache)).unwrap().mesh.positions[1],
         Vec3::new(2.0, 0.0, 0.0)
     );
-    cache.finish();
     // Damage to a mesh file: a warning, the mesh loaded, the file rewritten.
     let cached = std::fs::read_dir(dir.path().join("cache"))
         .unwrap()
@@ -238,7 +231,7 @@ fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
     }
     let again = load_obj_cached(&obj, Some(&cache)).unwrap();
     assert_eq!(again.mesh.positions[1], Vec3::new(2.0, 0.0, 0.0));
-    let warnings = cache.finish();
+    let warnings = cache.take_warnings();
     assert!(
         warnings.iter().any(|w| w.contains("damaged or foreign")),
         "{warnings:?}"
@@ -247,5 +240,5 @@ fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
     // An unwritable folder: a warning, the mesh still loaded.
     let blocked = Cache::new(obj.join("not-a-folder"));
     assert!(load_obj_cached(&obj, Some(&blocked)).is_ok());
-    assert!(blocked.finish()[0].contains("cannot write cache file"));
+    assert!(blocked.take_warnings()[0].contains("cannot write cache file"));
 }
