@@ -119,6 +119,22 @@ fn compare_and_info_run_end_to_end() {
         text.contains("triangles   32") && text.contains("ceiling") && text.contains("bvh"),
         "{text}"
     );
+    // The memory line's parts add up to its total (to its printed precision).
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("memory"))
+        .expect("a memory line");
+    let numbers: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let (total, parts) = numbers.split_first().unwrap();
+    assert_eq!(parts.len(), 5, "{line}");
+    assert!((parts.iter().sum::<f64>() - total).abs() <= 0.3, "{line}");
+    assert!(
+        text.contains("peak") || !cfg!(target_os = "linux"),
+        "{text}"
+    );
 }
 
 /// Writes a scene next to a copy of nothing else; returns its path.

@@ -86,12 +86,32 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
         );
     }
     let total = b.bvh_bytes + b.mesh_bytes + t.bytes;
+    let mib = |n: usize| n as f64 / (1024.0 * 1024.0);
+    let lanes = b.bvh_bytes - b.node_bytes - b.leaf_bytes;
     println!(
-        "memory      {:.1} MiB in all (BVH, mesh and textures)",
-        total as f64 / (1024.0 * 1024.0)
+        "memory      {:.1} MiB in all: BVH nodes {:.1}, leaf triangles {:.1}, their attributes in tree order {:.1}, the scene's vertices and triangles {:.1}, textures {:.1}",
+        mib(total),
+        mib(b.node_bytes),
+        mib(b.leaf_bytes),
+        mib(lanes),
+        mib(b.mesh_bytes),
+        mib(t.bytes)
     );
+    if let Some(kib) = peak_resident_kib() {
+        println!(
+            "peak        {:.1} MiB resident (the loader's and the build's temporaries included)",
+            kib as f64 / 1024.0
+        );
+    }
     for w in &scene.warnings {
         println!("warning     {w}");
     }
     Ok(())
+}
+
+/// The process's peak resident memory (Linux's VmHWM), in KiB.
+fn peak_resident_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }

@@ -93,6 +93,8 @@ impl Bvh {
                 binary_build_time: binary_time,
                 sah_cost,
                 bvh_bytes: 0,
+                node_bytes: 0,
+                leaf_bytes: 0,
                 mesh_bytes: geometry.bytes(),
                 cached,
             },
@@ -100,9 +102,11 @@ impl Bvh {
             wide,
             lane_info,
         };
-        bvh.stats.bvh_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node8>()
-            + bvh.wide.groups.len() * size_of::<Tri4>()
-            + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>()
+        bvh.stats.node_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node8>();
+        bvh.stats.leaf_bytes = bvh.wide.groups.len() * size_of::<Tri4>()
+            + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>();
+        bvh.stats.bvh_bytes = bvh.stats.node_bytes
+            + bvh.stats.leaf_bytes
             + bvh.lane_info.len() * size_of::<TriangleInfo>();
         Ok(bvh)
     }

@@ -23,6 +23,10 @@ pub struct BvhStats {
     pub sah_cost: f32,
     /// Bytes held by the nodes, the packed leaf triangles and their triangle indices.
     pub bvh_bytes: usize,
+    /// Of which the eight-wide nodes.
+    pub node_bytes: usize,
+    /// Of which the four-triangle groups and their lanes' triangle numbers.
+    pub leaf_bytes: usize,
     /// Bytes held by the scene's vertex and triangle attributes.
     pub mesh_bytes: usize,
     /// Whether the tree was read from the cache rather than built (`build_time` is then the
