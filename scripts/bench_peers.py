@@ -142,7 +142,7 @@ def main():
     print("\n".join(rays))
     print("\n| mesh | threads | shaded frame / trace-only |\n|---|---|---|")
     print("\n".join(render))
-    print("\n| mesh | Embree build, best of 3 and 4 (s, 2 threads) | tinybvh BuildHQ (s) | penumbra default build, fast (s) | fast / Embree | penumbra fastest (s) | fastest / Embree |")
+    print("\n| mesh | Embree build, best of 3 and 4 (s, 2 threads) | tinybvh BuildHQ (s) | penumbra bench build, its --bvh-preset (medium by default) (s) | / Embree | penumbra fastest (s) | fastest / Embree |")
     print("|---|---|---|---|---|---|---|")
     print("\n".join(builds))
     print("\n| mesh | Embree 3 peak RSS (MiB) | Embree 4 | tinybvh | penumbra bench |\n|---|---|---|---|---|")

@@ -38,8 +38,8 @@ pub struct BenchArgs {
     /// Image height.
     #[arg(long, default_value_t = 1024)]
     pub height: u32,
-    /// obvhs build preset: fastest, very-fast, fast (the default, as `render` builds), medium, slow, very-slow.
-    #[arg(long, default_value = "fast", value_parser = |s: &str| s.parse::<BuildPreset>())]
+    /// obvhs build preset: fastest, very-fast, fast, medium (the default: the best tree short of pre-splits, for rays per second), slow, very-slow.
+    #[arg(long, default_value = "medium", value_parser = |s: &str| s.parse::<BuildPreset>())]
     pub bvh_preset: BuildPreset,
     /// Timed runs after the warm-up.
     #[arg(long, default_value_t = 5)]

@@ -13,8 +13,8 @@ pub enum BuildPreset {
     Fastest,
     /// As fastest, plus a little reinsertion.
     VeryFast,
-    /// PLOC search radius 6 (the default: traversal within 1–2 % of `medium`'s, in two thirds
-    /// of its build time).
+    /// PLOC search radius 6 (the default: on the scanned meshes, traversal within 1–2 % of
+    /// `medium`'s in two thirds of its build time; 9 % behind it for Šibenik's incoherent rays).
     #[default]
     Fast,
     /// PLOC search radius 14: the best tree short of pre-splits.
@@ -37,15 +37,19 @@ impl BuildPreset {
     ];
 
     /// The preset whose build and traversal take least time together for a frame of `rays`
-    /// rays over `triangles` triangles: `fastest` below 16 rays per triangle, else the default.
-    /// Measured on the full dragon (two threads): `fastest` builds in 0.20 s against 0.31 s (126
-    /// ns per triangle less) and traces 11–13 % slower (2 ns more per coherent ray, 13 ns per
-    /// incoherent one), so it pays below 10–60 rays per triangle.
+    /// rays over `triangles` triangles: `fastest` below 16 rays per triangle, `fast` below 256,
+    /// `medium` from there. Measured on two threads: `fastest` builds the full dragon 126 ns per
+    /// triangle quicker than `fast` and traces 11–13 % slower (2 ns more per coherent ray, 13
+    /// per incoherent one); `medium` builds 218 ns per triangle slower than `fast` and traces
+    /// 1–2 % faster on the scans but 9 % faster for Šibenik's incoherent rays (6 ns a ray).
     pub fn for_rays(rays: f64, triangles: usize) -> Self {
-        if rays < 16.0 * triangles as f64 {
+        let per_triangle = rays / triangles.max(1) as f64;
+        if per_triangle < 16.0 && triangles > 0 {
             Self::Fastest
+        } else if per_triangle < 256.0 {
+            Self::Fast
         } else {
-            Self::default()
+            Self::Medium
         }
     }
 
@@ -116,10 +120,16 @@ mod tests {
         assert_eq!(BuildPreset::for_rays(2.1e6, 871_306), BuildPreset::Fastest);
         // The bunny at the same: 30 per triangle.
         assert_eq!(BuildPreset::for_rays(2.1e6, 69_451), BuildPreset::Fast);
+        // Šibenik at 1024², 16 samples, two lights: 680 per triangle.
+        assert_eq!(BuildPreset::for_rays(5.0e7, 73_556), BuildPreset::Medium);
         assert_eq!(
             BuildPreset::for_rays(16.0 * 1000.0, 1000),
-            BuildPreset::default()
+            BuildPreset::Fast
         );
-        assert_eq!(BuildPreset::for_rays(0.0, 0), BuildPreset::default());
+        assert_eq!(
+            BuildPreset::for_rays(256.0 * 1000.0, 1000),
+            BuildPreset::Medium
+        );
+        assert_eq!(BuildPreset::for_rays(0.0, 0), BuildPreset::Fast);
     }
 }
