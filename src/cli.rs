@@ -153,4 +153,7 @@ pub struct InfoArgs {
     pub scene: PathBuf,
     #[command(flatten)]
     pub cache: CacheArgs,
+    /// obvhs build preset (default: the one `render` picks for the scene as its file gives it).
+    #[arg(long, value_parser = |s: &str| s.parse::<geometry::BuildPreset>())]
+    pub bvh_preset: Option<geometry::BuildPreset>,
 }

@@ -432,6 +432,9 @@ fn a_second_render_reads_the_cache_and_makes_the_same_picture() {
         (std::fs::read(&out).unwrap(), stderr(&o))
     };
     let c = cache.to_str().unwrap();
+    // One preset for every run, so that `info` asks for the tree the renders built.
+    let render =
+        |out: &str, extra: &[&str]| render(out, &[extra, &["--bvh-preset", "fast"]].concat());
     let (first, said) = render("a.png", &["--cache", c]);
     assert!(!said.contains("from the cache"), "{said}");
     let files = std::fs::read_dir(&cache).unwrap().count();
@@ -442,7 +445,7 @@ fn a_second_render_reads_the_cache_and_makes_the_same_picture() {
     let (third, said) = render("c.png", &["--no-cache"]);
     assert!(!said.contains("from the cache"), "{said}");
     assert_eq!(first, third);
-    let o = penumbra(&["info", &cornell(), "--cache", c]);
+    let o = penumbra(&["info", &cornell(), "--cache", c, "--bvh-preset", "fast"]);
     assert!(
         String::from_utf8_lossy(&o.stdout).contains("read from the cache"),
         "{}",

@@ -7,7 +7,11 @@ use tracer::Scene;
 
 /// Prints the scene's triangles, materials, lights, bounds and BVH statistics.
 pub fn info(args: &InfoArgs) -> Result<(), Failure> {
-    let scene = Scene::load_cached(&args.scene, args.cache.cache().as_ref())?;
+    // The tree `render` builds for the scene as its file gives it.
+    let choose = |s: &tracer::Settings, lights: &[tracer::SceneLight], triangles: usize| {
+        super::preset_for(args.bvh_preset, s, lights, true, triangles)
+    };
+    let scene = Scene::load_choosing(&args.scene, args.cache.cache().as_ref(), choose)?;
     let b = scene.bvh.stats();
     let g = scene.bvh.geometry();
     println!("scene       {}", scene.path.display());

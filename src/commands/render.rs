@@ -181,21 +181,13 @@ fn load_and_render(
     job: Job,
 ) -> Result<(Scene, Settings, Film, RenderStats), Failure> {
     let choose = |file: &Settings, lights: &[tracer::SceneLight], triangles: usize| {
-        a.bvh_preset.unwrap_or_else(|| {
-            // The whole frame's rays, even for a region: every part of a farm render then
-            // builds the tree the whole render builds.
-            let mut s = file.clone();
-            s.width = a.width.unwrap_or(s.width);
-            s.height = a.height.unwrap_or(s.height);
-            s.spp = a.spp.unwrap_or(s.spp);
-            let shadow_rays: u32 = lights
-                .iter()
-                .filter(|l| shadows && l.shadows)
-                .map(|l| l.light.area.as_ref().map_or(1, |area| area.samples))
-                .sum();
-            let rays = s.width as f64 * s.height as f64 * s.spp as f64;
-            geometry::BuildPreset::for_rays(rays * (1.0 + shadow_rays as f64), triangles)
-        })
+        // The whole frame's rays, even for a region: every part of a farm render then builds
+        // the tree the whole render builds.
+        let mut s = file.clone();
+        s.width = a.width.unwrap_or(s.width);
+        s.height = a.height.unwrap_or(s.height);
+        s.spp = a.spp.unwrap_or(s.spp);
+        super::preset_for(a.bvh_preset, &s, lights, shadows, triangles)
     };
     let scene = Scene::load_choosing(&a.scene, a.cache.cache().as_ref(), choose)?;
     // Warnings are printed even with --quiet, which silences progress and summaries only.
