@@ -110,7 +110,8 @@ def main():
                     peers = []
                     for prog in ("Embree 3", "Embree 4", "tinybvh"):
                         for api, mr in rates(got[(r, t, prog)], kind):
-                            # Random rays: single-ray APIs only (as penumbra's streams are).
+                            # Every API a peer reports for this kind (random rays: single
+                            # rays only, the peers having no packets for them).
                             peers.append((mr, f"{prog} {api}"))
                     best = max(peers)
                     ratios.append(ours / best[0])

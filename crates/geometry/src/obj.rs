@@ -61,8 +61,12 @@ pub fn load_obj_cached(
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let key = obj_cache::key(&bytes);
-    if let Some(obj) = cache.and_then(|c| obj_cache::read(c, key, path, dir)) {
+    // Hashed only when there is a cache to look in.
+    let key = cache.map(|_| obj_cache::key(&bytes));
+    if let Some(obj) = cache
+        .zip(key)
+        .and_then(|(c, k)| obj_cache::read(c, k, path, dir))
+    {
         return Ok(obj);
     }
     let (obj, recipe) = if bytes.starts_with(&[0x1f, 0x8b]) {
@@ -73,8 +77,8 @@ pub fn load_obj_cached(
         let text = std::str::from_utf8(&bytes).map_err(|e| io_error(path, invalid(e)))?;
         load_text(text, path, dir)?
     };
-    if let Some(c) = cache {
-        obj_cache::write(c, key, &obj.mesh, &recipe);
+    if let (Some(c), Some(k)) = (cache, key) {
+        obj_cache::write(c, k, &obj.mesh, &recipe);
     }
     Ok(obj)
 }
@@ -168,12 +172,15 @@ fn finish(
     path: &Path,
     dir: &Path,
 ) -> Result<(LoadedObj, Recipe), ObjError> {
-    let mut counts = Vec::with_capacity(chunks.len());
-    let mut total = [0usize; 3];
+    // Each run's vertex counts and first line before it, and the file's counts.
+    let (mut counts, mut lines_before) = (Vec::new(), Vec::new());
+    let (mut total, mut lines) = ([0usize; 3], 0);
     for c in &chunks {
         counts.push(total);
+        lines_before.push(lines);
         let n = c.counts();
         (0..3).for_each(|k| total[k] += n[k]);
+        lines += c.lines;
     }
     let resolved: Vec<bool> = chunks
         .par_iter_mut()
@@ -181,20 +188,24 @@ fn finish(
         .map(|(c, &before)| c.error.is_none() && c.resolve(&Counts { before, total }))
         .collect();
     if let Some(bad) = resolved.iter().position(|ok| !ok) {
-        return Err(first_error(texts, &chunks, bad, path));
+        let stopped = chunks.iter().any(|c| c.error.is_some());
+        let at = Counts {
+            before: counts[bad],
+            total,
+        };
+        return Err(first_error(
+            texts,
+            stopped,
+            bad,
+            at,
+            lines_before[bad],
+            path,
+        ));
     }
-    let lines_before: Vec<usize> = chunks
-        .iter()
-        .scan(0, |n, c| {
-            let before = *n;
-            *n += c.lines;
-            Some(before)
-        })
-        .collect();
     if chunks.iter().all(|c| c.arity.is_empty()) {
         return Err(ObjError::Parse {
             path: path.to_path_buf(),
-            line: chunks.iter().map(|c| c.lines).sum::<usize>().max(1),
+            line: lines.max(1),
             message: "the file has no faces: expected `v` vertex lines and `f` face lines".into(),
         });
     }
@@ -322,27 +333,24 @@ pub(crate) fn complete(
 }
 
 /// The error of run `bad`, the first with a malformed line or an index out of range: the run
-/// parsed again with the file's vertex counts, which finds the line and says what is wrong.
-fn first_error(texts: &[&str], chunks: &[Chunk], bad: usize, path: &Path) -> ObjError {
-    let before = chunks[..bad].iter().fold([0usize; 3], |mut n, c| {
-        (0..3).for_each(|k| n[k] += c.counts()[k]);
-        n
-    });
-    let total = if chunks.iter().any(|c| c.error.is_some()) {
-        // A run that stopped early has not counted its vertices: count the text's.
-        texts.iter().fold([0usize; 3], |mut n, t| {
+/// parsed again with the file's vertex counts `at`, which finds the line and says what is
+/// wrong. When a run `stopped` at an error its counts are short, and the text's are taken.
+fn first_error(
+    texts: &[&str],
+    stopped: bool,
+    bad: usize,
+    mut at: Counts,
+    lines_before: usize,
+    path: &Path,
+) -> ObjError {
+    if stopped {
+        at.total = texts.iter().fold([0usize; 3], |mut n, t| {
             let c = crate::obj_chunk::count_vertices(t);
             (0..3).for_each(|k| n[k] += c[k]);
             n
-        })
-    } else {
-        chunks.iter().fold([0usize; 3], |mut n, c| {
-            (0..3).for_each(|k| n[k] += c.counts()[k]);
-            n
-        })
-    };
-    let lines_before: usize = chunks[..bad].iter().map(|c| c.lines).sum();
-    let again = Chunk::parse(texts[bad], Some(&Counts { before, total }));
+        });
+    }
+    let again = Chunk::parse(texts[bad], Some(&at));
     let (line, message) = match again.error {
         Some(e) => (lines_before + e.line, e.message),
         None => (lines_before + 1, "malformed statement".into()),

@@ -138,15 +138,13 @@ fn decode(s: &Sections) -> Result<(Mesh, Recipe), String> {
     recipe.has_area = has_area;
     let positions = s.values::<Vec3>(0)?.to_vec();
     let n = positions.len();
-    let per_vertex = |i: usize, present: bool| -> Result<(), String> {
-        let len = s.bytes(i).len();
-        let want = if present { n } else { 0 };
-        (len == want * if i == 2 { 8 } else { 12 })
-            .then_some(())
-            .ok_or_else(|| format!("section {i} does not match the vertex count"))
-    };
-    per_vertex(1, has_normals)?;
-    per_vertex(2, has_uvs)?;
+    // One per vertex when present, none when not.
+    let normals = s.values::<Vec3>(1)?;
+    let uvs = s.values::<Vec2>(2)?;
+    if normals.len() != if has_normals { n } else { 0 } || uvs.len() != if has_uvs { n } else { 0 }
+    {
+        return Err("the normals or texture coordinates do not match the vertex count".into());
+    }
     let triangles = s.values::<[u32; 3]>(3)?.to_vec();
     if triangles.iter().flatten().any(|&v| v as usize >= n) {
         return Err("a triangle's vertex is out of range".into());
@@ -169,12 +167,8 @@ fn decode(s: &Sections) -> Result<(Mesh, Recipe), String> {
     }
     let mesh = Mesh {
         positions,
-        normals: has_normals
-            .then(|| s.values::<Vec3>(1).map(<[Vec3]>::to_vec))
-            .transpose()?,
-        uvs: has_uvs
-            .then(|| s.values::<Vec2>(2).map(<[Vec2]>::to_vec))
-            .transpose()?,
+        normals: has_normals.then(|| normals.to_vec()),
+        uvs: has_uvs.then(|| uvs.to_vec()),
         triangles,
         material_ids,
         groups,

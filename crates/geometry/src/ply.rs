@@ -181,12 +181,13 @@ fn mesh_of(name: &str, vertices: &[Vertex], faces: &[Face]) -> Result<Mesh, Stri
         return Err("it has no faces: expected a `face` element with `vertex_indices`".into());
     }
     let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.p)).collect();
-    let normals = match vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
-        true => vertices
+    let normals = if vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
+        vertices
             .iter()
             .map(|v| Vec3::from_array(v.n.map(|x| x.unwrap_or(0.0))).normalize_or_zero())
-            .collect(),
-        false => angle_weighted_normals(&positions, &triangles),
+            .collect()
+    } else {
+        angle_weighted_normals(&positions, &triangles)
     };
     let uvs = vertices
         .iter()

@@ -236,7 +236,8 @@ fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
         warnings.iter().any(|w| w.contains("damaged or foreign")),
         "{warnings:?}"
     );
-    assert!(warnings.iter().all(|w| !w.is_empty()));
+    let folder = dir.path().join("cache").display().to_string();
+    assert!(warnings.iter().all(|w| w.contains(&folder)), "{warnings:?}");
     // An unwritable folder: a warning, the mesh still loaded.
     let blocked = Cache::new(obj.join("not-a-folder"));
     assert!(load_obj_cached(&obj, Some(&blocked)).is_ok());

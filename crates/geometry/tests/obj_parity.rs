@@ -188,32 +188,15 @@ fn statement() -> impl Strategy<Value = String> {
     ]
 }
 
-/// The statements with twelve vertices and six texture coordinates and normals first, so that
-/// every index is in range; faces with a relative index reaching before them are dropped.
+/// The statements after twelve vertices, texture coordinates and normals, so that every index
+/// the generator writes (1 to 12, or −1 to −6) is in range, and a first face.
 fn file(statements: Vec<String>) -> String {
     let mut text = String::from("mtllib m.mtl\n");
     for k in 0..12 {
         text += &format!("v {k} {} {}\nvt 0.{k} 0.5\nvn 0 {k} 1\n", k * k % 7, k % 3);
     }
     text += "usemtl m1\nf 1 2 3\n";
-    let (mut v, mut vt, mut vn) = (12i64, 12i64, 12i64);
     for s in statements {
-        match s.split_whitespace().next() {
-            Some("v") => v += 1,
-            Some("vt") => vt += 1,
-            Some("vn") => vn += 1,
-            Some("f" | "l") => {
-                let ok = s.split_whitespace().skip(1).all(|c| {
-                    c.split('/')
-                        .zip([v, vt, vn])
-                        .all(|(i, n)| i.is_empty() || i.parse::<i64>().unwrap() <= n)
-                });
-                if !ok {
-                    continue;
-                }
-            }
-            _ => {}
-        }
         text += &s;
         text.push('\n');
     }
