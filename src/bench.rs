@@ -38,7 +38,7 @@ pub struct BenchArgs {
     /// Image height.
     #[arg(long, default_value_t = 1024)]
     pub height: u32,
-    /// obvhs build preset: fastest, very-fast, fast, medium (the default: the best tree short of pre-splits, for rays per second), slow, very-slow.
+    /// BVH build preset: morton, fastest, very-fast, fast, medium (the default: the best tree short of pre-splits, for rays per second), slow, very-slow.
     #[arg(long, default_value = "medium", value_parser = |s: &str| s.parse::<BuildPreset>())]
     pub bvh_preset: BuildPreset,
     /// Timed runs after the warm-up.
@@ -412,7 +412,7 @@ fn build_times(scene: &mut Scene, args: &BenchArgs) -> Result<Timing, Failure> {
         geometry = b.into_geometry();
     }
     Ok(Timing {
-        // The binary-BVH part of the fastest build.
+        // The binary-BVH part of the quickest build.
         binary: runs.iter().min().map_or(Duration::ZERO, |r| r.1),
         ..Timing::of(runs.iter().map(|r| r.0).collect())
     })

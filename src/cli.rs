@@ -107,8 +107,9 @@ pub struct RenderSettings {
     /// No progress bar and no summary (warnings are still printed).
     #[arg(long, short)]
     pub quiet: bool,
-    /// obvhs build preset, fastest to very-slow (default: fastest for a frame of fewer than 16
-    /// rays per triangle, where its quicker build outweighs its slower rays; else fast).
+    /// BVH build preset, morton (penumbra's own) then obvhs's fastest to very-slow (default:
+    /// morton for a frame of fewer than 32 rays per triangle, where its quicker build outweighs
+    /// its slower rays; fast below 256; else medium).
     #[arg(long, value_parser = |s: &str| s.parse::<geometry::BuildPreset>())]
     pub bvh_preset: Option<geometry::BuildPreset>,
 }

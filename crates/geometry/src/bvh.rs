@@ -374,23 +374,38 @@ fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
 
 /// The eight-wide tree over the geometry's triangles, and the time obvhs took for the binary one.
 fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Duration), BvhError> {
-    let tris = build_triangles(geometry);
-    if tris.is_empty() {
-        let empty = crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), &tris, None);
+    let n = geometry.triangles.len();
+    if n == 0 {
+        let empty = crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), geometry, None);
         return Ok((empty, Duration::ZERO));
     }
     let t = Instant::now();
+    if preset == BuildPreset::Morton {
+        // The scene's own triangles, read in place: no copy for obvhs.
+        let bvh2 = crate::morton::build(geometry, n);
+        let binary_time = t.elapsed();
+        let w = collapse_checked(&bvh2, geometry, preset)?;
+        return Ok((w, binary_time));
+    }
+    let tris = build_triangles(geometry);
     let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
     let binary_time = t.elapsed();
-    if !Wide::leaves_fit(&bvh2) {
+    let w = collapse_checked(&bvh2, &tris[..], preset)?;
+    Ok((w, binary_time))
+}
+
+/// The eight-wide tree collapsed from `bvh2` over `tris`, if its leaves fit the wide format.
+fn collapse_checked<T: crate::collapse::Corners + ?Sized>(
+    bvh2: &obvhs::bvh2::Bvh2,
+    tris: &T,
+    preset: BuildPreset,
+) -> Result<Wide, BvhError> {
+    if !Wide::leaves_fit(bvh2) {
         return Err(BvhError::TooLarge {
-            triangles: tris.len(),
+            triangles: bvh2.primitive_indices.len(),
         });
     }
-    Ok((
-        crate::collapse::collapse(&bvh2, &tris, preset.plan_beam()),
-        binary_time,
-    ))
+    Ok(crate::collapse::collapse(bvh2, tris, preset.plan_beam()))
 }
 
 /// The scene's triangles as obvhs takes them, in the scene's order.

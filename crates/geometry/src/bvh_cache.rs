@@ -6,7 +6,6 @@
 //! the build packs them (a quarter of the file's size otherwise). Read back, every reference is
 //! checked to lie in bounds and to point forward (no cycle), before the tree is trusted.
 
-use crate::bvh::build_triangles;
 use crate::cache::{Cache, KeyHasher, Lookup, Sections, bytes_of};
 use crate::collapse::pack_groups;
 use crate::huge::HugeArray;
@@ -118,7 +117,7 @@ fn decode(s: &Sections, geometry: &SceneGeometry) -> Result<(Wide, f32), String>
     }
     let wide = Wide {
         nodes: HugeArray::from_slice(&nodes),
-        groups: pack_groups(group_triangles, &build_triangles(geometry)),
+        groups: pack_groups(group_triangles, geometry),
         group_triangles: HugeArray::from_slice(group_triangles),
         depth: meta[0],
         coordinate_bound: [1, 2, 3].map(|k| f32::from_bits(meta[k])),

@@ -17,6 +17,38 @@ use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
+/// Triangles a build reads by index: obvhs's triangles, or the scene's own (its corners read
+/// through its vertex indices, the same values without a copy of them).
+pub(crate) trait Corners: Sync {
+    /// Triangle `i`.
+    fn triangle(&self, i: usize) -> Triangle;
+    /// Asks the cache for triangle `i`, to be read soon.
+    fn prefetch(&self, i: usize);
+}
+
+impl Corners for [Triangle] {
+    #[inline(always)]
+    fn triangle(&self, i: usize) -> Triangle {
+        self[i]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        crate::wide::prefetch(&self[i]);
+    }
+}
+
+impl Corners for crate::SceneGeometry {
+    #[inline(always)]
+    fn triangle(&self, i: usize) -> Triangle {
+        let [v0, v1, v2] = self.corners(i).map(glam::Vec3A::from);
+        Triangle { v0, v1, v2 }
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        crate::wide::prefetch(&self.triangles[i]);
+    }
+}
+
 /// Subtrees with at most this many triangles become a single leaf.
 pub(crate) const PACK: u32 = 4;
 /// Wide levels collapsed before the rest is split into parallel tasks.
@@ -199,18 +231,21 @@ const PACK_AHEAD: usize = 8;
 /// Packs each group's triangles (empty lanes are `u32::MAX`) into its four lanes. The triangles
 /// lie in the scene's order and the groups in the tree's, so each read would miss the cache:
 /// those of the group [`PACK_AHEAD`] later are asked for first, and their misses overlap.
-pub(crate) fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> HugeArray<Tri4> {
+pub(crate) fn pack_groups<T: Corners + ?Sized>(
+    group_triangles: &[[u32; 4]],
+    tris: &T,
+) -> HugeArray<Tri4> {
     HugeArray::from_fn(group_triangles.len(), |g| {
         if let Some(ahead) = group_triangles.get(g + PACK_AHEAD) {
             for &i in ahead.iter().filter(|&&i| i != u32::MAX) {
-                crate::wide::prefetch(&tris[i as usize]);
+                tris.prefetch(i as usize);
             }
         }
         let mut lanes = [RtTriangle::default(); 4];
         let mut n = 0;
         for (lane, &i) in lanes.iter_mut().zip(&group_triangles[g]) {
             if i != u32::MAX {
-                *lane = RtTriangle::from(&tris[i as usize]);
+                *lane = RtTriangle::from(&tris.triangle(i as usize));
                 n += 1;
             }
         }
@@ -220,7 +255,7 @@ pub(crate) fn pack_groups(group_triangles: &[[u32; 4]], tris: &[Triangle]) -> Hu
 
 /// Collapses a binary BVH over `tris` into the eight-wide hierarchy, greedily or, given a beam
 /// width (as a fraction of the root box's diagonal), by the least-cost [`Plan`] for it.
-pub(crate) fn collapse(bvh2: &Bvh2, tris: &[Triangle], optimal: Option<f32>) -> Wide {
+pub(crate) fn collapse<T: Corners + ?Sized>(bvh2: &Bvh2, tris: &T, optimal: Option<f32>) -> Wide {
     let empty = || Wide {
         nodes: HugeArray::default(),
         groups: HugeArray::default(),

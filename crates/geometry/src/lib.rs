@@ -19,6 +19,7 @@ mod hit_rows;
 mod huge;
 mod lane_reduce;
 mod mesh;
+mod morton;
 mod mtl;
 mod mtl_maps;
 mod near_far;

@@ -1,13 +1,17 @@
-//! obvhs's build presets, from the fastest build to the best tree, and the parameters each
-//! passes to obvhs's PLOC builder: always one triangle per binary leaf, since the collapse to
-//! eight wide packs the leaves itself ([`crate::collapse`]).
+//! The build presets, from the fastest build to the best tree: penumbra's Morton-code build
+//! ([`crate::morton`]), then obvhs's, and the parameters each passes to obvhs's PLOC builder:
+//! always one triangle per binary leaf, since the collapse to eight wide packs the leaves
+//! itself ([`crate::collapse`]).
 
 use obvhs::BvhBuildParams;
 use std::str::FromStr;
 
-/// obvhs's build presets, from fastest build to fastest traversal.
+/// The build presets, from fastest build to fastest traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BuildPreset {
+    /// penumbra's linear BVH from sorted Morton codes ([`crate::morton`]) and the least-cost
+    /// collapse: the quickest build and the least memory, for frames of few rays per triangle.
+    Morton,
     /// PLOC with the nearest neighbour only, no reinsertion, the greedy collapse: the fastest
     /// build.
     Fastest,
@@ -27,7 +31,8 @@ pub enum BuildPreset {
 
 impl BuildPreset {
     /// Every preset, in order.
-    pub const ALL: [BuildPreset; 6] = [
+    pub const ALL: [BuildPreset; 7] = [
+        Self::Morton,
         Self::Fastest,
         Self::VeryFast,
         Self::Fast,
@@ -37,15 +42,18 @@ impl BuildPreset {
     ];
 
     /// The preset whose build and traversal take least time together for a frame of `rays`
-    /// rays over `triangles` triangles: `fastest` below 16 rays per triangle, `fast` below 256,
-    /// `medium` from there. Measured on two threads: `fastest` builds the full dragon 126 ns per
-    /// triangle quicker than `fast` and traces 11–13 % slower (2 ns more per coherent ray, 13
-    /// per incoherent one); `medium` builds 218 ns per triangle slower than `fast` and traces
-    /// 1–2 % faster on the scans but 9 % faster for Šibenik's incoherent rays (6 ns a ray).
+    /// rays over `triangles` triangles: `morton` below 32 rays per triangle, `fast` below 256,
+    /// `medium` from there. Measured on one thread: `morton` builds the full dragon 250 ns per
+    /// triangle quicker than `fast` and traces 4–9 % slower (2–3 ns more per coherent ray, 15
+    /// per incoherent one), so it pays below 17–100 rays per triangle there; on Šibenik's
+    /// interior (large walls, where Morton order serves worst) it builds 230–280 ns per
+    /// triangle quicker and traces 8–10 ns slower per coherent ray: even at about 25–30. `medium` builds
+    /// 218 ns per triangle slower than `fast` (two threads) and traces 1–2 % faster on the
+    /// scans but 9 % faster for Šibenik's incoherent rays (6 ns a ray).
     pub fn for_rays(rays: f64, triangles: usize) -> Self {
         let per_triangle = rays / triangles.max(1) as f64;
-        if per_triangle < 16.0 && triangles > 0 {
-            Self::Fastest
+        if per_triangle < 32.0 && triangles > 0 {
+            Self::Morton
         } else if per_triangle < 256.0 {
             Self::Fast
         } else {
@@ -56,6 +64,7 @@ impl BuildPreset {
     /// The preset's name as written on the command line.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Morton => "morton",
             Self::Fastest => "fastest",
             Self::VeryFast => "very-fast",
             Self::Fast => "fast",
@@ -84,7 +93,8 @@ impl BuildPreset {
     /// obvhs's own preset.
     fn obvhs_params(self) -> BvhBuildParams {
         match self {
-            Self::Fastest => BvhBuildParams::fastest_build(),
+            // Morton builds no PLOC tree; its parameters are never read.
+            Self::Morton | Self::Fastest => BvhBuildParams::fastest_build(),
             Self::VeryFast => BvhBuildParams::very_fast_build(),
             Self::Fast => BvhBuildParams::fast_build(),
             Self::Medium => BvhBuildParams::medium_build(),
@@ -117,13 +127,14 @@ mod tests {
     #[test]
     fn a_frame_of_few_rays_per_triangle_takes_the_fastest_build() {
         // The full dragon at 1024², one sample, one shadowed light: 2.1 M rays, 2.4 per triangle.
-        assert_eq!(BuildPreset::for_rays(2.1e6, 871_306), BuildPreset::Fastest);
-        // The bunny at the same: 30 per triangle.
-        assert_eq!(BuildPreset::for_rays(2.1e6, 69_451), BuildPreset::Fast);
+        assert_eq!(BuildPreset::for_rays(2.1e6, 871_306), BuildPreset::Morton);
+        // The bunny at the same: 30 per triangle; at four samples, 121.
+        assert_eq!(BuildPreset::for_rays(2.1e6, 69_451), BuildPreset::Morton);
+        assert_eq!(BuildPreset::for_rays(8.4e6, 69_451), BuildPreset::Fast);
         // Šibenik at 1024², 16 samples, two lights: 680 per triangle.
         assert_eq!(BuildPreset::for_rays(5.0e7, 73_556), BuildPreset::Medium);
         assert_eq!(
-            BuildPreset::for_rays(16.0 * 1000.0, 1000),
+            BuildPreset::for_rays(32.0 * 1000.0, 1000),
             BuildPreset::Fast
         );
         assert_eq!(

@@ -1,0 +1,327 @@
+//! A binary BVH from Morton codes (Karras 2012's linear BVH, built top-down; Embree's
+//! low-quality build is of this kind): each triangle's centroid, scaled into the centroids'
+//! box, is given a Morton code of b bits per axis, its bits interleaved so that sorting the
+//! codes orders the triangles along a Z curve. The code keeps the triangle's index in its low
+//! bits, so that every key differs and the order is a function of the input alone. A range of
+//! the sorted keys is split where its first and last codes first differ (the highest bit of
+//! their exclusive or: the halves of that octree cell), or in its middle where their codes are
+//! equal, down to ranges of at most [`crate::collapse::PACK`] triangles, which become leaves. A
+//! node's box is its children's union. The tree is laid out as obvhs's [`Bvh2`] (the root at 0,
+//! siblings side by side), so that the collapse to eight wide takes it as it takes PLOC's.
+//!
+//! Against PLOC it saves the clustering passes and their buffers: one array of keys, sorted by
+//! radix, and about one node for every 1.25 triangles instead of two.
+
+use crate::collapse::{Corners, PACK};
+use glam::Vec3A;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::node::Bvh2Node;
+use rayon::prelude::*;
+use rdst::RadixSort;
+
+/// Ranges larger than this are split into parallel tasks.
+const PARALLEL_MIN: usize = 8192;
+/// About how many tasks a large build is split into.
+const TASKS: usize = 64;
+
+/// Bits a key keeps for the triangle index, given the triangle count.
+fn index_bits(count: usize) -> u32 {
+    (usize::BITS - count.saturating_sub(1).leading_zeros()).max(1)
+}
+
+/// `x`'s low 21 bits spread out to every third bit.
+fn spread(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    (x | x << 2) & 0x1249_2492_4924_9249
+}
+
+/// The sorted keys: each triangle's Morton code above its index.
+fn sorted_keys<T: Corners + ?Sized>(triangles: &T, n: usize, idx_bits: u32) -> Vec<u64> {
+    let centre = |i: usize| {
+        let t = triangles.triangle(i);
+        (t.v0 + t.v1 + t.v2) * (1.0 / 3.0)
+    };
+    let bounds = (0..n)
+        .into_par_iter()
+        .fold(Aabb::empty, |mut b, i| {
+            b.extend(centre(i));
+            b
+        })
+        .reduce(Aabb::empty, |a, b| a.union(&b));
+    let per_axis = ((64 - idx_bits) / 3).min(21);
+    let cells = ((1u64 << per_axis) - 1) as f32;
+    let extent = bounds.diagonal();
+    // A flat axis (all centroids in one plane) scales to 0, not to a division by zero.
+    let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), cells / extent, Vec3A::ZERO);
+    let mut keys: Vec<u64> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let q = ((centre(i) - bounds.min) * scale).clamp(Vec3A::ZERO, Vec3A::splat(cells));
+            let code = spread(q.x as u64) << 2 | spread(q.y as u64) << 1 | spread(q.z as u64);
+            code << idx_bits | i as u64
+        })
+        .collect();
+    keys.radix_sort_unstable();
+    keys
+}
+
+/// Where range `keys` (longer than one) splits: after the keys below the highest bit at which
+/// its first and last codes differ, or at its middle where the codes are equal.
+fn split(keys: &[u64], idx_bits: u32) -> usize {
+    let differ = (keys[0] ^ keys[keys.len() - 1]) >> idx_bits;
+    if differ == 0 {
+        return keys.len() / 2;
+    }
+    let bit = 1u64 << (63 - differ.leading_zeros() + idx_bits);
+    // The range shares every bit above `bit`: the keys with it set come last.
+    keys.partition_point(|&k| k & bit == 0)
+}
+
+/// What every node of a build reads.
+struct Ctx<'a, T: ?Sized> {
+    triangles: &'a T,
+    keys: &'a [u64],
+    idx_bits: u32,
+}
+
+impl<T: Corners + ?Sized> Ctx<'_, T> {
+    /// The box of the triangles at sorted positions `range`.
+    fn leaf_box(&self, range: std::ops::Range<usize>) -> Aabb {
+        let mask = (1u64 << self.idx_bits) - 1;
+        self.keys[range].iter().fold(Aabb::empty(), |b, &k| {
+            b.union(&self.triangles.triangle((k & mask) as usize).aabb())
+        })
+    }
+
+    /// The subtree over sorted positions `range` into `out` (its root at `me`, its children
+    /// pairs pushed after it, depth first), returning the root's box.
+    fn grow(&self, range: std::ops::Range<usize>, out: &mut Vec<Bvh2Node>, me: usize) -> Aabb {
+        if range.len() <= PACK as usize {
+            let aabb = self.leaf_box(range.clone());
+            out[me] = Bvh2Node::new(aabb, range.len() as u32, range.start as u32);
+            return aabb;
+        }
+        let m = range.start + split(&self.keys[range.clone()], self.idx_bits);
+        let pair = out.len();
+        out.extend([Bvh2Node::default(); 2]);
+        let a = self.grow(range.start..m, out, pair);
+        let b = self.grow(m..range.end, out, pair + 1);
+        let aabb = a.union(&b);
+        out[me] = Bvh2Node::new(aabb, 0, pair as u32);
+        aabb
+    }
+}
+
+/// The binary BVH over `triangles` (the module's rules).
+pub(crate) fn build<T: Corners + ?Sized>(triangles: &T, n: usize) -> Bvh2 {
+    if n == 0 {
+        return Bvh2::default();
+    }
+    let idx_bits = index_bits(n);
+    let keys = sorted_keys(triangles, n, idx_bits);
+    let ctx = Ctx {
+        triangles,
+        keys: &keys,
+        idx_bits,
+    };
+    // The top of the tree, split one range at a time until the ranges are small enough to be
+    // built as tasks; `tasks` holds each one's slot in `top` and its range.
+    // The same tasks on any number of threads, so that the layout is the same too.
+    let task_size = (n / TASKS).max(PARALLEL_MIN);
+    let mut top = vec![Bvh2Node::default()];
+    let (mut tasks, mut split_nodes) = (Vec::new(), Vec::new());
+    let mut todo = vec![(0usize, 0..n)];
+    while let Some((me, range)) = todo.pop() {
+        if range.len() <= task_size {
+            tasks.push((me, range));
+            continue;
+        }
+        let m = range.start + split(&keys[range.clone()], idx_bits);
+        let pair = top.len();
+        top.extend([Bvh2Node::default(); 2]);
+        top[me] = Bvh2Node::new(Aabb::empty(), 0, pair as u32);
+        split_nodes.push(me);
+        todo.push((pair + 1, m..range.end));
+        todo.push((pair, range.start..m));
+    }
+    let parts: Vec<Vec<Bvh2Node>> = tasks
+        .par_iter()
+        .map(|(_, range)| {
+            let mut out = vec![Bvh2Node::default()];
+            ctx.grow(range.clone(), &mut out, 0);
+            out
+        })
+        .collect();
+    // Each part's nodes after its root land after the top and the parts before them.
+    let mut base = top.len();
+    let mut bases = Vec::with_capacity(parts.len());
+    for p in &parts {
+        bases.push(base);
+        base += p.len() - 1;
+    }
+    let shift = |node: Bvh2Node, base: usize| match node.prim_count {
+        0 => Bvh2Node::new(node.aabb, 0, node.first_index + base as u32 - 1),
+        _ => node,
+    };
+    for ((&(me, _), part), &b) in tasks.iter().zip(&parts).zip(&bases) {
+        top[me] = shift(part[0], b);
+    }
+    // The top's inner boxes, children before parents (a node is split after its parent).
+    for &i in split_nodes.iter().rev() {
+        let f = top[i].first_index as usize;
+        top[i].aabb = top[f].aabb.union(&top[f + 1].aabb);
+    }
+    let mut nodes = top;
+    nodes.resize(base, Bvh2Node::default());
+    let mut rest = &mut nodes[bases.first().copied().unwrap_or(base)..];
+    let mut slices = Vec::with_capacity(parts.len());
+    for p in &parts {
+        let (head, tail) = rest.split_at_mut(p.len() - 1);
+        slices.push(head);
+        rest = tail;
+    }
+    slices
+        .into_par_iter()
+        .zip(&parts)
+        .zip(&bases)
+        .for_each(|((dst, part), &b)| {
+            for (d, &s) in dst.iter_mut().zip(&part[1..]) {
+                *d = shift(s, b);
+            }
+        });
+    let mask = (1u64 << idx_bits) - 1;
+    Bvh2 {
+        nodes,
+        primitive_indices: keys.par_iter().map(|&k| (k & mask) as u32).collect(),
+        ..Bvh2::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_rng::signed_uniforms;
+    use obvhs::triangle::Triangle;
+
+    /// Every triangle in exactly one leaf of at most PACK, each box holding what is under it,
+    /// every inner node's children a pair of slots after it.
+    fn check(tris: &[Triangle]) {
+        let b = build(tris, tris.len());
+        let mut seen = vec![0u32; tris.len()];
+        let mut stack = vec![0usize];
+        let contains = |outer: &Aabb, inner: &Aabb| {
+            outer.min.cmple(inner.min).all() && outer.max.cmpge(inner.max).all()
+        };
+        while let Some(i) = stack.pop() {
+            let node = &b.nodes[i];
+            let f = node.first_index as usize;
+            if node.prim_count > 0 {
+                assert!(node.prim_count <= PACK);
+                for &p in &b.primitive_indices[f..f + node.prim_count as usize] {
+                    seen[p as usize] += 1;
+                    assert!(contains(&node.aabb, &tris[p as usize].aabb()));
+                }
+            } else {
+                assert!(f > i, "node {i}'s children at {f}");
+                for c in [f, f + 1] {
+                    assert!(contains(&node.aabb, &b.nodes[c].aabb));
+                    stack.push(c);
+                }
+            }
+        }
+        assert!(
+            seen.iter().all(|&s| s == 1),
+            "a triangle in no leaf or in two"
+        );
+    }
+
+    /// `n` small triangles scattered over a cube.
+    fn soup(n: usize, seed: u64) -> Vec<Triangle> {
+        let mut u = signed_uniforms(seed);
+        let mut point = |size: f32| Vec3A::new(u(), u(), u()) * size;
+        (0..n)
+            .map(|_| {
+                let c = point(1.0);
+                Triangle {
+                    v0: c + point(0.01),
+                    v1: c + point(0.01),
+                    v2: c + point(0.01),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn spreading_interleaves_bits() {
+        assert_eq!(spread(0b1011), 0b001_000_001_001);
+        assert_eq!(spread(0x1f_ffff), 0x1249_2492_4924_9249);
+        // Codes order the cells of a 2 × 2 × 2 grid by z, then y, then x bits.
+        let code = |x: u64, y: u64, z: u64| spread(x) << 2 | spread(y) << 1 | spread(z);
+        assert_eq!(code(1, 0, 0), 4);
+        assert_eq!(code(0, 1, 1), 3);
+    }
+
+    #[test]
+    fn a_range_splits_at_its_highest_differing_bit_or_its_middle() {
+        let idx = 4;
+        let keys = [
+            0b0001 << idx,
+            0b0010 << idx | 1,
+            0b0100 << idx | 2,
+            0b0101 << idx | 3,
+        ];
+        assert_eq!(split(&keys, idx), 2);
+        let same = [7 << idx, 7 << idx | 1, 7 << idx | 2];
+        assert_eq!(split(&same, idx), 1);
+    }
+
+    #[test]
+    fn every_triangle_lies_in_one_leaf_inside_every_box_above_it() {
+        for n in [1, 2, 4, 5, 17, 1000] {
+            check(&soup(n, n as u64));
+        }
+        // Large enough for the top to be split into parallel tasks.
+        check(&soup(3 * PARALLEL_MIN + 11, 5));
+    }
+
+    #[test]
+    fn equal_and_flat_centroids_still_make_a_tree() {
+        // Every centroid the same (equal codes: middle splits), then all in one plane.
+        let t = Triangle {
+            v0: Vec3A::ZERO,
+            v1: Vec3A::X,
+            v2: Vec3A::Y,
+        };
+        check(&[t; 100]);
+        let flat: Vec<Triangle> = soup(500, 9)
+            .into_iter()
+            .map(|t| Triangle {
+                v0: t.v0 * Vec3A::new(1.0, 1.0, 0.0),
+                v1: t.v1 * Vec3A::new(1.0, 1.0, 0.0),
+                v2: t.v2 * Vec3A::new(1.0, 1.0, 0.0),
+            })
+            .collect();
+        check(&flat);
+    }
+
+    #[test]
+    fn the_tree_depends_on_the_triangles_alone() {
+        let tris = soup(20_000, 3);
+        let a = build(&tris[..], tris.len());
+        let b = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| build(&tris[..], tris.len()));
+        assert_eq!(a.primitive_indices, b.primitive_indices);
+        assert_eq!(
+            bytemuck::cast_slice::<_, u8>(&a.nodes),
+            bytemuck::cast_slice::<_, u8>(&b.nodes)
+        );
+    }
+}
