@@ -98,10 +98,12 @@ def main():
                 for prog, cmd in programs(mesh, t, a.repeats).items():
                     path = os.path.join(OUT, f"{name}.{prog.replace(' ', '')}.{t}.jsonl")
                     got[(r, t, prog)] = run(cmd, t, path)
-            fastest = run([PENUMBRA, "bench", mesh, "--workload", "build", "--bvh-preset",
-                           "fastest", "--repeats", str(a.repeats), "--json"], 2,
-                          os.path.join(OUT, f"{name}.fastest.jsonl"))
-            got[(r, 2, "fastest")] = fastest
+            # The build `render` picks for the peers' frame (1024², one sample, one shadowed
+            # light: 2.1 M rays, under 32 per triangle on every mesh here).
+            quick = run([PENUMBRA, "bench", mesh, "--workload", "build", "--bvh-preset",
+                         "morton", "--repeats", str(a.repeats), "--json"], 2,
+                        os.path.join(OUT, f"{name}.morton.jsonl"))
+            got[(r, 2, "morton")] = quick
         for t in (1, 2):
             for kind in KINDS:
                 ratios, best_names, ours_rates = [], [], []
@@ -125,15 +127,17 @@ def main():
             render.append(f"| {name} | {t} | {statistics.median(rr):.2f}× |")
         eb = lambda prog, r: next(e for e in got[(r, 2, prog)] if e["event"] == "build")
         ours_b = [eb("penumbra", r)["best_s"] for r in range(a.rounds)]
-        fast_b = [next(e for e in got[(r, 2, "fastest")] if e["event"] == "build")["best_s"]
+        quick_b = [next(e for e in got[(r, 2, "morton")] if e["event"] == "build")["best_s"]
                   for r in range(a.rounds)]
         emb = [min(eb("Embree 3", r)["best_commit_s"], eb("Embree 4", r)["best_commit_s"])
                for r in range(a.rounds)]
         tb = [eb("tinybvh", r)["best_build_s"] for r in range(a.rounds)]
         med = statistics.median
         builds.append(f"| {name} | {med(emb):.3f} | {med(tb):.3f} | {med(ours_b):.3f} | "
-                      f"{med([o / e for o, e in zip(ours_b, emb)]):.2f}× | {med(fast_b):.3f} | "
-                      f"{med([o / e for o, e in zip(fast_b, emb)]):.2f}× |")
+                      f"{med([o / e for o, e in zip(ours_b, emb)]):.2f}× | {med(quick_b):.3f} | "
+                      f"{med([o / e for o, e in zip(quick_b, emb)]):.2f}× "
+                      f"({min(q / e for q, e in zip(quick_b, emb)):.2f}–"
+                      f"{max(q / e for q, e in zip(quick_b, emb)):.2f}) |")
         peak = lambda prog: med([next(e for e in got[(r, 1, prog)] if e["event"] == "memory")
                                  ["peak_rss_kb"] / 1024 for r in range(a.rounds)])
         memory.append(f"| {name} | {peak('Embree 3'):.0f} | {peak('Embree 4'):.0f} | "
@@ -143,7 +147,7 @@ def main():
     print("\n".join(rays))
     print("\n| mesh | threads | shaded frame / trace-only |\n|---|---|---|")
     print("\n".join(render))
-    print("\n| mesh | Embree build, best of 3 and 4 (s, 2 threads) | tinybvh BuildHQ (s) | penumbra bench build, its --bvh-preset (medium by default) (s) | / Embree | penumbra fastest (s) | fastest / Embree |")
+    print("\n| mesh | Embree build, best of 3 and 4 (s, 2 threads) | tinybvh BuildHQ (s) | penumbra bench build, its --bvh-preset (medium by default) (s) | / Embree | penumbra morton, render's build for this frame (s) | morton / Embree, median (range) |")
     print("|---|---|---|---|---|---|---|")
     print("\n".join(builds))
     print("\n| mesh | Embree 3 peak RSS (MiB) | Embree 4 | tinybvh | penumbra bench |\n|---|---|---|---|---|")

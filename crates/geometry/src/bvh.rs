@@ -65,6 +65,8 @@ impl Bvh {
         cache: Option<&Cache>,
     ) -> Result<Self, BvhError> {
         let start = Instant::now();
+        // The loader's freed blocks: the build's arrays are mapped on their own, never in them.
+        crate::huge::release_free_memory();
         let key = cache.map(|_| bvh_cache::key(&geometry, preset));
         let found = cache
             .zip(key)
@@ -81,6 +83,8 @@ impl Bvh {
                 (wide, binary_time, sah_cost)
             }
         };
+        // The build's freed temporaries, before the frame's buffers are made.
+        crate::huge::release_free_memory();
         check_depth(wide.depth)?;
         let lane_info = lane_info(&wide, &geometry);
         let mut bvh = Bvh {
@@ -376,7 +380,7 @@ fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
 fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Duration), BvhError> {
     let n = geometry.triangles.len();
     if n == 0 {
-        let empty = crate::collapse::collapse(&obvhs::bvh2::Bvh2::default(), geometry, None);
+        let empty = crate::collapse::collapse(obvhs::bvh2::Bvh2::default(), geometry, None);
         return Ok((empty, Duration::ZERO));
     }
     let t = Instant::now();
@@ -384,23 +388,23 @@ fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Du
         // The scene's own triangles, read in place: no copy for obvhs.
         let bvh2 = crate::morton::build(geometry, n);
         let binary_time = t.elapsed();
-        let w = collapse_checked(&bvh2, geometry, preset)?;
+        let w = collapse_checked(bvh2, geometry, preset)?;
         return Ok((w, binary_time));
     }
     let tris = build_triangles(geometry);
     let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
     let binary_time = t.elapsed();
-    let w = collapse_checked(&bvh2, &tris[..], preset)?;
+    let w = collapse_checked(bvh2, &tris[..], preset)?;
     Ok((w, binary_time))
 }
 
 /// The eight-wide tree collapsed from `bvh2` over `tris`, if its leaves fit the wide format.
 fn collapse_checked<T: crate::collapse::Corners + ?Sized>(
-    bvh2: &obvhs::bvh2::Bvh2,
+    bvh2: obvhs::bvh2::Bvh2,
     tris: &T,
     preset: BuildPreset,
 ) -> Result<Wide, BvhError> {
-    if !Wide::leaves_fit(bvh2) {
+    if !Wide::leaves_fit(&bvh2) {
         return Err(BvhError::TooLarge {
             triangles: bvh2.primitive_indices.len(),
         });

@@ -254,17 +254,32 @@ pub(crate) fn pack_groups<T: Corners + ?Sized>(
 }
 
 /// Collapses a binary BVH over `tris` into the eight-wide hierarchy, greedily or, given a beam
-/// width (as a fraction of the root box's diagonal), by the least-cost [`Plan`] for it.
-pub(crate) fn collapse<T: Corners + ?Sized>(bvh2: &Bvh2, tris: &T, optimal: Option<f32>) -> Wide {
-    let empty = || Wide {
-        nodes: HugeArray::default(),
-        groups: HugeArray::default(),
-        group_triangles: HugeArray::default(),
-        depth: 0,
-        coordinate_bound: [0.0; 3],
+/// width (as a fraction of the root box's diagonal), by the least-cost [`Plan`] for it. The
+/// binary tree and the collapse's own buffers are let go before the leaves' groups are packed,
+/// the largest array of the build, so that they are not resident beside it.
+pub(crate) fn collapse<T: Corners + ?Sized>(bvh2: Bvh2, tris: &T, optimal: Option<f32>) -> Wide {
+    let Some(shape) = shape(&bvh2, optimal) else {
+        return Wide {
+            nodes: HugeArray::default(),
+            groups: HugeArray::default(),
+            group_triangles: HugeArray::default(),
+            depth: 0,
+            coordinate_bound: [0.0; 3],
+        };
     };
+    drop(bvh2);
+    crate::huge::release_free_memory();
+    Wide {
+        groups: pack_groups(&shape.group_triangles, tris),
+        ..shape
+    }
+}
+
+/// The eight-wide nodes and leaves' triangle lists of `bvh2` (its groups not yet packed), or
+/// `None` for an empty tree.
+fn shape(bvh2: &Bvh2, optimal: Option<f32>) -> Option<Wide> {
     if bvh2.nodes.is_empty() || bvh2.primitive_indices.is_empty() {
-        return empty();
+        return None;
     }
     let plan = optimal.map(|beam| Plan::new(bvh2, beam));
     let src = Source { bvh2, plan };
@@ -302,11 +317,11 @@ pub(crate) fn collapse<T: Corners + ?Sized>(bvh2: &Bvh2, tris: &T, optimal: Opti
             .map(|p| &p.group_triangles[..])
             .collect::<Vec<_>>(),
     );
-    Wide {
+    Some(Wide {
         nodes: HugeArray::concat(&all.map(|p| &p.nodes[..]).collect::<Vec<_>>()),
-        groups: pack_groups(&group_triangles, tris),
+        groups: HugeArray::default(),
         group_triangles,
         depth,
         coordinate_bound,
-    }
+    })
 }

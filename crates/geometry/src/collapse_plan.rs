@@ -293,8 +293,9 @@ mod tests {
             for (beam, w) in beams(&b) {
                 let root = f64::from(grown_area(&b.nodes[0].aabb, w));
                 let least = 1.0 + wide_children(&b, 0, w) / root;
-                let planned = f64::from(collapse(&b, &tris[..], Some(beam)).sah_cost_grown(w));
-                let greedy = f64::from(collapse(&b, &tris[..], None).sah_cost_grown(w));
+                let planned =
+                    f64::from(collapse(b.clone(), &tris[..], Some(beam)).sah_cost_grown(w));
+                let greedy = f64::from(collapse(b.clone(), &tris[..], None).sah_cost_grown(w));
                 assert!(
                     (planned - least).abs() <= 1e-5 * least,
                     "{n} triangles, beam {beam}: planned {planned}, least {least}"
@@ -314,8 +315,8 @@ mod tests {
             let tris = soup(3000, seed);
             let b = bvh2_of(&tris);
             for (beam, w) in beams(&b) {
-                let planned = collapse(&b, &tris[..], Some(beam)).sah_cost_grown(w);
-                let greedy = collapse(&b, &tris[..], None).sah_cost_grown(w);
+                let planned = collapse(b.clone(), &tris[..], Some(beam)).sah_cost_grown(w);
+                let greedy = collapse(b.clone(), &tris[..], None).sah_cost_grown(w);
                 assert!(planned <= greedy * (1.0 + 1e-5), "{planned} > {greedy}");
                 strictly_less += usize::from(planned < greedy * 0.999);
             }
@@ -333,7 +334,7 @@ mod tests {
         let tris = soup(3000, 9);
         let b = bvh2_of(&tris);
         let groups: Vec<usize> = beams(&b)
-            .map(|(beam, _)| collapse(&b, &tris[..], Some(beam)).groups.len())
+            .map(|(beam, _)| collapse(b.clone(), &tris[..], Some(beam)).groups.len())
             .to_vec();
         assert!(groups[0] > groups[1] && groups[1] > groups[2], "{groups:?}");
     }
