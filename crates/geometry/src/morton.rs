@@ -1,6 +1,7 @@
-//! A binary BVH from Morton codes (Karras 2012's linear BVH, built top-down; Embree's
-//! low-quality build is of this kind): each triangle's centroid, scaled into the centroids'
-//! box, is given a Morton code of b bits per axis, its bits interleaved so that sorting the
+//! A binary BVH from Morton codes (Lauterbach et al. 2009's linear BVH, with Karras 2012's split
+//! rule; Embree's low-quality build is of this kind): each triangle's centroid, scaled into the
+//! centroids' box, is given a Morton code of b = min(21, ⌊(64 − index bits)/3⌋) bits per axis,
+//! its bits interleaved so that sorting the
 //! codes orders the triangles along a Z curve. The code keeps the triangle's index in its low
 //! bits, so that every key differs and the order is a function of the input alone. A range of
 //! the sorted keys is split where its first and last codes first differ (the highest bit of
@@ -10,7 +11,10 @@
 //! siblings side by side), so that the collapse to eight wide takes it as it takes PLOC's.
 //!
 //! Against PLOC it saves the clustering passes and their buffers: one array of keys, sorted by
-//! radix, and about one node for every 1.25 triangles instead of two.
+//! radix, and binary leaves of up to four triangles where PLOC's hold one (fewer nodes to
+//! write). Its trees trace about as fast as PLOC's with the nearest neighbour only on scanned
+//! meshes, and worse on architecture (large walls beside small ornaments), whose centroids the
+//! Z curve orders poorly.
 
 use crate::collapse::{Corners, PACK};
 use glam::Vec3A;
