@@ -199,8 +199,6 @@ mod tests {
     use super::{BEAM, grown_area};
     use crate::collapse::{PACK, collapse};
     use crate::preset::BuildPreset;
-    use crate::test_rng::signed_uniforms;
-    use glam::Vec3A;
     use obvhs::bvh2::Bvh2;
     use obvhs::bvh2::builder::build_bvh2_from_tris;
     use obvhs::triangle::Triangle;
@@ -208,18 +206,7 @@ mod tests {
 
     /// `n` small triangles scattered in a cube, from `seed`.
     fn soup(n: usize, seed: u64) -> Vec<Triangle> {
-        let mut u = signed_uniforms(seed);
-        let mut p = move |s: f32| Vec3A::new(u() * s, u() * s, u() * s);
-        (0..n)
-            .map(|_| {
-                let c = p(4.0);
-                Triangle {
-                    v0: c + p(0.5),
-                    v1: c + p(0.5),
-                    v2: c + p(0.5),
-                }
-            })
-            .collect()
+        crate::test_rng::triangle_soup(n, seed, 4.0, 0.5)
     }
 
     fn bvh2_of(tris: &[Triangle]) -> Bvh2 {

@@ -209,7 +209,6 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T, n: usize) -> Bvh2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_rng::signed_uniforms;
     use obvhs::triangle::Triangle;
 
     /// Every triangle in exactly one leaf of at most PACK, each box holding what is under it,
@@ -246,18 +245,7 @@ mod tests {
 
     /// `n` small triangles scattered over a cube.
     fn soup(n: usize, seed: u64) -> Vec<Triangle> {
-        let mut u = signed_uniforms(seed);
-        let mut point = |size: f32| Vec3A::new(u(), u(), u()) * size;
-        (0..n)
-            .map(|_| {
-                let c = point(1.0);
-                Triangle {
-                    v0: c + point(0.01),
-                    v1: c + point(0.01),
-                    v2: c + point(0.01),
-                }
-            })
-            .collect()
+        crate::test_rng::triangle_soup(n, seed, 1.0, 0.01)
     }
 
     #[test]

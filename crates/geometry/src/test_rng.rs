@@ -1,5 +1,9 @@
 //! Unit tests' random numbers: a 64-bit linear congruential generator (Knuth's MMIX constants),
-//! its top 24 bits mapped to [−1, 1), so that a test's inputs are the same on every run.
+//! its top 24 bits mapped to [−1, 1), so that a test's inputs are the same on every run; and
+//! the triangle soups the build tests make from them.
+
+use glam::Vec3A;
+use obvhs::triangle::Triangle;
 
 /// An endless stream of numbers in [−1, 1) from `seed`.
 pub(crate) fn signed_uniforms(mut seed: u64) -> impl FnMut() -> f32 {
@@ -9,4 +13,21 @@ pub(crate) fn signed_uniforms(mut seed: u64) -> impl FnMut() -> f32 {
             .wrapping_add(1442695040888963407);
         ((seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
     }
+}
+
+/// `n` triangles from `seed`, their centres in a cube of half-width `extent`, their corners
+/// within `size` of their centres.
+pub(crate) fn triangle_soup(n: usize, seed: u64, extent: f32, size: f32) -> Vec<Triangle> {
+    let mut u = signed_uniforms(seed);
+    let mut p = move |s: f32| Vec3A::new(u() * s, u() * s, u() * s);
+    (0..n)
+        .map(|_| {
+            let c = p(extent);
+            Triangle {
+                v0: c + p(size),
+                v1: c + p(size),
+                v2: c + p(size),
+            }
+        })
+        .collect()
 }
