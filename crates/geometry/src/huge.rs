@@ -159,6 +159,17 @@ impl<T: Copy + Send + Sync> Default for HugeArray<T> {
     }
 }
 
+/// Hands the allocator's free memory back to the system (glibc keeps what its threads' arenas
+/// freed resident, for reuse by blocks too small to be mapped on their own: after loading a
+/// big mesh, tens of MiB that the build, whose arrays are mapped, would never reuse).
+pub(crate) fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free pages to the kernel; it takes no pointers.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,16 +211,5 @@ mod tests {
                 assert_eq!(a.as_ptr() as usize % HUGE_PAGE, 0);
             }
         }
-    }
-}
-
-/// Hands the allocator's free memory back to the system (glibc keeps what its threads' arenas
-/// freed resident, for reuse by blocks too small to be mapped on their own: after loading a
-/// big mesh, tens of MiB that the build, whose arrays are mapped, would never reuse).
-pub(crate) fn release_free_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: malloc_trim only returns free pages to the kernel; it takes no pointers.
-    unsafe {
-        libc::malloc_trim(0);
     }
 }

@@ -9,7 +9,7 @@ use std::str::FromStr;
 /// The build presets, from fastest build to fastest traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BuildPreset {
-    /// penumbra's linear BVH from sorted Morton codes ([`crate::morton`]) and the least-cost
+    /// penumbra's linear BVH from sorted Morton codes (`morton.rs`) and the least-cost
     /// collapse: the quickest build and the least memory, for frames of few rays per triangle.
     Morton,
     /// PLOC with the nearest neighbour only, no reinsertion, the greedy collapse: the fastest
