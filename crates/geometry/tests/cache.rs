@@ -54,7 +54,7 @@ fn answers(bvh: &Bvh) -> Vec<String> {
 fn a_tree_read_back_answers_as_the_fresh_build() {
     let dir = tempfile::tempdir().unwrap();
     let cache = Cache::new(dir.path());
-    for preset in [BuildPreset::Fastest, BuildPreset::Fast] {
+    for preset in [BuildPreset::Morton, BuildPreset::Fastest, BuildPreset::Fast] {
         let fresh = Bvh::build(scene(), preset).unwrap();
         let first = Bvh::build_cached(scene(), preset, Some(&cache)).unwrap();
         let again = Bvh::build_cached(scene(), preset, Some(&cache)).unwrap();
