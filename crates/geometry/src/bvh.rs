@@ -66,7 +66,7 @@ impl Bvh {
     ) -> Result<Self, BvhError> {
         let start = Instant::now();
         // The loader's freed blocks: the build's arrays are mapped on their own, never in them.
-        crate::huge::release_free_memory();
+        crate::huge::release_free_memory(geometry.triangles.len());
         let key = cache.map(|_| bvh_cache::key(&geometry, preset));
         let found = cache
             .zip(key)
@@ -84,7 +84,7 @@ impl Bvh {
             }
         };
         // The build's freed temporaries, before the frame's buffers are made.
-        crate::huge::release_free_memory();
+        crate::huge::release_free_memory(geometry.triangles.len());
         check_depth(wide.depth)?;
         let lane_info = lane_info(&wide, &geometry);
         let mut bvh = Bvh {

@@ -267,8 +267,9 @@ pub(crate) fn collapse<T: Corners + ?Sized>(bvh2: Bvh2, tris: &T, optimal: Optio
             coordinate_bound: [0.0; 3],
         };
     };
+    let triangles = bvh2.primitive_indices.len();
     drop(bvh2);
-    crate::huge::release_free_memory();
+    crate::huge::release_free_memory(triangles);
     Wide {
         groups: pack_groups(&shape.group_triangles, tris),
         ..shape

@@ -159,10 +159,19 @@ impl<T: Copy + Send + Sync> Default for HugeArray<T> {
     }
 }
 
-/// Hands the allocator's free memory back to the system (glibc keeps what its threads' arenas
-/// freed resident, for reuse by blocks too small to be mapped on their own: after loading a
-/// big mesh, tens of MiB that the build, whose arrays are mapped, would never reuse).
-pub(crate) fn release_free_memory() {
+/// Scenes of at least this many triangles have the allocator's free memory handed back between
+/// the build's phases: below it the build's peak is small, and taking back the pages it would
+/// reuse costs more than the trim saves (the bunny's 10 ms build 15–20 % slower with the trims).
+const RELEASE_MIN_TRIANGLES: usize = 1 << 18;
+
+/// Hands the allocator's free memory back to the system for a scene of `triangles` triangles
+/// (glibc keeps what its threads' arenas freed resident, for reuse by blocks too small to be
+/// mapped on their own: after loading a big mesh, tens of MiB that the build, whose arrays are
+/// mapped, would never reuse). Nothing for small scenes ([`RELEASE_MIN_TRIANGLES`]).
+pub(crate) fn release_free_memory(triangles: usize) {
+    if triangles < RELEASE_MIN_TRIANGLES {
+        return;
+    }
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: malloc_trim only returns free pages to the kernel; it takes no pointers.
     unsafe {
