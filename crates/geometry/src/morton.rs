@@ -34,7 +34,28 @@ fn index_bits(count: usize) -> u32 {
     (usize::BITS - count.saturating_sub(1).leading_zeros()).max(1)
 }
 
+/// The Morton code of cell (x, y, z): their low 21 bits interleaved, x's highest.
+#[inline(always)]
+fn interleave(x: u64, y: u64, z: u64) -> u64 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "bmi2"))]
+    {
+        use std::arch::x86_64::_pdep_u64;
+        const EVERY_THIRD: u64 = 0x1249_2492_4924_9249;
+        // SAFETY: BMI2 is enabled for this build (the cfg above); pdep has no memory operands.
+        unsafe {
+            _pdep_u64(x, EVERY_THIRD << 2)
+                | _pdep_u64(y, EVERY_THIRD << 1)
+                | _pdep_u64(z, EVERY_THIRD)
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "bmi2")))]
+    {
+        spread(x) << 2 | spread(y) << 1 | spread(z)
+    }
+}
+
 /// `x`'s low 21 bits spread out to every third bit.
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "bmi2"), allow(dead_code))]
 fn spread(x: u64) -> u64 {
     let mut x = x & 0x1f_ffff;
     x = (x | x << 32) & 0x001f_0000_0000_ffff;
@@ -66,7 +87,7 @@ fn sorted_keys<T: Corners + ?Sized>(triangles: &T, n: usize, idx_bits: u32) -> V
         .into_par_iter()
         .map(|i| {
             let q = ((centre(i) - bounds.min) * scale).clamp(Vec3A::ZERO, Vec3A::splat(cells));
-            let code = spread(q.x as u64) << 2 | spread(q.y as u64) << 1 | spread(q.z as u64);
+            let code = interleave(q.x as u64, q.y as u64, q.z as u64);
             code << idx_bits | i as u64
         })
         .collect();
@@ -256,6 +277,12 @@ mod tests {
         let code = |x: u64, y: u64, z: u64| spread(x) << 2 | spread(y) << 1 | spread(z);
         assert_eq!(code(1, 0, 0), 4);
         assert_eq!(code(0, 1, 1), 3);
+        // The instruction path, where the build has one, gives the same codes.
+        let mut u = crate::test_rng::signed_uniforms(7);
+        for _ in 0..1000 {
+            let [x, y, z] = [(); 3].map(|_| ((u() + 1.0) * 1_048_575.0) as u64);
+            assert_eq!(interleave(x, y, z), code(x, y, z));
+        }
     }
 
     #[test]
