@@ -376,7 +376,7 @@ fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
     })
 }
 
-/// The eight-wide tree over the geometry's triangles, and the time obvhs took for the binary one.
+/// The eight-wide tree over the geometry's triangles, and the time the binary one took.
 fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Duration), BvhError> {
     let n = geometry.triangles.len();
     if n == 0 {

@@ -1,6 +1,7 @@
-//! Collapsing obvhs's binary BVH into the eight-wide hierarchy of [`crate::wide`]: each wide node
-//! takes an inner node's two children and keeps replacing its largest inner child (by surface
-//! area) with that child's two children until it has eight (Wald et al. 2008), or takes the
+//! Collapsing a binary BVH (obvhs's PLOC's, or [`crate::morton`]'s) into the eight-wide
+//! hierarchy of [`crate::wide`]: each wide node takes an inner node's two children and keeps
+//! replacing its largest inner child (by surface area) with that child's two children until it
+//! has eight (Wald et al. 2008), or takes the
 //! children the least-cost plan of [`crate::collapse_plan`] chose for it. A subtree holding
 //! at most [`PACK`] triangles becomes one leaf, so a BVH built with one triangle per leaf still
 //! fills its four-lane groups. The top of the tree is collapsed first; the subtrees below it are
