@@ -59,7 +59,9 @@ pub use mesh::{Group, Mesh};
 pub use mtl::{MtlMaterial, MtlSource};
 pub use mtl_maps::{MtlMaps, TextureRef, parse_map};
 pub use normals::angle_weighted_normals;
-pub use obj::{LoadedObj, load_mesh_cached, load_obj, load_obj_cached, load_obj_str};
+pub use obj::{
+    LoadedObj, load_mesh_cached, load_mesh_for, load_obj, load_obj_cached, load_obj_str,
+};
 pub use offset::{offset_ray_origin, offset_ray_origins};
 pub use packet::RayPacket;
 pub use ply::load_ply;

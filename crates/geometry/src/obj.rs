@@ -43,12 +43,23 @@ pub fn load_mesh_cached(
     path: impl AsRef<Path>,
     cache: Option<&Cache>,
 ) -> Result<LoadedObj, ObjError> {
+    load_mesh_for(path, cache, true)
+}
+
+/// Loads a mesh file as [`load_mesh_cached`] does, with vertex normals only if
+/// `vertex_normals` (a mesh to be shaded flat needs none: neither the file's are kept nor
+/// smooth ones made, the angle-weighted sums being a tenth of a big mesh's load).
+pub fn load_mesh_for(
+    path: impl AsRef<Path>,
+    cache: Option<&Cache>,
+    vertex_normals: bool,
+) -> Result<LoadedObj, ObjError> {
     let path = path.as_ref();
     let name = path.to_string_lossy().to_ascii_lowercase();
     if name.ends_with(".ply") || name.ends_with(".ply.gz") {
-        crate::ply::load_ply(path)
+        crate::ply::load_ply_for(path, vertex_normals)
     } else {
-        load_obj_cached(path, cache)
+        load_obj_for(path, cache, vertex_normals)
     }
 }
 
@@ -58,11 +69,20 @@ pub fn load_obj_cached(
     path: impl AsRef<Path>,
     cache: Option<&Cache>,
 ) -> Result<LoadedObj, ObjError> {
+    load_obj_for(path, cache, true)
+}
+
+/// [`load_obj_cached`], with vertex normals only if `vertex_normals`; the two are cached apart.
+fn load_obj_for(
+    path: impl AsRef<Path>,
+    cache: Option<&Cache>,
+    vertex_normals: bool,
+) -> Result<LoadedObj, ObjError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     // Hashed only when there is a cache to look in.
-    let key = cache.map(|_| obj_cache::key(&bytes));
+    let key = cache.map(|_| obj_cache::key(&bytes, vertex_normals));
     if let Some(obj) = cache
         .zip(key)
         .and_then(|(c, k)| obj_cache::read(c, k, path, dir))
@@ -72,10 +92,10 @@ pub fn load_obj_cached(
     let (obj, recipe) = if bytes.starts_with(&[0x1f, 0x8b]) {
         let (texts, chunks) = parse_gzip(&bytes, path)?;
         let texts: Vec<&str> = texts.iter().map(|t| &t[..]).collect();
-        finish(&texts, chunks, path, dir)?
+        finish(&texts, chunks, path, dir, vertex_normals)?
     } else {
         let text = std::str::from_utf8(&bytes).map_err(|e| io_error(path, invalid(e)))?;
-        load_text(text, path, dir)?
+        load_text(text, path, dir, vertex_normals)?
     };
     if let (Some(c), Some(k)) = (cache, key) {
         obj_cache::write(c, k, &obj.mesh, &recipe);
@@ -85,15 +105,20 @@ pub fn load_obj_cached(
 
 /// Loads OBJ text; `path` names it in messages, `dir` is where MTL files are looked up.
 pub fn load_obj_str(text: &str, path: &Path, dir: &Path) -> Result<LoadedObj, ObjError> {
-    load_text(text, path, dir).map(|(obj, _)| obj)
+    load_text(text, path, dir, true).map(|(obj, _)| obj)
 }
 
 /// Loads OBJ text, with what a cache needs to make the same result from the mesh alone.
-fn load_text(text: &str, path: &Path, dir: &Path) -> Result<(LoadedObj, Recipe), ObjError> {
+fn load_text(
+    text: &str,
+    path: &Path,
+    dir: &Path,
+    vertex_normals: bool,
+) -> Result<(LoadedObj, Recipe), ObjError> {
     let points = split_points(text.as_bytes(), RUN);
     let texts: Vec<&str> = points.windows(2).map(|w| &text[w[0]..w[1]]).collect();
     let chunks = texts.par_iter().map(|t| Chunk::parse(t, None)).collect();
-    finish(&texts, chunks, path, dir)
+    finish(&texts, chunks, path, dir, vertex_normals)
 }
 
 /// An I/O error reading the OBJ.
@@ -171,6 +196,7 @@ fn finish(
     mut chunks: Vec<Chunk>,
     path: &Path,
     dir: &Path,
+    vertex_normals: bool,
 ) -> Result<(LoadedObj, Recipe), ObjError> {
     // Each run's vertex counts and first line before it, and the file's counts.
     let (mut counts, mut lines_before) = (Vec::new(), Vec::new());
@@ -210,7 +236,7 @@ fn finish(
         });
     }
     let mut read = MtlReading::default();
-    let models = assemble(&chunks, |name, chunk, line| {
+    let models = assemble(&chunks, vertex_normals, |name, chunk, line| {
         read.library(name, lines_before[chunk] + line, path, dir)
     });
     drop(chunks);

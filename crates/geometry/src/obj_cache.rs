@@ -13,9 +13,12 @@ use std::path::Path;
 /// The kind of cache file.
 const KIND: &str = "obj";
 
-/// The key of an OBJ file's bytes.
-pub(crate) fn key(bytes: &[u8]) -> u128 {
-    KeyHasher::new(KIND).bytes(bytes).finish()
+/// The key of an OBJ file's bytes, loaded with vertex normals or without.
+pub(crate) fn key(bytes: &[u8], vertex_normals: bool) -> u128 {
+    KeyHasher::new(KIND)
+        .bytes(bytes)
+        .bytes(&[u8::from(vertex_normals)])
+        .finish()
 }
 
 /// Stores a loaded mesh with its recipe.

@@ -29,9 +29,12 @@ pub(crate) struct Models {
 /// The material index of a triangle whose model names no known material.
 pub(crate) const NO_MATERIAL: u32 = u32::MAX;
 
-/// Builds the mesh; `library(name, chunk, line)` reads the library an `mtllib` names.
+/// Builds the mesh; `library(name, chunk, line)` reads the library an `mtllib` names. Without
+/// `vertex_normals` (a mesh to be shaded flat) the mesh has none: neither the file's nor the
+/// angle-weighted ones made where the file gives none.
 pub(crate) fn assemble(
     chunks: &[Chunk],
+    vertex_normals: bool,
     mut library: impl FnMut(&str, usize, usize) -> Option<Library>,
 ) -> Models {
     let positions: Vec<Vec3> = gather(chunks, |c| &c.positions, |p| Vec3::from_array(*p));
@@ -55,6 +58,7 @@ pub(crate) fn assemble(
         },
         base: 0,
         first_triangle: 0,
+        vertex_normals,
         real_uvs: 0,
         real_normals: 0,
         any_uvs: false,
@@ -83,6 +87,9 @@ pub(crate) fn assemble(
     let mut mesh = b.mesh;
     if !b.any_uvs {
         mesh.uvs = None;
+    }
+    if !vertex_normals {
+        mesh.normals = None;
     }
     Models {
         mesh,
@@ -128,6 +135,8 @@ struct Builder<'a> {
     real_uvs: usize,
     /// The model's vertices with a `vn`.
     real_normals: usize,
+    /// Whether the mesh keeps vertex normals.
+    vertex_normals: bool,
     /// Whether some model had texture coordinates.
     any_uvs: bool,
     /// The model's name.
@@ -237,7 +246,9 @@ impl Builder<'_> {
         let first = self.first_triangle;
         let last = self.mesh.triangles.len();
         let normals = self.mesh.normals.as_mut().expect("always made");
-        if self.real_normals == count {
+        if !self.vertex_normals {
+            // Left as they are: the mesh drops them (see `assemble`).
+        } else if self.real_normals == count {
             normals[base..]
                 .iter_mut()
                 .for_each(|n| *n = n.normalize_or_zero());

@@ -95,6 +95,14 @@ impl PropertyAccess for Other {
 
 /// Loads a `.ply` or `.ply.gz` file.
 pub fn load_ply(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
+    load_ply_for(path, true)
+}
+
+/// [`load_ply`], with vertex normals only if `vertex_normals` (as [`crate::load_mesh_for`]).
+pub(crate) fn load_ply_for(
+    path: impl AsRef<Path>,
+    vertex_normals: bool,
+) -> Result<LoadedObj, ObjError> {
     let path = path.as_ref();
     let bad = |message: String| ObjError::Format {
         path: path.to_path_buf(),
@@ -143,7 +151,7 @@ pub fn load_ply(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
     }
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("ply");
     let name = name.split('.').next().unwrap_or(name);
-    mesh_of(name, &vertices, &faces)
+    mesh_of(name, &vertices, &faces, vertex_normals)
         .map_err(bad)
         .map(|mesh| LoadedObj {
             mesh,
@@ -153,7 +161,12 @@ pub fn load_ply(path: impl AsRef<Path>) -> Result<LoadedObj, ObjError> {
 }
 
 /// The mesh (one group, `name`) of the records, or what is wrong with them.
-fn mesh_of(name: &str, vertices: &[Vertex], faces: &[Face]) -> Result<Mesh, String> {
+fn mesh_of(
+    name: &str,
+    vertices: &[Vertex],
+    faces: &[Face],
+    vertex_normals: bool,
+) -> Result<Mesh, String> {
     if let Some(i) = vertices
         .iter()
         .position(|v| v.p.iter().any(|x| !x.is_finite()))
@@ -181,13 +194,17 @@ fn mesh_of(name: &str, vertices: &[Vertex], faces: &[Face]) -> Result<Mesh, Stri
         return Err("it has no faces: expected a `face` element with `vertex_indices`".into());
     }
     let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.p)).collect();
-    let normals = if vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
-        vertices
-            .iter()
-            .map(|v| Vec3::from_array(v.n.map(|x| x.unwrap_or(0.0))).normalize_or_zero())
-            .collect()
+    let normals = if !vertex_normals {
+        None
+    } else if vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
+        Some(
+            vertices
+                .iter()
+                .map(|v| Vec3::from_array(v.n.map(|x| x.unwrap_or(0.0))).normalize_or_zero())
+                .collect(),
+        )
     } else {
-        angle_weighted_normals(&positions, &triangles)
+        Some(angle_weighted_normals(&positions, &triangles))
     };
     let uvs = vertices
         .iter()
@@ -201,7 +218,7 @@ fn mesh_of(name: &str, vertices: &[Vertex], faces: &[Face]) -> Result<Mesh, Stri
     let count = triangles.len();
     Ok(Mesh {
         positions,
-        normals: Some(normals),
+        normals,
         uvs,
         material_ids: vec![0; count],
         groups: vec![Group {

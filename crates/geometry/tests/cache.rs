@@ -7,7 +7,8 @@ mod common;
 
 use common::{Rng, data};
 use geometry::{
-    BuildPreset, Bvh, Cache, Mesh, SceneGeometry, Transform, Vec3, load_obj, load_obj_cached,
+    BuildPreset, Bvh, Cache, Mesh, SceneGeometry, Transform, Vec3, load_mesh_for, load_obj,
+    load_obj_cached,
 };
 use std::path::Path;
 
@@ -242,4 +243,29 @@ fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
     let blocked = Cache::new(obj.join("not-a-folder"));
     assert!(load_obj_cached(&obj, Some(&blocked)).is_ok());
     assert!(blocked.take_warnings()[0].contains("cannot write cache file"));
+}
+
+#[test]
+fn a_mesh_loaded_for_flat_shading_is_the_mesh_without_normals_and_cached_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = Cache::new(dir.path());
+    // The Cornell box's file gives normals; the bunny's makes them.
+    for rel in [
+        "cornell_box/CornellBox-Original.obj",
+        "bunny/stanford-bunny.obj.gz",
+    ] {
+        let smooth = load_obj(data(rel)).unwrap();
+        assert!(smooth.mesh.normals.is_some(), "{rel}");
+        let mut without = smooth.mesh.clone();
+        without.normals = None;
+        for cached in [None, Some(&cache), Some(&cache)] {
+            let flat = load_mesh_for(data(rel), cached, false).unwrap();
+            assert!(same_mesh(&flat.mesh, &without), "{rel}");
+            assert_eq!(flat.materials, smooth.materials, "{rel}");
+            // The flat entry does not answer a smooth load.
+            let back = load_mesh_for(data(rel), cached, true).unwrap();
+            assert!(same_mesh(&back.mesh, &smooth.mesh), "{rel}");
+        }
+    }
+    assert_eq!(cache.take_warnings(), Vec::<String>::new());
 }

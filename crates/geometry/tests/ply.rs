@@ -5,7 +5,7 @@
 mod common;
 
 use common::data;
-use geometry::{Mesh, ObjError, Vec3, load_mesh_cached, load_obj, load_ply};
+use geometry::{Mesh, ObjError, Vec3, load_mesh_cached, load_mesh_for, load_obj, load_ply};
 use std::io::Write;
 use std::path::Path;
 
@@ -78,6 +78,11 @@ fn the_bunny_as_ply_is_the_bunny_as_obj() {
             );
             assert_eq!(ply.materials.len(), 1);
             assert_eq!(ply.mesh.groups[0].triangles, 0..obj.triangles.len());
+            // Loaded to be shaded flat: the same mesh, without normals.
+            let flat = load_mesh_for(p, None, false).unwrap().mesh;
+            assert_eq!(flat.normals, None, "{format}");
+            assert_eq!(flat.triangles, obj.triangles, "{format}");
+            assert_eq!(bits(&flat.positions), bits(&obj.positions), "{format}");
         }
     }
 }

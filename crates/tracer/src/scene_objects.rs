@@ -28,7 +28,9 @@ pub(crate) fn object_mesh(
                 }
             }
             let full = ctx.path.parent().unwrap_or(Path::new(".")).join(file);
-            let obj = geometry::load_mesh_cached(&full, ctx.cache)
+            // A mesh shaded flat is loaded without vertex normals: they would be dropped.
+            let smooth = d.shading.as_deref() != Some("flat");
+            let obj = geometry::load_mesh_for(&full, ctx.cache, smooth)
                 .map_err(|e| err("mesh", e.to_string()))?;
             warnings.extend(obj.warnings);
             let name = Path::new(file)
