@@ -13,6 +13,7 @@ use crate::collapse_plan::Plan;
 use crate::huge::HugeArray;
 use crate::tri4::Tri4;
 use crate::wide::{Node8, Wide};
+use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
@@ -25,6 +26,17 @@ pub(crate) trait Corners: Sync {
     fn triangle(&self, i: usize) -> Triangle;
     /// Asks the cache for triangle `i`, to be read soon.
     fn prefetch(&self, i: usize);
+    /// A box holding the centroids of the first `n` triangles (by default their own box).
+    fn centroid_box(&self, n: usize) -> Aabb {
+        (0..n)
+            .into_par_iter()
+            .fold(Aabb::empty, |mut b, i| {
+                let t = self.triangle(i);
+                b.extend((t.v0 + t.v1 + t.v2) * (1.0 / 3.0));
+                b
+            })
+            .reduce(Aabb::empty, |a, b| a.union(&b))
+    }
 }
 
 impl Corners for [Triangle] {
@@ -47,6 +59,17 @@ impl Corners for crate::SceneGeometry {
     #[inline(always)]
     fn prefetch(&self, i: usize) {
         crate::wide::prefetch(&self.triangles[i]);
+    }
+    /// The vertices' box, which holds every centroid: one pass over the positions in order,
+    /// not three scattered reads per triangle.
+    fn centroid_box(&self, _: usize) -> Aabb {
+        self.positions
+            .par_iter()
+            .fold(Aabb::empty, |mut b, &p| {
+                b.extend(p.into());
+                b
+            })
+            .reduce(Aabb::empty, |a, b| a.union(&b))
     }
 }
 

@@ -1,7 +1,7 @@
 //! A binary BVH from Morton codes (Lauterbach et al. 2009's linear BVH, with Karras 2012's split
-//! rule; Embree's low-quality build is of this kind): each triangle's centroid, scaled into the
-//! centroids' box, is given a Morton code of b = min(21, ⌊(64 − index bits)/3⌋) bits per axis,
-//! its bits interleaved so that sorting the
+//! rule; Embree's low-quality build is of this kind): each triangle's centroid, scaled into a
+//! box that holds the centroids (for a scene, its vertices' box), is given a Morton code of
+//! b = min(21, ⌊(64 − index bits)/3⌋) bits per axis, its bits interleaved so that sorting the
 //! codes orders the triangles along a Z curve. The code keeps the triangle's index in its low
 //! bits, so that every key differs and the order is a function of the input alone. A range of
 //! the sorted keys is split where its first and last codes first differ (the highest bit of
@@ -9,6 +9,8 @@
 //! equal, down to ranges of at most [`crate::collapse::PACK`] triangles, which become leaves. A
 //! node's box is its children's union. The tree is laid out as obvhs's [`Bvh2`] (the root at 0,
 //! siblings side by side), so that the collapse to eight wide takes it as it takes PLOC's.
+//! The top is split one range at a time into tasks; each task's inner nodes are counted (its
+//! splits alone), and then the tasks write their nodes in parallel, in place.
 //!
 //! Against PLOC it saves the clustering passes and their buffers: one array of keys, sorted by
 //! radix, and binary leaves of up to four triangles where PLOC's hold one (fewer nodes to
@@ -71,13 +73,7 @@ fn sorted_keys<T: Corners + ?Sized>(triangles: &T, n: usize, idx_bits: u32) -> V
         let t = triangles.triangle(i);
         (t.v0 + t.v1 + t.v2) * (1.0 / 3.0)
     };
-    let bounds = (0..n)
-        .into_par_iter()
-        .fold(Aabb::empty, |mut b, i| {
-            b.extend(centre(i));
-            b
-        })
-        .reduce(Aabb::empty, |a, b| a.union(&b));
+    let bounds = triangles.centroid_box(n);
     let per_axis = ((64 - idx_bits) / 3).min(21);
     let cells = ((1u64 << per_axis) - 1) as f32;
     let extent = bounds.diagonal();
@@ -123,22 +119,36 @@ impl<T: Corners + ?Sized> Ctx<'_, T> {
         })
     }
 
-    /// The subtree over sorted positions `range` into `out` (its root at `me`, its children
-    /// pairs pushed after it, depth first), returning the root's box.
-    fn grow(&self, range: std::ops::Range<usize>, out: &mut Vec<Bvh2Node>, me: usize) -> Aabb {
+    /// The inner nodes of the subtree over sorted positions `range` (its splits alone, no
+    /// boxes): its descendants take two slots for each.
+    fn inner_nodes(&self, range: std::ops::Range<usize>) -> usize {
         if range.len() <= PACK as usize {
-            let aabb = self.leaf_box(range.clone());
-            out[me] = Bvh2Node::new(aabb, range.len() as u32, range.start as u32);
-            return aabb;
+            return 0;
         }
         let m = range.start + split(&self.keys[range.clone()], self.idx_bits);
-        let pair = out.len();
-        out.extend([Bvh2Node::default(); 2]);
-        let a = self.grow(range.start..m, out, pair);
-        let b = self.grow(m..range.end, out, pair + 1);
-        let aabb = a.union(&b);
-        out[me] = Bvh2Node::new(aabb, 0, pair as u32);
-        aabb
+        1 + self.inner_nodes(range.start..m) + self.inner_nodes(m..range.end)
+    }
+
+    /// The root of the subtree over sorted positions `range`, its descendants written into
+    /// `out` (children pairs depth first from slot `*next` on; slot 0 is node number `base`).
+    fn grow(
+        &self,
+        range: std::ops::Range<usize>,
+        out: &mut [Bvh2Node],
+        next: &mut usize,
+        base: usize,
+    ) -> Bvh2Node {
+        if range.len() <= PACK as usize {
+            let aabb = self.leaf_box(range.clone());
+            return Bvh2Node::new(aabb, range.len() as u32, range.start as u32);
+        }
+        let m = range.start + split(&self.keys[range.clone()], self.idx_bits);
+        let pair = *next;
+        *next += 2;
+        let a = self.grow(range.start..m, out, next, base);
+        let b = self.grow(m..range.end, out, next, base);
+        (out[pair], out[pair + 1]) = (a, b);
+        Bvh2Node::new(a.aabb.union(&b.aabb), 0, (base + pair) as u32)
     }
 }
 
@@ -174,51 +184,36 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T, n: usize) -> Bvh2 {
         todo.push((pair + 1, m..range.end));
         todo.push((pair, range.start..m));
     }
-    let parts: Vec<Vec<Bvh2Node>> = tasks
+    // Each task's descendants land after the top and the tasks before it: counted first (the
+    // splits alone), then written in place, in parallel.
+    let sizes: Vec<usize> = tasks
         .par_iter()
-        .map(|(_, range)| {
-            let mut out = vec![Bvh2Node::default()];
-            ctx.grow(range.clone(), &mut out, 0);
-            out
-        })
+        .map(|(_, range)| 2 * ctx.inner_nodes(range.clone()))
         .collect();
-    // Each part's nodes after its root land after the top and the parts before them.
+    let total = top.len() + sizes.iter().sum::<usize>();
+    let mut nodes: Vec<Bvh2Node> = bytemuck::zeroed_vec(total);
+    let (head, mut rest) = nodes.split_at_mut(top.len());
+    let mut regions = Vec::with_capacity(tasks.len());
     let mut base = top.len();
-    let mut bases = Vec::with_capacity(parts.len());
-    for p in &parts {
-        bases.push(base);
-        base += p.len() - 1;
+    for &size in &sizes {
+        let (region, tail) = std::mem::take(&mut rest).split_at_mut(size);
+        regions.push((region, base));
+        (rest, base) = (tail, base + size);
     }
-    let shift = |node: Bvh2Node, base: usize| match node.prim_count {
-        0 => Bvh2Node::new(node.aabb, 0, node.first_index + base as u32 - 1),
-        _ => node,
-    };
-    for ((&(me, _), part), &b) in tasks.iter().zip(&parts).zip(&bases) {
-        top[me] = shift(part[0], b);
+    let roots: Vec<Bvh2Node> = regions
+        .into_par_iter()
+        .zip(&tasks)
+        .map(|((region, base), (_, range))| ctx.grow(range.clone(), region, &mut 0, base))
+        .collect();
+    for (&(me, _), root) in tasks.iter().zip(roots) {
+        top[me] = root;
     }
     // The top's inner boxes, children before parents (a node is split after its parent).
     for &i in split_nodes.iter().rev() {
         let f = top[i].first_index as usize;
         top[i].aabb = top[f].aabb.union(&top[f + 1].aabb);
     }
-    let mut nodes = top;
-    nodes.resize(base, Bvh2Node::default());
-    let mut rest = &mut nodes[bases.first().copied().unwrap_or(base)..];
-    let mut slices = Vec::with_capacity(parts.len());
-    for p in &parts {
-        let (head, tail) = rest.split_at_mut(p.len() - 1);
-        slices.push(head);
-        rest = tail;
-    }
-    slices
-        .into_par_iter()
-        .zip(&parts)
-        .zip(&bases)
-        .for_each(|((dst, part), &b)| {
-            for (d, &s) in dst.iter_mut().zip(&part[1..]) {
-                *d = shift(s, b);
-            }
-        });
+    head.copy_from_slice(&top);
     let mask = (1u64 << idx_bits) - 1;
     Bvh2 {
         nodes,
