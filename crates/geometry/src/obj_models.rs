@@ -39,7 +39,12 @@ pub(crate) fn assemble(
 ) -> Models {
     let positions: Vec<Vec3> = gather(chunks, |c| &c.positions, |p| Vec3::from_array(*p));
     let texcoords: Vec<Vec2> = gather(chunks, |c| &c.texcoords, |t| Vec2::from_array(*t));
-    let normals: Vec<Vec3> = gather(chunks, |c| &c.normals, |n| Vec3::from_array(*n));
+    // The file's normals are read only for a mesh that keeps them.
+    let normals: Vec<Vec3> = if vertex_normals {
+        gather(chunks, |c| &c.normals, |n| Vec3::from_array(*n))
+    } else {
+        Vec::new()
+    };
     let faces: usize = chunks.iter().map(|c| c.arity.len()).sum();
     let corners: usize = chunks.iter().map(|c| c.corners.len()).sum();
     let mut b = Builder {
@@ -51,14 +56,13 @@ pub(crate) fn assemble(
         next: Vec::new(),
         mesh: Mesh {
             positions: Vec::with_capacity(positions.len()),
-            normals: Some(Vec::with_capacity(positions.len())),
+            normals: vertex_normals.then(|| Vec::with_capacity(positions.len())),
             uvs: Some(Vec::new()),
             triangles: Vec::with_capacity(corners.saturating_sub(2 * faces).max(faces)),
             ..Mesh::default()
         },
         base: 0,
         first_triangle: 0,
-        vertex_normals,
         real_uvs: 0,
         real_normals: 0,
         any_uvs: false,
@@ -87,9 +91,6 @@ pub(crate) fn assemble(
     let mut mesh = b.mesh;
     if !b.any_uvs {
         mesh.uvs = None;
-    }
-    if !vertex_normals {
-        mesh.normals = None;
     }
     Models {
         mesh,
@@ -135,8 +136,6 @@ struct Builder<'a> {
     real_uvs: usize,
     /// The model's vertices with a `vn`.
     real_normals: usize,
-    /// Whether the mesh keeps vertex normals.
-    vertex_normals: bool,
     /// Whether some model had texture coordinates.
     any_uvs: bool,
     /// The model's name.
@@ -232,10 +231,11 @@ impl Builder<'_> {
         self.real_uvs += uv.is_some() as usize;
         let uvs = self.mesh.uvs.as_mut().expect("kept until the end");
         uvs.push(uv.unwrap_or(Vec2::ZERO));
-        let n = (key[2] != MISSING).then(|| self.normals[key[2] as usize]);
-        self.real_normals += n.is_some() as usize;
-        let normals = self.mesh.normals.as_mut().expect("always made");
-        normals.push(n.unwrap_or(Vec3::ZERO));
+        if let Some(normals) = self.mesh.normals.as_mut() {
+            let n = (key[2] != MISSING).then(|| self.normals[key[2] as usize]);
+            self.real_normals += n.is_some() as usize;
+            normals.push(n.unwrap_or(Vec3::ZERO));
+        }
         made
     }
 
@@ -245,20 +245,19 @@ impl Builder<'_> {
         let count = end - base;
         let first = self.first_triangle;
         let last = self.mesh.triangles.len();
-        let normals = self.mesh.normals.as_mut().expect("always made");
-        if !self.vertex_normals {
-            // Left as they are: the mesh drops them (see `assemble`).
-        } else if self.real_normals == count {
-            normals[base..]
-                .iter_mut()
-                .for_each(|n| *n = n.normalize_or_zero());
-        } else {
-            angle_weighted_normals_into(
-                &self.mesh.positions,
-                &self.mesh.triangles[first..],
-                &mut normals[base..],
-                base,
-            );
+        if let Some(normals) = self.mesh.normals.as_mut() {
+            if self.real_normals == count {
+                normals[base..]
+                    .iter_mut()
+                    .for_each(|n| *n = n.normalize_or_zero());
+            } else {
+                angle_weighted_normals_into(
+                    &self.mesh.positions,
+                    &self.mesh.triangles[first..],
+                    &mut normals[base..],
+                    base,
+                );
+            }
         }
         let uvs = self.mesh.uvs.as_mut().expect("kept until the end");
         if self.real_uvs != count {
