@@ -378,15 +378,14 @@ fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
 
 /// The eight-wide tree over the geometry's triangles, and the time the binary one took.
 fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Duration), BvhError> {
-    let n = geometry.triangles.len();
-    if n == 0 {
+    if geometry.triangles.is_empty() {
         let empty = crate::collapse::collapse(obvhs::bvh2::Bvh2::default(), geometry, None);
         return Ok((empty, Duration::ZERO));
     }
     let t = Instant::now();
     if preset == BuildPreset::Morton {
         // The scene's own triangles, read in place: no copy for obvhs.
-        let bvh2 = crate::morton::build(geometry, n);
+        let bvh2 = crate::morton::build(geometry);
         let binary_time = t.elapsed();
         let w = collapse_checked(bvh2, geometry, preset)?;
         return Ok((w, binary_time));

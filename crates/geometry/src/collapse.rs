@@ -1,13 +1,13 @@
 //! Collapsing a binary BVH (obvhs's PLOC's, or [`crate::morton`]'s) into the eight-wide
 //! hierarchy of [`crate::wide`]: each wide node takes an inner node's two children and keeps
 //! replacing its largest inner child (by surface area) with that child's two children until it
-//! has eight (Wald et al. 2008), or takes the
-//! children the least-cost plan of [`crate::collapse_plan`] chose for it. A subtree holding
-//! at most [`PACK`] triangles becomes one leaf, so a BVH built with one triangle per leaf still
-//! fills its four-lane groups. The top of the tree is collapsed first; the subtrees below it are
-//! collapsed in parallel and concatenated, their references shifted by where they land. Only
-//! then are the leaves' four-triangle groups packed, in parallel and straight into their final
-//! array, each reading its triangles a few groups after asking for them.
+//! has eight (Wald et al. 2008), or takes the children the least-cost plan of
+//! [`crate::collapse_plan`] chose for it. A subtree holding at most [`PACK`] triangles becomes
+//! one leaf, so a BVH built with one triangle per leaf still fills its four-lane groups. The top
+//! of the tree is collapsed first; the subtrees below it are collapsed in parallel and
+//! concatenated, their references shifted by where they land. Only then are the leaves'
+//! four-triangle groups packed, in parallel and straight into their final array, each reading
+//! its triangles a few groups after asking for them.
 
 use crate::collapse_plan::Plan;
 use crate::huge::HugeArray;
@@ -22,13 +22,15 @@ use rayon::prelude::*;
 /// Triangles a build reads by index: obvhs's triangles, or the scene's own (its corners read
 /// through its vertex indices, the same values without a copy of them).
 pub(crate) trait Corners: Sync {
+    /// How many triangles there are.
+    fn count(&self) -> usize;
     /// Triangle `i`.
     fn triangle(&self, i: usize) -> Triangle;
     /// Asks the cache for triangle `i`, to be read soon.
     fn prefetch(&self, i: usize);
-    /// A box holding the centroids of the first `n` triangles (by default their own box).
-    fn centroid_box(&self, n: usize) -> Aabb {
-        (0..n)
+    /// A box holding the triangles' centroids (by default their own box).
+    fn centroid_box(&self) -> Aabb {
+        (0..self.count())
             .into_par_iter()
             .fold(Aabb::empty, |mut b, i| {
                 let t = self.triangle(i);
@@ -40,6 +42,9 @@ pub(crate) trait Corners: Sync {
 }
 
 impl Corners for [Triangle] {
+    fn count(&self) -> usize {
+        self.len()
+    }
     #[inline(always)]
     fn triangle(&self, i: usize) -> Triangle {
         self[i]
@@ -51,6 +56,9 @@ impl Corners for [Triangle] {
 }
 
 impl Corners for crate::SceneGeometry {
+    fn count(&self) -> usize {
+        self.triangles.len()
+    }
     #[inline(always)]
     fn triangle(&self, i: usize) -> Triangle {
         let [v0, v1, v2] = self.corners(i).map(glam::Vec3A::from);
@@ -62,7 +70,7 @@ impl Corners for crate::SceneGeometry {
     }
     /// The vertices' box, which holds every centroid: one pass over the positions in order,
     /// not three scattered reads per triangle.
-    fn centroid_box(&self, _: usize) -> Aabb {
+    fn centroid_box(&self) -> Aabb {
         self.positions
             .par_iter()
             .fold(Aabb::empty, |mut b, &p| {

@@ -26,7 +26,7 @@ use obvhs::bvh2::node::Bvh2Node;
 use rayon::prelude::*;
 use rdst::RadixSort;
 
-/// Ranges larger than this are split into parallel tasks.
+/// A parallel task of the build holds at least this many triangles (fewer are not worth one).
 const PARALLEL_MIN: usize = 8192;
 /// About how many tasks a large build is split into.
 const TASKS: usize = 64;
@@ -68,18 +68,18 @@ fn spread(x: u64) -> u64 {
 }
 
 /// The sorted keys: each triangle's Morton code above its index.
-fn sorted_keys<T: Corners + ?Sized>(triangles: &T, n: usize, idx_bits: u32) -> Vec<u64> {
+fn sorted_keys<T: Corners + ?Sized>(triangles: &T, idx_bits: u32) -> Vec<u64> {
     let centre = |i: usize| {
         let t = triangles.triangle(i);
         (t.v0 + t.v1 + t.v2) * (1.0 / 3.0)
     };
-    let bounds = triangles.centroid_box(n);
+    let bounds = triangles.centroid_box();
     let per_axis = ((64 - idx_bits) / 3).min(21);
     let cells = ((1u64 << per_axis) - 1) as f32;
     let extent = bounds.diagonal();
     // A flat axis (all centroids in one plane) scales to 0, not to a division by zero.
     let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), cells / extent, Vec3A::ZERO);
-    let mut keys: Vec<u64> = (0..n)
+    let mut keys: Vec<u64> = (0..triangles.count())
         .into_par_iter()
         .map(|i| {
             let q = ((centre(i) - bounds.min) * scale).clamp(Vec3A::ZERO, Vec3A::splat(cells));
@@ -110,12 +110,17 @@ struct Ctx<'a, T: ?Sized> {
     idx_bits: u32,
 }
 
+/// The triangle index a key keeps in its low `idx_bits` bits.
+fn index_of(key: u64, idx_bits: u32) -> u32 {
+    (key & ((1u64 << idx_bits) - 1)) as u32
+}
+
 impl<T: Corners + ?Sized> Ctx<'_, T> {
     /// The box of the triangles at sorted positions `range`.
     fn leaf_box(&self, range: std::ops::Range<usize>) -> Aabb {
-        let mask = (1u64 << self.idx_bits) - 1;
         self.keys[range].iter().fold(Aabb::empty(), |b, &k| {
-            b.union(&self.triangles.triangle((k & mask) as usize).aabb())
+            let t = index_of(k, self.idx_bits) as usize;
+            b.union(&self.triangles.triangle(t).aabb())
         })
     }
 
@@ -153,12 +158,13 @@ impl<T: Corners + ?Sized> Ctx<'_, T> {
 }
 
 /// The binary BVH over `triangles` (the module's rules).
-pub(crate) fn build<T: Corners + ?Sized>(triangles: &T, n: usize) -> Bvh2 {
+pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
+    let n = triangles.count();
     if n == 0 {
         return Bvh2::default();
     }
     let idx_bits = index_bits(n);
-    let keys = sorted_keys(triangles, n, idx_bits);
+    let keys = sorted_keys(triangles, idx_bits);
     let ctx = Ctx {
         triangles,
         keys: &keys,
@@ -214,10 +220,9 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T, n: usize) -> Bvh2 {
         top[i].aabb = top[f].aabb.union(&top[f + 1].aabb);
     }
     head.copy_from_slice(&top);
-    let mask = (1u64 << idx_bits) - 1;
     Bvh2 {
         nodes,
-        primitive_indices: keys.par_iter().map(|&k| (k & mask) as u32).collect(),
+        primitive_indices: keys.par_iter().map(|&k| index_of(k, idx_bits)).collect(),
         ..Bvh2::default()
     }
 }
@@ -230,7 +235,7 @@ mod tests {
     /// Every triangle in exactly one leaf of at most PACK, each box holding what is under it,
     /// every inner node's children a pair of slots after it.
     fn check(tris: &[Triangle]) {
-        let b = build(tris, tris.len());
+        let b = build(tris);
         let mut seen = vec![0u32; tris.len()];
         let mut stack = vec![0usize];
         let contains = |outer: &Aabb, inner: &Aabb| {
@@ -326,12 +331,12 @@ mod tests {
     #[test]
     fn the_tree_depends_on_the_triangles_alone() {
         let tris = soup(20_000, 3);
-        let a = build(&tris[..], tris.len());
+        let a = build(&tris[..]);
         let b = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
             .unwrap()
-            .install(|| build(&tris[..], tris.len()));
+            .install(|| build(&tris[..]));
         assert_eq!(a.primitive_indices, b.primitive_indices);
         assert_eq!(
             bytemuck::cast_slice::<_, u8>(&a.nodes),

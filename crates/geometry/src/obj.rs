@@ -47,8 +47,8 @@ pub fn load_mesh_cached(
 }
 
 /// Loads a mesh file as [`load_mesh_cached`] does, with vertex normals only if
-/// `vertex_normals` (a mesh to be shaded flat needs none: neither the file's are kept nor
-/// smooth ones made: the angle-weighted sums were a fifth of the full dragon's load).
+/// `vertex_normals`. A mesh to be shaded flat needs none, so neither the file's are kept nor
+/// smooth ones made (the angle-weighted sums were a fifth of the full dragon's load).
 pub fn load_mesh_for(
     path: impl AsRef<Path>,
     cache: Option<&Cache>,
