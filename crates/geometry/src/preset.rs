@@ -47,9 +47,9 @@ impl BuildPreset {
     /// triangle quicker than `fast` and traces 4–9 % slower (2–3 ns more per coherent ray, 15
     /// per incoherent one), so it pays below 17–100 rays per triangle there; on Šibenik's
     /// interior (large walls, where Morton order serves worst) it builds 230–280 ns per
-    /// triangle quicker and traces 8–10 ns slower per coherent ray: even at about 25–30. `medium` builds
-    /// 218 ns per triangle slower than `fast` (two threads) and traces 1–2 % faster on the
-    /// scans but 9 % faster for Šibenik's incoherent rays (6 ns a ray).
+    /// triangle quicker and traces 8–10 ns slower per coherent ray: even at about 25–30.
+    /// `medium` builds 218 ns per triangle slower than `fast` (two threads) and traces 1–2 %
+    /// faster on the scans but 9 % faster for Šibenik's incoherent rays (6 ns a ray).
     pub fn for_rays(rays: f64, triangles: usize) -> Self {
         let per_triangle = rays / triangles.max(1) as f64;
         if per_triangle < 32.0 && triangles > 0 {
