@@ -19,13 +19,15 @@ use crate::cache::Cache;
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
 use crate::huge::HugeArray;
+pub(crate) use crate::lane_info::LaneInfo;
+use crate::lane_info::lane_info;
 use crate::near_far::{NearStack, SLOTS};
 use crate::preset::BuildPreset;
-use crate::scene::{SceneGeometry, TriangleInfo};
+use crate::scene::SceneGeometry;
 use crate::stats::BvhStats;
 use crate::tri4::{Ray4, Tri4};
 use crate::walk::{Single, walk};
-use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf, prefetch};
+use crate::wide::{STACK, SlabRay, WIDTH, Wide, leaf};
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::triangle::Triangle;
@@ -41,8 +43,8 @@ pub const MAX_TRAVERSAL_DEPTH: u32 = (STACK as u32 - WIDTH as u32) / (WIDTH as u
 pub struct Bvh {
     geometry: SceneGeometry,
     wide: Wide,
-    /// Each group lane's triangle attributes, copied in the tree's order (see [`Bvh::lane_info`]).
-    lane_info: HugeArray<TriangleInfo>,
+    /// Each group lane's triangle attributes, copied in the tree's order ([`crate::lane_info`]).
+    lane_info: HugeArray<LaneInfo>,
     stats: BvhStats,
 }
 
@@ -111,7 +113,7 @@ impl Bvh {
             + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>();
         bvh.stats.bvh_bytes = bvh.stats.node_bytes
             + bvh.stats.leaf_bytes
-            + bvh.lane_info.len() * size_of::<TriangleInfo>();
+            + bvh.lane_info.len() * size_of::<LaneInfo>();
         Ok(bvh)
     }
 
@@ -126,8 +128,13 @@ impl Bvh {
     }
 
     /// The attributes of the triangle in lane `slot` % 4 of group `slot` / 4.
-    pub(crate) fn lane_attributes(&self, slot: usize) -> &TriangleInfo {
+    pub(crate) fn lane_attributes(&self, slot: usize) -> &LaneInfo {
         &self.lane_info[slot]
+    }
+
+    /// Every group lane's attributes, in the tree's order.
+    pub(crate) fn lane_infos(&self) -> &[LaneInfo] {
+        &self.lane_info
     }
 
     /// True when the ray is valid and the interval can hold a hit (see [`Bvh::closest_hit`]):
@@ -311,7 +318,7 @@ impl Bvh {
         let slot = f.group * 4 + f.lane;
         let d = self.describe::<f32>(1, &[slot as u32; crate::PACKET], b.x, b.y);
         let info = &self.lane_info[slot];
-        let uv = if info.textured {
+        let uv = if info.textured() {
             let [i0, i1, i2] = info.vertices.map(|v| v as usize);
             let uvs = &self.geometry.uvs;
             uvs[i0] * (1.0 - b.x - b.y) + uvs[i1] * b.x + uvs[i2] * b.y
@@ -349,31 +356,6 @@ pub(crate) struct Found {
     pub group: usize,
     pub lane: usize,
     pub barycentrics: Vec2,
-}
-
-/// Groups ahead whose triangles' attributes are asked of the cache while one is copied.
-const PREFETCH_AHEAD: usize = 8;
-
-/// The attributes of each group lane's triangle, in the tree's order: the hits of coherent rays
-/// read neighbouring entries (on huge pages), where the scene's triangle order would scatter
-/// them over the array. Empty lanes get their group's first triangle's, never read.
-fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<TriangleInfo> {
-    HugeArray::from_fn(wide.group_triangles.len() * 4, |slot| {
-        // Read in the scene's order, so each would miss the cache: ask for one well ahead.
-        if let Some(&t) = wide
-            .group_triangles
-            .get(slot / 4 + PREFETCH_AHEAD)
-            .map(|g| &g[slot % 4])
-        {
-            prefetch(geometry.triangles.as_ptr().wrapping_add(t as usize));
-        }
-        let group = &wide.group_triangles[slot / 4];
-        let t = match group[slot % 4] {
-            u32::MAX => group[0],
-            t => t,
-        };
-        geometry.triangles[t as usize]
-    })
 }
 
 /// The eight-wide tree over the geometry's triangles, and the time the binary one took.

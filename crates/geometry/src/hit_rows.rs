@@ -10,9 +10,10 @@
 //! for a camera tile; only the loads are lane by lane.
 
 use crate::PACKET;
-use crate::bvh::Bvh;
+use crate::bvh::{Bvh, LaneInfo};
 use crate::packet::RayPacket;
 use crate::packet_leaf::FoundRows;
+use lanes::gather::{Indices, gather_f32, gather_u32};
 use lanes::{Float, V3, lanes, v3};
 use wide::f32x16;
 
@@ -65,10 +66,48 @@ pub(crate) struct Described<F> {
     pub material: [u32; PACKET],
 }
 
+/// The loaded inputs of the module's formulas, lane by lane: each hit triangle's v0, e1, e2
+/// and unnormalised normal, its corners' vertex normals (for the lanes of `smooth`) and its
+/// material.
+struct Loaded<F> {
+    v0: V3<F>,
+    e1: V3<F>,
+    e2: V3<F>,
+    n: V3<F>,
+    vn: [V3<F>; 3],
+    smooth: u32,
+    material: [u32; PACKET],
+}
+
+impl<F: Float> Loaded<F> {
+    /// The module's formulas at barycentrics (b1, b2), all lanes at once.
+    #[inline(always)]
+    fn describe(&self, b1: F, b2: F) -> Described<F> {
+        let (v0, e1, e2) = (&self.v0, &self.e1, &self.e2);
+        let position = std::array::from_fn(|a| v0[a] - e1[a] * b1 + e2[a] * b2);
+        let geometric = v3::normalize(&self.n);
+        let mut shading = geometric;
+        if self.smooth != 0 {
+            let w0 = F::splat(1.0) - b1 - b2;
+            let [n0, n1, n2] = &self.vn;
+            let s = std::array::from_fn(|a| n0[a] * w0 + n1[a] * b1 + n2[a] * b2);
+            // Vec3::try_normalize, else the geometric normal; flat lanes keep it too.
+            let unit = v3::normalize_or(&s, &geometric);
+            shading = v3::select(F::mask(self.smooth), &unit, &geometric);
+        }
+        Described {
+            position,
+            geometric_normal: geometric,
+            shading_normal: shading,
+            material: self.material,
+        }
+    }
+}
+
 impl Bvh {
     /// The module's formulas for the hits in the lanes of `found`, lane k of group · 4 + lane
     /// `slot[k]` with barycentrics (b1, b2) in lane k: the corners, edges and vertex normals
-    /// gathered lane by lane, the arithmetic done for all lanes at once.
+    /// loaded lane by lane, the arithmetic done for all lanes at once.
     #[inline(always)]
     pub(crate) fn describe<F: Float>(
         &self,
@@ -93,7 +132,7 @@ impl Bvh {
                 (v0[axis][k], e1[axis][k], e2[axis][k]) = (c[axis], a[axis], b[axis]);
                 n[axis][k] = g[axis];
             }
-            if info.smooth {
+            if info.smooth() {
                 smooth |= 1 << k;
                 for (rows, &i) in vn.iter_mut().zip(&info.vertices) {
                     let v = normals[i as usize];
@@ -102,24 +141,60 @@ impl Bvh {
             }
         }
         let row = |r: &Rows3| r.each_ref().map(F::load);
-        let (v0, e1, e2) = (row(&v0), row(&e1), row(&e2));
-        let position = std::array::from_fn(|a| v0[a] - e1[a] * b1 + e2[a] * b2);
-        let geometric = v3::normalize(&row(&n));
-        let mut shading = geometric;
-        if smooth != 0 {
-            let w0 = F::splat(1.0) - b1 - b2;
-            let [n0, n1, n2] = vn.map(|r| row(&r));
-            let s = std::array::from_fn(|a| n0[a] * w0 + n1[a] * b1 + n2[a] * b2);
-            // Vec3::try_normalize, else the geometric normal; flat lanes keep it too.
-            let unit = v3::normalize_or(&s, &geometric);
-            shading = v3::select(F::mask(smooth), &unit, &geometric);
-        }
-        Described {
-            position,
-            geometric_normal: geometric,
-            shading_normal: shading,
+        Loaded {
+            v0: row(&v0),
+            e1: row(&e1),
+            e2: row(&e2),
+            n: row(&n),
+            vn: vn.map(|r| row(&r)),
+            smooth,
             material,
         }
+        .describe(b1, b2)
+    }
+
+    /// [`Bvh::describe`] of sixteen lanes with every load a gather ([`lanes::gather`]): the
+    /// same elements read, so the same bits. `None` when an array is too long for the
+    /// gathers' 32-bit element offsets.
+    #[inline(always)]
+    fn describe16(
+        &self,
+        found: u32,
+        slot: &[u32; PACKET],
+        b1: f32x16,
+        b2: f32x16,
+    ) -> Option<Described<f32x16>> {
+        let groups: &[f32] = bytemuck::cast_slice(&self.wide().groups[..]);
+        let info: &[u32] = bytemuck::cast_slice(self.lane_infos());
+        let normals: &[f32] = bytemuck::cast_slice(&self.geometry().normals[..]);
+        let fits = |len: usize| len <= i32::MAX as usize;
+        if !(fits(groups.len()) && fits(info.len()) && fits(normals.len())) {
+            return None;
+        }
+        // A group is 48 floats: v0, e1, e2 and ng, each three rows of four lanes.
+        let corner = Indices::new(slot.map(|s| (s / 4) * 48 + s % 4), found);
+        let field = |f: u32| -> V3<f32x16> {
+            std::array::from_fn(|a| gather_f32(groups, &corner.offset((f * 3 + a as u32) * 4)))
+        };
+        let ng = field(3);
+        let at = Indices::new(slot.map(|s| s * LaneInfo::WORDS), found);
+        let flags = gather_u32(info, &at.offset(LaneInfo::FLAGS)).to_array();
+        let smooth = lanes(found).fold(0, |m, k| m | (flags[k] & LaneInfo::SMOOTH) << k);
+        let vn = std::array::from_fn(|c| {
+            let vertex = gather_u32(info, &at.offset(c as u32)).to_array();
+            let at = Indices::new(vertex.map(|v| v.wrapping_mul(3)), smooth);
+            std::array::from_fn(|a| gather_f32(normals, &at.offset(a as u32)))
+        });
+        let loaded = Loaded {
+            v0: field(0),
+            e1: field(1),
+            e2: field(2),
+            n: ng.map(|r| -r),
+            vn,
+            smooth,
+            material: gather_u32(info, &at.offset(LaneInfo::MATERIAL)).to_array(),
+        };
+        Some(loaded.describe(b1, b2))
     }
 
     /// The closest hits of a packet's lanes below `rays.len` with t in [t_min, t_max], described
@@ -156,7 +231,9 @@ impl Bvh {
             let slot = hits.slot[k] as usize;
             out.triangle[k] = triangles[slot / 4][slot % 4];
         }
-        let d = self.describe::<f32x16>(hits.found, &hits.slot, hits.b1, hits.b2);
+        let d = self
+            .describe16(hits.found, &hits.slot, hits.b1, hits.b2)
+            .unwrap_or_else(|| self.describe::<f32x16>(hits.found, &hits.slot, hits.b1, hits.b2));
         out.material = d.material;
         out.position = v3::arrays(&d.position);
         out.geometric_normal = v3::arrays(&d.geometric_normal);

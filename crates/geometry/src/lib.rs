@@ -17,6 +17,7 @@ mod frustum;
 mod hit;
 mod hit_rows;
 mod huge;
+mod lane_info;
 mod lane_reduce;
 mod mesh;
 mod morton;

@@ -3,12 +3,13 @@
 //! `f32` or sixteen lanes of `wide::f32x16`. A branch becomes a [`Float::select`] on a mask;
 //! operations keep their order, so the scalar instance and each lane of the wide one give the
 //! same bits. Vectors are rows, one per axis or channel ([`V3`]), with the helpers of [`v3`].
-//! Also here, as the one copy the crates share: lane masks ([`mask`]) and the seeded generator
-//! [`SplitMix64`].
+//! Also here, as the one copy the crates share: lane masks ([`mask`]), sixteen loads at once
+//! ([`gather`]) and the seeded generator [`SplitMix64`].
 
 #![deny(missing_docs)]
 
 mod float;
+pub mod gather;
 pub mod mask;
 mod rng;
 pub mod v3;
