@@ -1,8 +1,8 @@
 //! A built hierarchy in the cache ([`crate::cache`]), keyed by what the build reads: the build
 //! preset, the scene's vertex positions and each triangle's three vertex indices (so new
-//! materials, normals or texture coordinates keep it). Stored: the nodes (planes, references and
-//! occupied slots as three arrays), each group lane's triangle, the depth, the coordinate bound
-//! and the SAH cost; the four-triangle groups are packed again from the scene's triangles, as
+//! materials, normals or texture coordinates keep it). Stored: the nodes as they lie in memory
+//! (written with no copy, read with one), each group lane's triangle, the depth, the coordinate
+//! bound and the SAH cost; the four-triangle groups are packed again from the scene's triangles, as
 //! the build packs them (a quarter of the file's size otherwise). Read back, every reference is
 //! checked to lie in bounds and to point forward (no cycle), before the tree is trusted.
 
@@ -29,10 +29,6 @@ pub(crate) fn key(geometry: &SceneGeometry, preset: BuildPreset) -> u128 {
 
 /// Stores a built tree with its SAH cost.
 pub(crate) fn write(cache: &Cache, key: u128, wide: &Wide, sah_cost: f32) {
-    let parts: Vec<_> = wide.nodes.iter().map(Node8::parts).collect();
-    let planes: Vec<[[f32; WIDTH]; 6]> = parts.iter().map(|p| p.0).collect();
-    let child: Vec<[u32; WIDTH]> = parts.iter().map(|p| p.1).collect();
-    let used: Vec<u32> = parts.iter().map(|p| p.2).collect();
     let b = wide.coordinate_bound;
     let meta = [
         wide.depth,
@@ -45,9 +41,7 @@ pub(crate) fn write(cache: &Cache, key: u128, wide: &Wide, sah_cost: f32) {
         KIND,
         key,
         &[
-            bytes_of(&planes),
-            bytes_of(&child),
-            bytes_of(&used),
+            bytes_of(&wide.nodes),
             bytes_of(&wide.group_triangles),
             bytes_of(&meta),
         ],
@@ -74,17 +68,15 @@ pub(crate) fn read(cache: &Cache, key: u128, geometry: &SceneGeometry) -> Option
 
 /// The tree of a sound file, or what is wrong with it.
 fn decode(s: &Sections, geometry: &SceneGeometry) -> Result<(Wide, f32), String> {
-    if s.len() != 5 {
-        return Err(format!("{} sections, expected 5", s.len()));
+    if s.len() != 3 {
+        return Err(format!("{} sections, expected 3", s.len()));
     }
-    let planes = s.values::<[[f32; WIDTH]; 6]>(0)?;
-    let child = s.values::<[u32; WIDTH]>(1)?;
-    let used = s.values::<u32>(2)?;
-    let group_triangles = s.values::<[u32; 4]>(3)?;
-    let meta = s.values::<u32>(4)?;
-    let n = planes.len();
-    if child.len() != n || used.len() != n || n == 0 || meta.len() != 5 {
-        return Err("the node arrays disagree".into());
+    let nodes = s.values::<Node8>(0)?;
+    let group_triangles = s.values::<[u32; 4]>(1)?;
+    let meta = s.values::<u32>(2)?;
+    let n = nodes.len();
+    if n == 0 || meta.len() != 5 {
+        return Err("no nodes, or its summary is not five words".into());
     }
     let triangles = geometry.triangles.len();
     // Lanes fill from the first: an empty lane is never followed by a full one.
@@ -96,15 +88,18 @@ fn decode(s: &Sections, geometry: &SceneGeometry) -> Result<(Wide, f32), String>
     if !lanes_sound {
         return Err("a group's triangle is out of range".into());
     }
-    let nodes: Option<Vec<Node8>> = (0..n)
-        .into_par_iter()
-        .map(|i| Node8::from_parts((planes[i], child[i], used[i]), i, n, group_triangles.len()))
-        .collect();
-    let nodes = nodes.ok_or("a node's reference is out of bounds or points back")?;
+    let groups = group_triangles.len();
+    if !nodes
+        .par_iter()
+        .enumerate()
+        .all(|(i, node)| node.sound(i, n, groups))
+    {
+        return Err("a node's reference is out of bounds or points back".into());
+    }
     // Children follow their parents, so one pass in order finds every inner node's depth.
     let mut depth = vec![0u32; n];
     for (i, node) in nodes.iter().enumerate() {
-        let (_, child, used) = node.parts();
+        let (used, child) = node.child_refs();
         for slot in (0..WIDTH).filter(|s| used & (1 << s) != 0) {
             if crate::wide::leaf(child[slot]).is_none() {
                 let c = child[slot] as usize;
@@ -116,7 +111,7 @@ fn decode(s: &Sections, geometry: &SceneGeometry) -> Result<(Wide, f32), String>
         return Err("its depth is not its tree's".into());
     }
     let wide = Wide {
-        nodes: HugeArray::from_slice(&nodes),
+        nodes: HugeArray::from_slice(nodes),
         groups: pack_groups(group_triangles, geometry),
         group_triangles: HugeArray::from_slice(group_triangles),
         depth: meta[0],

@@ -15,7 +15,7 @@ use std::sync::Mutex;
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
 /// The layout's version: bump it when a section changes.
-const FORMAT: u32 = 1;
+const FORMAT: u32 = 2;
 /// The first eight bytes of every cache file.
 const MAGIC: &[u8; 8] = b"PNMBRCAC";
 /// Header bytes.

@@ -37,8 +37,8 @@ const BOX_PAD: f32 = 4.0 * EDGE_TOLERANCE;
 pub(crate) const ROBUST: f32 =
     1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Eight child boxes and references.
-#[derive(Clone, Copy, Debug)]
+/// Eight child boxes and references, in four cache lines (the cache stores them as they are).
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub(crate) struct Node8 {
     /// Slab planes per axis: `planes[2a]` the lower bounds on axis a, `planes[2a + 1]` the upper.
@@ -46,6 +46,8 @@ pub(crate) struct Node8 {
     child: [u32; WIDTH],
     /// Bit i set when slot i holds a child (an empty slot's zero box could pass the slab test).
     used: u32,
+    /// Zeros up to the fourth cache line's end (so that the node is plain bytes).
+    pad: [u32; 7],
 }
 
 /// The hierarchy: nodes (root first) and the leaves' triangles, packed four to a group, on huge
@@ -324,37 +326,23 @@ impl Node8 {
         [self.planes[2 * a][slot], self.planes[2 * a + 1][slot]]
     }
 
-    /// The occupied-slot mask and the child references (for tests).
-    #[cfg(test)]
+    /// The occupied-slot mask and the child references.
     pub fn child_refs(&self) -> (u32, [u32; WIDTH]) {
         (self.used, self.child)
     }
 
-    /// The node's slab planes, child references and occupied-slot mask (for the cache).
-    pub fn parts(&self) -> ([[f32; WIDTH]; 6], [u32; WIDTH], u32) {
-        (self.planes, self.child, self.used)
-    }
-
-    /// A node from its parts, if each occupied slot's reference is a leaf within `groups`
-    /// groups or an inner node after `index` and within `nodes` (so that a tree read from a
-    /// file has no cycle and no reference out of bounds).
-    pub fn from_parts(
-        (planes, child, used): ([[f32; WIDTH]; 6], [u32; WIDTH], u32),
-        index: usize,
-        nodes: usize,
-        groups: usize,
-    ) -> Option<Self> {
-        let sound = (0..WIDTH)
-            .filter(|s| used & (1 << s) != 0)
-            .all(|s| match leaf(child[s]) {
-                Some((first, count)) => first + count <= groups,
-                None => (child[s] as usize) > index && (child[s] as usize) < nodes,
-            });
-        (sound && used >> WIDTH == 0).then_some(Node8 {
-            planes,
-            child,
-            used,
-        })
+    /// True if each occupied slot's reference is a leaf within `groups` groups or an inner node
+    /// after `index` and within `nodes`, and no slot past the eighth is marked (so that a tree
+    /// read from a file has no cycle and no reference out of bounds).
+    pub fn sound(&self, index: usize, nodes: usize, groups: usize) -> bool {
+        let (used, child) = (self.used, &self.child);
+        used >> WIDTH == 0
+            && (0..WIDTH)
+                .filter(|s| used & (1 << s) != 0)
+                .all(|s| match leaf(child[s]) {
+                    Some((first, count)) => first + count <= groups,
+                    None => (child[s] as usize) > index && (child[s] as usize) < nodes,
+                })
     }
 
     /// A node with no children.
@@ -363,6 +351,7 @@ impl Node8 {
             planes: [[0.0; WIDTH]; 6],
             child: [EMPTY; WIDTH],
             used: 0,
+            pad: [0; 7],
         }
     }
 }
