@@ -13,7 +13,7 @@ use crate::PACKET;
 use crate::bvh::{Bvh, LaneInfo};
 use crate::packet::RayPacket;
 use crate::packet_leaf::FoundRows;
-use lanes::gather::{Indices, gather_f32, gather_u32};
+use lanes::gather::{Indices, fits, gather_f32, gather_u32};
 use lanes::{Float, V3, lanes, v3};
 use wide::f32x16;
 
@@ -167,7 +167,6 @@ impl Bvh {
         let groups: &[f32] = bytemuck::cast_slice(&self.wide().groups[..]);
         let info: &[u32] = bytemuck::cast_slice(self.lane_infos());
         let normals: &[f32] = bytemuck::cast_slice(&self.geometry().normals[..]);
-        let fits = |len: usize| len <= i32::MAX as usize;
         if !(fits(groups.len()) && fits(info.len()) && fits(normals.len())) {
             return None;
         }

@@ -80,6 +80,12 @@ fn largest(index: &[u32; 16], mask: u32) -> u32 {
     crate::lanes(mask).fold(0, |e, k| e.max(index[k]))
 }
 
+/// True if every element of a slice of `len` elements can be gathered (the gathers' element
+/// offsets are signed 32-bit).
+pub fn fits(len: usize) -> bool {
+    len <= i32::MAX as usize
+}
+
 /// Lane k: `base[at.index[k]]` for the lanes in use, 0.0 for the others.
 #[inline(always)]
 pub fn gather_f32(base: &[f32], at: &Indices) -> f32x16 {
