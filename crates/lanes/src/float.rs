@@ -1,7 +1,7 @@
 //! The lane type: the arithmetic the lighting model, ray offsets, camera rays and hit
 //! descriptions need, implemented for one `f32` and for sixteen lanes of `f32x16` with the same
-//! rounding (IEEE operations, lane by lane). Powers are taken lane by lane with `f32::powf`, so
-//! a power is the same bits in either instance.
+//! rounding (IEEE operations, lane by lane). Powers are [`crate::pow`]'s, whose lanes do not
+//! depend on one another, so a power is the same bits in either instance.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use wide::f32x16;
@@ -30,7 +30,8 @@ pub trait Float:
     fn max(self, other: Self) -> Self;
     /// `f32::clamp` lane by lane.
     fn clamp(self, lo: f32, hi: f32) -> Self;
-    /// `f32::powf` lane by lane, with a per-lane exponent.
+    /// xᵉ lane by lane, with a per-lane exponent ([`crate::pow`]: `f32::powf` within one ULP,
+    /// its special cases exactly).
     fn powf(self, e: Self) -> Self;
     /// The float `bits(self) + trunc(ulps)` as integers: moves `self` by that many ULPs
     /// (wrapping, as `i32::wrapping_add`; `trunc` saturating, as `as i32`).
@@ -79,7 +80,7 @@ impl Float for f32 {
     }
     #[inline(always)]
     fn powf(self, e: Self) -> Self {
-        f32::powf(self, e)
+        crate::pow::pow([self], [e])[0]
     }
     #[inline(always)]
     fn add_ulps(self, ulps: Self) -> Self {
@@ -149,8 +150,7 @@ impl Float for f32x16 {
     }
     #[inline(always)]
     fn powf(self, e: Self) -> Self {
-        let (x, e) = (self.to_array(), e.to_array());
-        f32x16::new(std::array::from_fn(|k| x[k].powf(e[k])))
+        f32x16::new(crate::pow::pow(self.to_array(), e.to_array()))
     }
     #[inline(always)]
     fn add_ulps(self, ulps: Self) -> Self {

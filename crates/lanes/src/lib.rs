@@ -4,13 +4,14 @@
 //! operations keep their order, so the scalar instance and each lane of the wide one give the
 //! same bits. Vectors are rows, one per axis or channel ([`V3`]), with the helpers of [`v3`].
 //! Also here, as the one copy the crates share: lane masks ([`mask`]), sixteen loads at once
-//! ([`gather`]) and the seeded generator [`SplitMix64`].
+//! ([`gather`]), powers ([`pow`]) and the seeded generator [`SplitMix64`].
 
 #![deny(missing_docs)]
 
 mod float;
 pub mod gather;
 pub mod mask;
+pub mod pow;
 mod rng;
 pub mod v3;
 

@@ -10,7 +10,7 @@
 //!   reached that light.
 
 use crate::error::TracerError;
-use crate::tonemap::{Tone, encode_scaled};
+use crate::tonemap::{Tone, encode_lanes, encode_scaled};
 use glam::Vec3;
 use image::ImageEncoder;
 use rayon::prelude::*;
@@ -39,12 +39,23 @@ impl Picture {
     ) -> Self {
         let scale = exposure.exp2();
         let mut rgb = vec![0u8; pixels.len() * 3];
-        rgb.par_chunks_mut(3)
-            .zip(pixels.par_iter())
-            .with_min_len(4096)
-            .for_each(|(out, c)| {
-                for (o, v) in out.iter_mut().zip(c.to_array()) {
-                    *o = encode_scaled(v, scale, tone);
+        // Sixteen pixels (48 channels) at a time, their powers sixteen lanes at once.
+        rgb.par_chunks_mut(3 * 16)
+            .zip(pixels.par_chunks(16))
+            .with_min_len(256)
+            .for_each(|(out, px)| {
+                let mut channels = [0.0f32; 48];
+                for (c, p) in channels.chunks_exact_mut(3).zip(px) {
+                    c.copy_from_slice(&p.to_array());
+                }
+                for (o, c) in out.chunks_mut(16).zip(channels[..px.len() * 3].chunks(16)) {
+                    match <[f32; 16]>::try_from(c) {
+                        Ok(c) => o.copy_from_slice(&encode_lanes(c, scale, tone)),
+                        Err(_) => o
+                            .iter_mut()
+                            .zip(c)
+                            .for_each(|(o, &c)| *o = encode_scaled(c, scale, tone)),
+                    }
                 }
             });
         Picture { width, height, rgb }

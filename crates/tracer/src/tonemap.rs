@@ -48,18 +48,33 @@ pub fn encode(linear: f32, exposure: f32, tone: Tone) -> u8 {
 
 /// [`encode`] with 2^exposure worked out beforehand (once per picture, not per channel).
 pub fn encode_scaled(linear: f32, scale: f32, tone: Tone) -> u8 {
-    let v = (linear * scale).max(0.0);
-    let v = match tone {
-        Tone::Clamp => v.min(1.0),
-        Tone::Reinhard => v / (1.0 + v),
-    };
-    let v = if v.is_nan() { 0.0 } else { v };
-    let s = if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0 + 0.5).clamp(0.0, 255.0) as u8
+    encode_lanes([linear], scale, tone)[0]
+}
+
+/// Below this the sRGB curve is the straight line 12.92·v.
+const LINEAR_BELOW: f32 = 0.003_130_8;
+
+/// [`encode_scaled`] of N channels at once: the powers of a picture's channels taken sixteen at
+/// a time ([`lanes::pow`]), each channel the same bits as alone.
+pub fn encode_lanes<const N: usize>(linear: [f32; N], scale: f32, tone: Tone) -> [u8; N] {
+    let v = linear.map(|c| {
+        let v = (c * scale).max(0.0);
+        let v = match tone {
+            Tone::Clamp => v.min(1.0),
+            Tone::Reinhard => v / (1.0 + v),
+        };
+        if v.is_nan() { 0.0 } else { v }
+    });
+    // Every lane's power, of a base the curve's line does not cover (so no lane is zero).
+    let power = lanes::pow::pow(v.map(|v| v.max(LINEAR_BELOW)), [1.0 / 2.4; N]);
+    std::array::from_fn(|k| {
+        let s = if v[k] <= LINEAR_BELOW {
+            12.92 * v[k]
+        } else {
+            1.055 * power[k] - 0.055
+        };
+        (s * 255.0 + 0.5).clamp(0.0, 255.0) as u8
+    })
 }
 
 #[cfg(test)]
@@ -83,5 +98,27 @@ mod tests {
             encode(0.5, 0.0, Tone::Clamp)
         );
         assert_eq!(encode(f32::NAN, 0.0, Tone::Clamp), 0);
+    }
+
+    #[test]
+    fn sixteen_channels_encode_as_each_alone_and_as_libms_power_does() {
+        let linear: [f32; 16] = std::array::from_fn(|k| (k as f32 * 0.071).powi(2) - 0.01);
+        for tone in [Tone::Clamp, Tone::Reinhard] {
+            let wide = encode_lanes(linear, 1.5, tone);
+            for (k, &c) in linear.iter().enumerate() {
+                assert_eq!(wide[k], encode_scaled(c, 1.5, tone));
+            }
+        }
+        // Every 8-bit step of the curve, against the formula with f32::powf.
+        for i in 0..=4096 {
+            let v = i as f32 / 4096.0;
+            let s = if v <= LINEAR_BELOW {
+                12.92 * v
+            } else {
+                1.055 * v.powf(1.0 / 2.4) - 0.055
+            };
+            let want = (s * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+            assert_eq!(encode(v, 0.0, Tone::Clamp), want, "linear {v}");
+        }
     }
 }
