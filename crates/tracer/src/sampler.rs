@@ -9,6 +9,7 @@
 //! neighbouring pixels share no pattern; a pixel's camera samples take consecutive runs of the
 //! sequence, so all its light samples together stay stratified.
 
+use lanes::gather::{Indices, gather_u32};
 use wide::{f32x16, u32x16};
 
 /// The offset in [0, 1)² of sample `s` of `n` in pixel (x, y).
@@ -106,7 +107,46 @@ impl LightScrambles {
     }
 }
 
+/// `u32::reverse_bits` in each lane: with GFNI, each byte's bits reversed by one affine
+/// transformation over GF(2) and the bytes of each lane swapped by one shuffle.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "gfni",
+    target_feature = "avx512bw"
+))]
+#[inline(always)]
+fn reverse16(x: u32x16) -> u32x16 {
+    use std::arch::x86_64::{
+        __m512i, _mm512_gf2p8affine_epi64_epi8, _mm512_set_epi8, _mm512_set1_epi64,
+        _mm512_shuffle_epi8,
+    };
+    // SAFETY: the build targets GFNI and AVX-512BW (this function's cfg); __m512i and u32x16
+    // are both sixteen u32 lanes, 64 bytes.
+    unsafe {
+        let v = std::mem::transmute::<u32x16, __m512i>(x);
+        // The matrix whose rows pick bit 7 − j for bit j: a byte's bits in reverse order.
+        let flip = _mm512_gf2p8affine_epi64_epi8::<0>(
+            v,
+            _mm512_set1_epi64(0x8040_2010_0804_0201_u64 as i64),
+        );
+        // Each lane's four bytes in reverse order (the shuffle works within 128-bit parts).
+        #[rustfmt::skip]
+        let order = _mm512_set_epi8(
+            12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3,
+            12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3,
+            12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3,
+            12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3,
+        );
+        std::mem::transmute::<__m512i, u32x16>(_mm512_shuffle_epi8(flip, order))
+    }
+}
+
 /// `u32::reverse_bits` in each lane: swaps of ever larger digit groups.
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "gfni",
+    target_feature = "avx512bw"
+)))]
 #[inline(always)]
 fn reverse16(x: u32x16) -> u32x16 {
     let swap = |x: u32x16, m: u32, s: u32| {
@@ -135,17 +175,15 @@ fn owen16(x: u32x16, seed: u32x16) -> u32x16 {
     reverse16(laine_karras16(reverse16(x) + seed))
 }
 
-/// [`sobol_second`] in each lane, bit by bit (the direction numbers are every lane's).
+/// [`sobol_second`] in each lane: its four byte tables read by gathers ([`lanes::gather`]).
 #[inline(always)]
-fn sobol_second16(mut i: u32x16) -> u32x16 {
-    let (mut v, mut r) = (1u32 << 31, u32x16::ZERO);
-    for _ in 0..32 {
-        let bit = (i & u32x16::ONE).simd_eq(u32x16::ONE);
-        r ^= bit & u32x16::splat(v);
-        i >>= 1;
-        v ^= v >> 1;
-    }
-    r
+fn sobol_second16(i: u32x16) -> u32x16 {
+    let table = SOBOL_BYTES.as_flattened();
+    let i = i.to_array();
+    (0..4u32).fold(u32x16::ZERO, |r, k| {
+        let at = Indices::new(i.map(|v| 256 * k + ((v >> (8 * k)) & 0xff)), u32::MAX);
+        r ^ gather_u32(table, &at)
+    })
 }
 
 /// [`to_unit`] in each lane (24-bit integers and a power of two: exact).
