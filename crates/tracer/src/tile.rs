@@ -123,8 +123,6 @@ pub(crate) fn add(sum: &mut Rows, x: &Rows) {
     *sum = v3::add(sum, x);
 }
 
-/// The ka, kd and ke rows and the [`Reflectance`] of each hit lane's material. Lanes that
-/// missed hold no meaning.
 /// The material every hit lane shares (the common case: the stages splat it instead of
 /// gathering it lane by lane); `None` when they differ or no lane hit.
 pub(crate) fn shared_material(hits: &HitRows) -> Option<u32> {
@@ -133,12 +131,25 @@ pub(crate) fn shared_material(hits: &HitRows) -> Option<u32> {
     hit.all(|k| hits.material[k] == first).then_some(first)
 }
 
+/// The ka and ke rows and the [`Reflectance`] of each hit lane's material. Lanes that missed
+/// hold no meaning (zeros; a batch where no lane hit gets them without a look at its lanes).
 fn materials(
     scene: &Scene,
     hits: &HitRows,
     textured: &TexturedLanes,
 ) -> ([Rows; 2], Reflectance<f32x16>) {
     let material = |k: usize| &scene.materials[hits.material[k] as usize];
+    if hits.found == 0 {
+        let (zero, none) = ([f32x16::ZERO; 3], lane_mask(0));
+        let nothing = Reflectance {
+            kd: zero,
+            ks: zero,
+            ns: f32x16::ZERO,
+            phong: none,
+            shiny: none,
+        };
+        return ([zero, zero], nothing);
+    }
     if let Some(id) = shared_material(hits) {
         // One material for the whole packet: its colours in every lane, the textured lanes'
         // own where its maps gave them.
