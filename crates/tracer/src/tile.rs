@@ -299,7 +299,11 @@ impl Tile {
                 layers.vis[i..i + lights].iter_mut().for_each(|v| *v += 1.0);
             }
         }
-        self.sample = NO_SUMS;
+        // Only the parts a batch's sample fills (and `add_sample` reads) start at zero.
+        let filled: &[Part] = if ALL { &CAMERA_PARTS } else { &Part::LOCAL[0] };
+        for p in filled {
+            self.sample[p.index()] = [f32x16::ZERO; 3];
+        }
         self.texture(frame, batch);
         if self.shade::<ALL>(frame, batch) {
             self.trace_shadows::<ALL>(frame, batch, layers, counts);
