@@ -230,8 +230,14 @@ impl Bvh {
             let slot = hits.slot[k] as usize;
             out.triangle[k] = triangles[slot / 4][slot % 4];
         }
-        let d = self
-            .describe16(hits.found, &hits.slot, hits.b1, hits.b2)
+        // Gathers where AVX-512 has them; elsewhere the lane-by-lane loads, which beat both
+        // the gathers' loop of loads and AVX2's eight-lane gathers (BENCHMARKS.md, AVX2).
+        let gathered = if cfg!(target_feature = "avx512f") {
+            self.describe16(hits.found, &hits.slot, hits.b1, hits.b2)
+        } else {
+            None
+        };
+        let d = gathered
             .unwrap_or_else(|| self.describe::<f32x16>(hits.found, &hits.slot, hits.b1, hits.b2));
         out.material = d.material;
         out.position = v3::arrays(&d.position);
