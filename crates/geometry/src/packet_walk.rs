@@ -178,14 +178,18 @@ impl Bvh {
             let n = &wide.nodes[node as usize];
             // All eight boxes tested before any child is pushed, so that the tests overlap
             // instead of each waiting on the branch after the last (unused slots are masked).
-            let tests: [(u32, f32x16); WIDTH] = std::array::from_fn(|slot| p.enter(n, slot));
+            // (Written in place: `array::from_fn` built them aside and copied them, a kilobyte
+            // per node, where AVX-512 is not there to hold them in registers.)
+            let (mut masks, mut entries) = ([0u32; WIDTH], [f32x16::ZERO; WIDTH]);
             let mut entered = 0u32;
-            for (slot, (mask, _)) in tests.iter().enumerate() {
-                entered |= u32::from(*mask != 0) << slot;
+            for slot in 0..WIDTH {
+                let (mask, entry) = p.enter(n, slot);
+                (masks[slot], entries[slot]) = (mask, entry);
+                entered |= u32::from(mask != 0) << slot;
             }
             let mut push = |slot: usize| {
                 stack_node[sp].write(n.child_ref(slot));
-                stack_near[sp].write(tests[slot].1);
+                stack_near[sp].write(entries[slot]);
                 sp += 1;
             };
             if ANY {
@@ -198,8 +202,7 @@ impl Bvh {
             // Near to far: insertion into the short sorted list, then pushed far first.
             let mut k = 0;
             for slot in lanes::lanes(entered & n.used()) {
-                let (mask, entry) = tests[slot];
-                let key = entry.as_array()[mask.trailing_zeros() as usize];
+                let key = entries[slot].as_array()[masks[slot].trailing_zeros() as usize];
                 let mut j = k;
                 while j > 0 && order[j - 1].0 > key {
                     order[j] = order[j - 1];
