@@ -198,7 +198,7 @@ impl Bvh {
     }
 
     /// Closest-hit traversal ([`crate::walk`]): where the nearest triangle was found.
-    fn traverse_closest(&self, r: Query) -> Option<Found> {
+    pub(crate) fn traverse_closest(&self, r: Query) -> Option<Found> {
         let mut slots = SLOTS;
         let mut stack = NearStack::new(&mut slots);
         let mut single = Single::new(r);

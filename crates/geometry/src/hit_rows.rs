@@ -217,6 +217,39 @@ impl Bvh {
         self.write_rows(&hits, out);
     }
 
+    /// [`Bvh::closest_hit_rows_of`] with each lane's ray walked on its own (the single-ray
+    /// traversal of [`Bvh::closest_hit`]): the same hits, bit for bit. For batches of a few
+    /// lanes, which a packet walk costs as much as sixteen.
+    pub fn closest_hit_rows_one_by_one(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: f32,
+        used: u32,
+        out: &mut HitRows,
+    ) {
+        let (mut found, mut slot) = (0u32, [0u32; PACKET]);
+        let (mut t, mut b1, mut b2) = ([0.0f32; PACKET], [0.0f32; PACKET], [0.0f32; PACKET]);
+        for k in lanes(used & lanes::mask::first(rays.len.min(PACKET))) {
+            let Some(query) = self.query(&rays.ray(k), t_min, t_max) else {
+                continue;
+            };
+            if let Some(f) = self.traverse_closest(query) {
+                found |= 1 << k;
+                slot[k] = (f.group * 4 + f.lane) as u32;
+                (t[k], b1[k], b2[k]) = (f.t, f.barycentrics.x, f.barycentrics.y);
+            }
+        }
+        let hits = FoundRows {
+            found,
+            slot,
+            t: f32x16::new(t),
+            b1: f32x16::new(b1),
+            b2: f32x16::new(b2),
+        };
+        self.write_rows(&hits, out);
+    }
+
     /// The rows of traversal's nearest hits, described.
     pub(crate) fn write_rows(&self, hits: &FoundRows, out: &mut HitRows) {
         out.found = hits.found;

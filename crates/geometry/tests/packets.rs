@@ -188,6 +188,31 @@ fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> 
             assert_eq!(rows.material[k], hit.material);
         }
         assert_eq!(rows.found >> chunk.len(), 0, "no lane past the rays");
+        // Each lane walked on its own gives the packet's rows, whichever lanes are used.
+        for used in [u32::MAX, 0b1011_0110_0101_1001, 1 << 4] {
+            let (mut packed, mut alone) = (HitRows::EMPTY, HitRows::EMPTY);
+            bvh.closest_hit_rows_of(&camera, t_min, t_max, used, &mut packed);
+            bvh.closest_hit_rows_one_by_one(&camera, t_min, t_max, used, &mut alone);
+            assert_eq!(packed.found, alone.found, "used {used:b}");
+            assert_eq!(packed.found & !used, 0);
+            for k in (0..PACKET).filter(|k| packed.found & (1 << k) != 0) {
+                let lane = |h: &HitRows| {
+                    let row = |r: &[[f32; PACKET]; 3]| [r[0][k], r[1][k], r[2][k]];
+                    format!(
+                        "{:?}",
+                        (
+                            h.t[k],
+                            row(&h.position),
+                            row(&h.geometric_normal),
+                            row(&h.shading_normal),
+                            (h.material[k], h.triangle[k]),
+                            (h.barycentrics[0][k], h.barycentrics[1][k]),
+                        )
+                    )
+                };
+                assert_eq!(lane(&packed), lane(&alone), "lane {k}");
+            }
+        }
         let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);
         bvh.intersect_packet(chunk, t_min, t_max, &mut packet);
         bvh.intersect_rows(&camera, t_min, t_max, |i, h| soa[i] = h);
