@@ -14,6 +14,7 @@ use crate::bvh::{Bvh, LaneInfo};
 use crate::packet::RayPacket;
 use crate::packet_leaf::FoundRows;
 use lanes::gather::{Indices, fits, gather_f32, gather_u32};
+use lanes::mask::first;
 use lanes::{Float, V3, lanes, v3};
 use wide::f32x16;
 
@@ -53,6 +54,11 @@ impl HitRows {
         barycentrics: [[0.0; PACKET]; 2],
     };
 }
+
+/// Packets of at most this many rays are walked ray by ray: a packet's walk costs about as much
+/// for a few lanes as for sixteen (the sphere Cornell box's secondary rays, 512², one thread:
+/// 13.8–14.2 → 14.8–15.9 Mrays/s; BENCHMARKS.md).
+pub const FEW_LANES: u32 = 4;
 
 /// Three rows of gathered lanes, one per axis.
 type Rows3 = [[f32; PACKET]; 3];
@@ -204,7 +210,8 @@ impl Bvh {
     }
 
     /// [`Bvh::closest_hit_rows`] of the lanes of `used` only (the others read as misses): a
-    /// batch of secondary rays, where only some pixels' rays go on.
+    /// batch of secondary rays, where only some pixels' rays go on. Up to [`FEW_LANES`] rays are
+    /// walked one by one, the rest as a packet: the same hits either way, bit for bit.
     pub fn closest_hit_rows_of(
         &self,
         rays: &RayPacket,
@@ -213,24 +220,21 @@ impl Bvh {
         used: u32,
         out: &mut HitRows,
     ) {
-        let hits = self.camera_rows(rays, t_min, t_max, used);
+        let used = used & first(rays.len.min(PACKET));
+        let hits = if used.count_ones() <= FEW_LANES {
+            self.rows_one_by_one(rays, t_min, t_max, used)
+        } else {
+            self.camera_rows(rays, t_min, t_max, used)
+        };
         self.write_rows(&hits, out);
     }
 
-    /// [`Bvh::closest_hit_rows_of`] with each lane's ray walked on its own (the single-ray
-    /// traversal of [`Bvh::closest_hit`]): the same hits, bit for bit. For batches of a few
-    /// lanes, which a packet walk costs as much as sixteen.
-    pub fn closest_hit_rows_one_by_one(
-        &self,
-        rays: &RayPacket,
-        t_min: f32,
-        t_max: f32,
-        used: u32,
-        out: &mut HitRows,
-    ) {
+    /// The nearest hits of the lanes of `used`, each ray walked on its own (the single-ray
+    /// traversal of [`Bvh::closest_hit`]).
+    fn rows_one_by_one(&self, rays: &RayPacket, t_min: f32, t_max: f32, used: u32) -> FoundRows {
         let (mut found, mut slot) = (0u32, [0u32; PACKET]);
         let (mut t, mut b1, mut b2) = ([0.0f32; PACKET], [0.0f32; PACKET], [0.0f32; PACKET]);
-        for k in lanes(used & lanes::mask::first(rays.len.min(PACKET))) {
+        for k in lanes(used) {
             let Some(query) = self.query(&rays.ray(k), t_min, t_max) else {
                 continue;
             };
@@ -240,14 +244,13 @@ impl Bvh {
                 (t[k], b1[k], b2[k]) = (f.t, f.barycentrics.x, f.barycentrics.y);
             }
         }
-        let hits = FoundRows {
+        FoundRows {
             found,
             slot,
             t: f32x16::new(t),
             b1: f32x16::new(b1),
             b2: f32x16::new(b2),
-        };
-        self.write_rows(&hits, out);
+        }
     }
 
     /// The rows of traversal's nearest hits, described.

@@ -54,7 +54,7 @@ pub use cache::Cache;
 pub use error::{BvhError, ObjError};
 pub use filtered::Candidate;
 pub use hit::{Hit, Ray, RayHit};
-pub use hit_rows::HitRows;
+pub use hit_rows::{FEW_LANES, HitRows};
 pub use huge::huge_vec;
 pub use mesh::{Group, Mesh};
 pub use mtl::{MtlMaterial, MtlSource};

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{Rng, bvh_of, bvh_of_obj};
-use geometry::{Bvh, HitRows, PACKET, Ray, RayPacket, primitives};
+use geometry::{Bvh, FEW_LANES, HitRows, PACKET, Ray, RayPacket, primitives};
 use glam::Vec3;
 
 /// Traces `rays` in packets and one by one and asserts the same answers.
@@ -188,14 +188,17 @@ fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> 
             assert_eq!(rows.material[k], hit.material);
         }
         assert_eq!(rows.found >> chunk.len(), 0, "no lane past the rays");
-        // Each lane walked on its own gives the packet's rows, whichever lanes are used.
-        for used in [u32::MAX, 0b1011_0110_0101_1001, 1 << 4] {
-            let (mut packed, mut alone) = (HitRows::EMPTY, HitRows::EMPTY);
-            bvh.closest_hit_rows_of(&camera, t_min, t_max, used, &mut packed);
-            bvh.closest_hit_rows_one_by_one(&camera, t_min, t_max, used, &mut alone);
-            assert_eq!(packed.found, alone.found, "used {used:b}");
-            assert_eq!(packed.found & !used, 0);
-            for k in (0..PACKET).filter(|k| packed.found & (1 << k) != 0) {
+        // The lanes of a mask answer as in the whole packet, whether so few that they are
+        // walked one by one or enough for a packet.
+        for used in [0b1011_0110_0101_1001u32, 0b1001_0000_0010_0001, 1 << 4] {
+            assert_eq!(
+                used.count_ones() <= FEW_LANES,
+                used != 0b1011_0110_0101_1001
+            );
+            let mut some = HitRows::EMPTY;
+            bvh.closest_hit_rows_of(&camera, t_min, t_max, used, &mut some);
+            assert_eq!(some.found, rows.found & used, "used {used:b}");
+            for k in (0..PACKET).filter(|k| some.found & (1 << k) != 0) {
                 let lane = |h: &HitRows| {
                     let row = |r: &[[f32; PACKET]; 3]| [r[0][k], r[1][k], r[2][k]];
                     format!(
@@ -210,7 +213,7 @@ fn check_camera(bvh: &Bvh, rays: &[Ray], len: usize, t_min: f32, t_max: f32) -> 
                         )
                     )
                 };
-                assert_eq!(lane(&packed), lane(&alone), "lane {k}");
+                assert_eq!(lane(&some), lane(&rows), "lane {k}");
             }
         }
         let (mut packet, mut soa) = (vec![None; chunk.len()], vec![None; chunk.len()]);

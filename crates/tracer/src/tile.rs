@@ -39,11 +39,6 @@ const CAMERA_PARTS: [Part; 6] = [
     Part::UnshadowedSpecular,
 ];
 
-/// Secondary batches of at most this many rays are walked ray by ray: a packet's walk costs
-/// about as much for a few lanes as for sixteen (the sphere Cornell box's secondary rays, 512²,
-/// one thread: 13.8–14.2 → 14.8–15.9 Mrays/s; BENCHMARKS.md).
-const FEW_LANES: u32 = 4;
-
 /// What every tile of a frame shares: the scene and how it is rendered.
 pub(crate) struct Frame<'a> {
     /// The scene.
@@ -273,10 +268,8 @@ impl Tile {
                 &mut self.hits,
                 keep,
             );
-        } else if batch.purpose == Purpose::Camera || batch.used.count_ones() > FEW_LANES {
-            bvh.closest_hit_rows_of(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
         } else {
-            bvh.closest_hit_rows_one_by_one(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
+            bvh.closest_hit_rows_of(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
         }
         let nanos = start.map_or(0, |s| s.elapsed().as_nanos() as u64);
         let (n, found) = (batch.used.count_ones(), self.hits.found.count_ones());
