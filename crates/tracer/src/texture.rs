@@ -125,7 +125,17 @@ impl Level {
     /// The weighted sum of four texels: a·(1 − f)(1 − g) + b·f(1 − g) + c·(1 − f)g + d·fg.
     #[inline(always)]
     pub fn blend(&self, at: [usize; 4], weights: [f32; 4]) -> Vec4 {
-        let [a, b, c, d] = at.map(|k| self.fetch(k));
+        // [`Level::fetch`] of each tap, the storage matched once for the four (`at.map` of it
+        // was a call of its own, and a match per texel).
+        let four = |f: &dyn Fn(usize) -> Vec4| [f(at[0]), f(at[1]), f(at[2]), f(at[3])];
+        let [a, b, c, d] = match &self.texels {
+            Texels::Bytes(t) => four(&|k| {
+                let [r, g, b, a] = t[k];
+                Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
+            }),
+            Texels::Floats(t) => four(&|k| Vec4::from_array(t[k])),
+            Texels::Heights(t) => four(&|k| Vec4::new(t[k], t[k], t[k], 1.0)),
+        };
         a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
     }
 
