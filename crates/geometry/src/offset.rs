@@ -30,7 +30,7 @@ pub fn offset_ray_origin(p: Vec3, n: Vec3, direction: Vec3) -> Vec3 {
 pub fn offset_ray_origins<F: Float>(p: &V3<F>, n: &V3<F>, direction: &V3<F>) -> V3<F> {
     let zero = F::splat(0.0);
     let flip = v3::dot(n, direction).lt(zero);
-    std::array::from_fn(|a| {
+    let axis = |a: usize| {
         let (p, n) = (p[a], F::select(flip, -n[a], n[a]));
         let near = p + F::splat(FLOAT_STEP) * n;
         // Moving away from zero grows the bit pattern of a positive float and shrinks a
@@ -38,7 +38,9 @@ pub fn offset_ray_origins<F: Float>(p: &V3<F>, n: &V3<F>, direction: &V3<F>) -> 
         let ulps = F::splat(INT_STEP) * n;
         let far = F::select(p.lt(zero), p.add_ulps(-ulps), p.add_ulps(ulps));
         F::select(p.abs().lt(F::splat(ORIGIN_ZONE)), near, far)
-    })
+    };
+    // Written out (`array::from_fn` was an out-of-line call for the wide lanes).
+    [axis(0), axis(1), axis(2)]
 }
 
 #[cfg(test)]

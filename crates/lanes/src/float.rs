@@ -146,7 +146,10 @@ impl Float for f32x16 {
     }
     #[inline(always)]
     fn clamp(self, lo: f32, hi: f32) -> Self {
-        f32x16::new(self.to_array().map(|x| x.clamp(lo, hi)))
+        // f32::clamp's two steps (a NaN lane stays NaN), on all lanes at once.
+        let (lo, hi) = (f32x16::splat(lo), f32x16::splat(hi));
+        let x = self.simd_lt(lo).bitselect(lo, self);
+        x.simd_gt(hi).bitselect(hi, x)
     }
     #[inline(always)]
     fn powf(self, e: Self) -> Self {
