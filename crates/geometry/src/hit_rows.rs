@@ -6,8 +6,10 @@
 //!   shading normal = s / |s|,  s = n0·(1 − b1 − b2) + n1·b1 + n2·b2  (vertex normals; smooth
 //!   meshes only, the geometric normal where s has no length),
 //!
-//! written once over a lane type ([`Bvh::describe`]): one lane for [`Bvh::closest_hit`], sixteen
-//! for a camera tile; only the loads are lane by lane.
+//! written once over a lane type ([`Loaded::describe`]): one lane for [`Bvh::closest_hit`],
+//! sixteen for a camera tile. Only the loads differ: lane by lane, or (where the CPU has
+//! AVX-512) gathers of the same elements. Closest-hit packets of [`FEW_LANES`] rays or fewer are
+//! walked ray by ray.
 
 use crate::PACKET;
 use crate::bvh::{Bvh, LaneInfo};
@@ -55,8 +57,9 @@ impl HitRows {
     };
 }
 
-/// Packets of at most this many rays are walked ray by ray: a packet's walk costs about as much
-/// for a few lanes as for sixteen (the sphere Cornell box's secondary rays, 512², one thread:
+/// Closest-hit packets of at most this many rays are walked ray by ray
+/// ([`Bvh::closest_hit_rows_of`]): a packet's walk costs about as much for a few lanes as for
+/// sixteen (the sphere Cornell box's secondary rays, 512², one thread:
 /// 13.8–14.2 → 14.8–15.9 Mrays/s; BENCHMARKS.md).
 pub const FEW_LANES: u32 = 4;
 

@@ -70,6 +70,24 @@ enum Texels {
     Heights(Vec<f32>),
 }
 
+/// An 8-bit data texel as linear RGBA: c/255.
+#[inline(always)]
+fn byte_texel([r, g, b, a]: [u8; 4]) -> Vec4 {
+    Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
+}
+
+/// A height texel as RGBA: the height in every colour channel, opaque.
+#[inline(always)]
+fn height_texel(h: f32) -> Vec4 {
+    Vec4::new(h, h, h, 1.0)
+}
+
+/// The texels of four taps, written out (an array's `map` was not inlined).
+#[inline(always)]
+fn four(at: [usize; 4], texel: impl Fn(usize) -> Vec4) -> [Vec4; 4] {
+    [texel(at[0]), texel(at[1]), texel(at[2]), texel(at[3])]
+}
+
 /// One level of the pyramid.
 #[derive(Clone, Debug)]
 pub(crate) struct Level {
@@ -85,12 +103,9 @@ impl Level {
     #[inline(always)]
     pub fn fetch(&self, k: usize) -> Vec4 {
         match &self.texels {
-            Texels::Bytes(t) => {
-                let [r, g, b, a] = t[k];
-                Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
-            }
+            Texels::Bytes(t) => byte_texel(t[k]),
             Texels::Floats(t) => Vec4::from_array(t[k]),
-            Texels::Heights(t) => Vec4::new(t[k], t[k], t[k], 1.0),
+            Texels::Heights(t) => height_texel(t[k]),
         }
     }
 
@@ -127,14 +142,10 @@ impl Level {
     pub fn blend(&self, at: [usize; 4], weights: [f32; 4]) -> Vec4 {
         // [`Level::fetch`] of each tap, the storage matched once for the four (`at.map` of it
         // was a call of its own, and a match per texel).
-        let four = |f: &dyn Fn(usize) -> Vec4| [f(at[0]), f(at[1]), f(at[2]), f(at[3])];
         let [a, b, c, d] = match &self.texels {
-            Texels::Bytes(t) => four(&|k| {
-                let [r, g, b, a] = t[k];
-                Vec4::new(r as f32, g as f32, b as f32, a as f32) / 255.0
-            }),
-            Texels::Floats(t) => four(&|k| Vec4::from_array(t[k])),
-            Texels::Heights(t) => four(&|k| Vec4::new(t[k], t[k], t[k], 1.0)),
+            Texels::Bytes(t) => four(at, |k| byte_texel(t[k])),
+            Texels::Floats(t) => four(at, |k| Vec4::from_array(t[k])),
+            Texels::Heights(t) => four(at, |k| height_texel(t[k])),
         };
         a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
     }
