@@ -372,10 +372,18 @@ fn build_wide(geometry: &SceneGeometry, preset: BuildPreset) -> Result<(Wide, Du
         let w = collapse_checked(bvh2, geometry, preset)?;
         return Ok((w, binary_time));
     }
-    let tris = build_triangles(geometry);
-    let bvh2 = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+    let params = preset.params();
+    if params.pre_split {
+        // Splits need the triangles as obvhs takes them.
+        let tris = build_triangles(geometry);
+        let bvh2 = build_bvh2_from_tris(&tris, params, &mut Duration::default());
+        let binary_time = t.elapsed();
+        let w = collapse_checked(bvh2, &tris[..], preset)?;
+        return Ok((w, binary_time));
+    }
+    let bvh2 = crate::ploc::build(geometry, &params);
     let binary_time = t.elapsed();
-    let w = collapse_checked(bvh2, &tris[..], preset)?;
+    let w = collapse_checked(bvh2, geometry, preset)?;
     Ok((w, binary_time))
 }
 

@@ -104,7 +104,7 @@ impl Plan {
             w: bvh2
                 .nodes
                 .first()
-                .map_or(0.0, |root| beam * root.aabb.diagonal().length()),
+                .map_or(0.0, |root| beam * root.aabb().diagonal().length()),
         };
         if !bvh2.nodes.is_empty() {
             plan.solve_parallel(bvh2, 0, 0);
@@ -131,7 +131,7 @@ impl Plan {
             || self.solve_parallel(bvh2, f, level + 1),
             || self.solve_parallel(bvh2, f + 1, level + 1),
         );
-        let (cost, packed) = inner(grown_area(&node.aabb, self.w), &l, &r);
+        let (cost, packed) = inner(grown_area(node.aabb(), self.w), &l, &r);
         self.set(n, packed);
         cost
     }
@@ -144,7 +144,7 @@ impl Plan {
         let mut costs: Vec<Cost> = Vec::new();
         while let Some((n, halves_done)) = walk.pop() {
             let node = &bvh2.nodes[n];
-            let area = grown_area(&node.aabb, self.w);
+            let area = grown_area(node.aabb(), self.w);
             let (cost, packed) = if node.is_leaf() {
                 leaf(area, node.prim_count)
             } else if halves_done {
@@ -242,7 +242,7 @@ mod tests {
     /// halves: a leaf if it holds at most PACK triangles, else a wide node (boxes grown by `w`).
     fn exhaustive(b: &Bvh2, n: usize, w: f32) -> f64 {
         let node = &b.nodes[n];
-        let area = f64::from(grown_area(&node.aabb, w));
+        let area = f64::from(grown_area(node.aabb(), w));
         if node.is_leaf() {
             return area * f64::from(node.prim_count.div_ceil(4).max(1));
         }
@@ -268,7 +268,7 @@ mod tests {
     /// The beam widths the tests plan for: none (the single-ray heuristic), the builds' own,
     /// and a wide one; with each box's growth in scene units for `b`.
     fn beams(b: &Bvh2) -> [(f32, f32); 3] {
-        let diagonal = b.nodes[0].aabb.diagonal().length();
+        let diagonal = b.nodes[0].aabb().diagonal().length();
         [0.0, BEAM, 0.2].map(|beam| (beam, beam * diagonal))
     }
 
@@ -278,7 +278,7 @@ mod tests {
             let tris = soup(n, seed);
             let b = bvh2_of(&tris);
             for (beam, w) in beams(&b) {
-                let root = f64::from(grown_area(&b.nodes[0].aabb, w));
+                let root = f64::from(grown_area(b.nodes[0].aabb(), w));
                 let least = 1.0 + wide_children(&b, 0, w) / root;
                 let planned =
                     f64::from(collapse(b.clone(), &tris[..], Some(beam)).sah_cost_grown(w));

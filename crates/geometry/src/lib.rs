@@ -34,6 +34,7 @@ mod packet;
 mod packet_leaf;
 mod packet_query;
 mod packet_walk;
+mod ploc;
 mod ply;
 mod preset;
 pub mod primitives;

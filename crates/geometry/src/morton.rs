@@ -153,7 +153,7 @@ impl<T: Corners + ?Sized> Ctx<'_, T> {
         let a = self.grow(range.start..m, out, next, base);
         let b = self.grow(m..range.end, out, next, base);
         (out[pair], out[pair + 1]) = (a, b);
-        Bvh2Node::new(a.aabb.union(&b.aabb), 0, (base + pair) as u32)
+        Bvh2Node::new(a.aabb().union(b.aabb()), 0, (base + pair) as u32)
     }
 }
 
@@ -217,7 +217,8 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
     // The top's inner boxes, children before parents (a node is split after its parent).
     for &i in split_nodes.iter().rev() {
         let f = top[i].first_index as usize;
-        top[i].aabb = top[f].aabb.union(&top[f + 1].aabb);
+        let aabb = top[f].aabb().union(top[f + 1].aabb());
+        top[i].set_aabb(aabb);
     }
     head.copy_from_slice(&top);
     Bvh2 {
@@ -248,12 +249,12 @@ mod tests {
                 assert!(node.prim_count <= PACK);
                 for &p in &b.primitive_indices[f..f + node.prim_count as usize] {
                     seen[p as usize] += 1;
-                    assert!(contains(&node.aabb, &tris[p as usize].aabb()));
+                    assert!(contains(node.aabb(), &tris[p as usize].aabb()));
                 }
             } else {
                 assert!(f > i, "node {i}'s children at {f}");
                 for c in [f, f + 1] {
-                    assert!(contains(&node.aabb, &b.nodes[c].aabb));
+                    assert!(contains(node.aabb(), b.nodes[c].aabb()));
                     stack.push(c);
                 }
             }
