@@ -1,10 +1,11 @@
-//! A built hierarchy in the cache ([`crate::cache`]), keyed by what the build reads: the build
-//! preset, the scene's vertex positions and each triangle's three vertex indices (so new
-//! materials, normals or texture coordinates keep it). Stored: the nodes as they lie in memory
-//! (written with no copy, read with one), each group lane's triangle, the depth, the coordinate
-//! bound and the SAH cost; the four-triangle groups are packed again from the scene's triangles, as
-//! the build packs them (a quarter of the file's size otherwise). Read back, every reference is
-//! checked to lie in bounds and to point forward (no cycle), before the tree is trusted.
+//! A built hierarchy in the cache ([`crate::cache`]), keyed by what the build reads: the
+//! builders' revision, the build preset, the scene's vertex positions and each triangle's three
+//! vertex indices (so new materials, normals or texture coordinates keep it). Stored: the nodes
+//! as they lie in memory (written with no copy, read with one), each group lane's triangle, the
+//! depth, the coordinate bound and the SAH cost; the four-triangle groups are packed again from
+//! the scene's triangles, as the build packs them (a quarter of the file's size otherwise). Read
+//! back, every reference is checked to lie in bounds and to point forward (no cycle), before the
+//! tree is trusted.
 
 use crate::cache::{Cache, KeyHasher, Lookup, Sections, bytes_of};
 use crate::collapse::pack_groups;
@@ -16,11 +17,15 @@ use rayon::prelude::*;
 
 /// The kind of cache file.
 const KIND: &str = "bvh";
+/// The builders' revision: bump it when a build makes other trees from the same input (2: PLOC
+/// over the exact scene box), so that trees cached by earlier builders are built again.
+const BUILDERS: u32 = 2;
 
 /// The key of a build.
 pub(crate) fn key(geometry: &SceneGeometry, preset: BuildPreset) -> u128 {
     let corners: Vec<[u32; 3]> = geometry.triangles.par_iter().map(|t| t.vertices).collect();
     KeyHasher::new(KIND)
+        .bytes(&BUILDERS.to_le_bytes())
         .bytes(preset.name().as_bytes())
         .bytes(bytes_of(&geometry.positions))
         .bytes(bytes_of(&corners))
