@@ -179,6 +179,31 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let want = |w: Workload| args.workload == w || (args.workload == Workload::All && !extra(w));
     // Each workload's best time per thread count, for the scaling lines.
     let mut bests: Vec<(&str, Vec<Duration>)> = Vec::new();
+    if want(Workload::Random) {
+        let rays = setup.random_rays(workload::PEER_SEED);
+        let mut hit = vec![0u32; rays.len()];
+        let t = measure_each(&pools, args.repeats, |pool| {
+            pool.install(|| timed(|| workload::trace_closest(&scene.bvh, &rays, &mut hit)))
+        });
+        let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
+        // The same rays one after another, as the peer's rtcIntersect1 takes them.
+        let mut single = vec![0u32; rays.len()];
+        let one = measure_each(&pools, args.repeats, |pool| {
+            pool.install(|| {
+                timed(|| workload::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
+            })
+        });
+        for (((n, _), t), one) in pools.iter().zip(&t).zip(&one) {
+            let one_by_one = rays.len() as f64 / one.best.as_secs_f64() / 1e6;
+            let extra = json!({"hit_fraction": hits as f64 / rays.len() as f64,
+                "one_by_one_mrays_best": one_by_one});
+            report.rays("random", *n, rays.len(), t, extra);
+        }
+        bests.push(("random", t.iter().map(|t| t.best).collect()));
+    }
+    // Random rays first, their arrays handed back before the frame's are made: the two sets
+    // never sit in memory together.
+    geometry::release_free_memory(triangles);
     let mut primary = vec![PrimaryResult::default(); np];
     // Primary rays also produce the shadow rays, so they run whenever shadows are wanted. Timed
     // only when reported: otherwise one run gives the shadow rays (the render workload times its
@@ -224,28 +249,6 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             report.rays("shadow", *n, shadow_rays.len(), t, extra);
         }
         bests.push(("shadow", t.iter().map(|t| t.best).collect()));
-    }
-    if want(Workload::Random) {
-        let rays = setup.random_rays(workload::PEER_SEED);
-        let mut hit = vec![0u32; rays.len()];
-        let t = measure_each(&pools, args.repeats, |pool| {
-            pool.install(|| timed(|| workload::trace_closest(&scene.bvh, &rays, &mut hit)))
-        });
-        let hits = hit.iter().filter(|&&h| h != u32::MAX).count();
-        // The same rays one after another, as the peer's rtcIntersect1 takes them.
-        let mut single = vec![0u32; rays.len()];
-        let one = measure_each(&pools, args.repeats, |pool| {
-            pool.install(|| {
-                timed(|| workload::trace_closest_one_by_one(&scene.bvh, &rays, &mut single))
-            })
-        });
-        for (((n, _), t), one) in pools.iter().zip(&t).zip(&one) {
-            let one_by_one = rays.len() as f64 / one.best.as_secs_f64() / 1e6;
-            let extra = json!({"hit_fraction": hits as f64 / rays.len() as f64,
-                "one_by_one_mrays_best": one_by_one});
-            report.rays("random", *n, rays.len(), t, extra);
-        }
-        bests.push(("random", t.iter().map(|t| t.best).collect()));
     }
     if want(Workload::Render) {
         let settings = Settings::frame(args.width, args.height);

@@ -167,8 +167,8 @@ const RELEASE_MIN_TRIANGLES: usize = 1 << 18;
 /// Hands the allocator's free memory back to the system for a scene of `triangles` triangles
 /// (glibc keeps what its threads' arenas freed resident, for reuse by blocks too small to be
 /// mapped on their own: after loading a big mesh, tens of MiB that the build, whose arrays are
-/// mapped, would never reuse). Nothing for small scenes ([`RELEASE_MIN_TRIANGLES`]).
-pub(crate) fn release_free_memory(triangles: usize) {
+/// mapped, would never reuse). Nothing for scenes of fewer than 2^18 triangles.
+pub fn release_free_memory(triangles: usize) {
     if triangles < RELEASE_MIN_TRIANGLES {
         return;
     }
