@@ -200,10 +200,11 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             report.rays("random", *n, rays.len(), t, extra);
         }
         bests.push(("random", t.iter().map(|t| t.best).collect()));
+        // Random rays first, their arrays handed back before the frame's are made: the two
+        // sets never sit in memory together.
+        drop((rays, hit, single));
+        geometry::release_free_memory(triangles);
     }
-    // Random rays first, their arrays handed back before the frame's are made: the two sets
-    // never sit in memory together.
-    geometry::release_free_memory(triangles);
     let mut primary = vec![PrimaryResult::default(); np];
     // Primary rays also produce the shadow rays, so they run whenever shadows are wanted. Timed
     // only when reported: otherwise one run gives the shadow rays (the render workload times its

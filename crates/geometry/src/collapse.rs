@@ -224,7 +224,7 @@ impl Part {
             let (kids, n) = src.collapse(b);
             for (slot, kid) in kids[..n].iter().enumerate() {
                 let c = kid.node;
-                let aabb = &src.bvh2.nodes[c].aabb();
+                let aabb = src.bvh2.nodes[c].aabb();
                 if kid.leaf {
                     let leaf = part.leaf(src, c);
                     part.nodes[w as usize].set(slot, aabb.min, aabb.max, leaf);
@@ -321,7 +321,7 @@ fn shape(bvh2: &Bvh2, optimal: Option<f32>) -> Option<Wide> {
         let mut part = Part::default();
         part.nodes.push(Node8::empty());
         let leaf = part.leaf(&src, 0);
-        let aabb = &bvh2.nodes[0].aabb();
+        let aabb = bvh2.nodes[0].aabb();
         part.nodes[0].set(0, aabb.min, aabb.max, leaf);
         part
     } else {

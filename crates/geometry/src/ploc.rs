@@ -32,23 +32,19 @@ pub(crate) fn build(geometry: &SceneGeometry, params: &BvhBuildParams) -> Bvh2 {
         return bvh;
     }
     let mut builder = PlocBuilder::with_capacity(n);
-    // Leaf i holds triangle i, its box the one obvhs's Triangle::aabb gives.
-    builder
+    // Leaf i holds triangle i, its box the one obvhs's Triangle::aabb gives; the scene's box is
+    // their union, taken in the same pass.
+    let total = builder
         .current_nodes
         .par_iter_mut()
         .with_min_len(1 << 12)
         .enumerate()
-        .for_each(|(i, node)| {
+        .fold(Aabb::empty, |mut total, (i, node)| {
             let [v0, v1, v2] = geometry.corners(i).map(Vec3A::from);
-            *node = Bvh2Node::new(Triangle { v0, v1, v2 }.aabb(), 1, i as u32);
-        });
-    let total = builder
-        .current_nodes
-        .par_iter()
-        .with_min_len(1 << 12)
-        .fold(Aabb::empty, |mut b, node| {
-            b.extend(node.aabb().min).extend(node.aabb().max);
-            b
+            let aabb = Triangle { v0, v1, v2 }.aabb();
+            total.extend(aabb.min).extend(aabb.max);
+            *node = Bvh2Node::new(aabb, 1, i as u32);
+            total
         })
         .reduce(Aabb::empty, |a, b| a.union(&b));
     let (precision, threshold) = (params.sort_precision, params.search_depth_threshold);
