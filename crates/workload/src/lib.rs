@@ -270,9 +270,15 @@ impl PeerSetup {
     /// listed tile by tile (4×4 pixels, rows of tiles top to bottom) so that consecutive rays
     /// start close together, as the peer's packets do.
     pub fn shadow_rays(&self, primary: &[PrimaryResult]) -> Vec<Ray> {
-        self.tile_hits(primary)
-            .map(|(_, o)| Ray::new(o, self.light - o))
-            .collect()
+        // Room for exactly the hits: collected by doubling, the buffer would keep up to half of
+        // itself spare, and the heap the smaller buffers it grew out of.
+        let hits = primary.iter().filter(|p| p.triangle != u32::MAX).count();
+        let mut rays = Vec::with_capacity(hits);
+        rays.extend(
+            self.tile_hits(primary)
+                .map(|(_, o)| Ray::new(o, self.light - o)),
+        );
+        rays
     }
 
     /// The soft workload's light: the peer's point light as a sphere of radius 2 % of the
