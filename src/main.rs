@@ -38,6 +38,7 @@ impl Failure {
 }
 
 fn main() -> ExitCode {
+    geometry::map_large_blocks();
     let cli = cli::Cli::parse();
     let result = match cli.command {
         cli::Command::Render(args) => commands::render(&args),

@@ -18,9 +18,8 @@ use crate::bvh_cache;
 use crate::cache::Cache;
 use crate::error::BvhError;
 use crate::hit::{Hit, Ray, RayHit};
-use crate::huge::HugeArray;
 pub(crate) use crate::lane_info::LaneInfo;
-use crate::lane_info::lane_info;
+use crate::lane_info::LaneInfos;
 use crate::near_far::{NearStack, SLOTS};
 use crate::preset::BuildPreset;
 use crate::scene::SceneGeometry;
@@ -44,7 +43,7 @@ pub struct Bvh {
     geometry: SceneGeometry,
     wide: Wide,
     /// Each group lane's triangle attributes, copied in the tree's order ([`crate::lane_info`]).
-    lane_info: HugeArray<LaneInfo>,
+    lane_info: LaneInfos,
     stats: BvhStats,
 }
 
@@ -67,6 +66,10 @@ impl Bvh {
         cache: Option<&Cache>,
     ) -> Result<Self, BvhError> {
         let start = Instant::now();
+        let mut geometry = geometry;
+        // The arrays grew by doubling as meshes were added: a quarter of the triangles' array
+        // was spare on average, kept for as long as the scene lives.
+        geometry.shrink_to_fit();
         // The loader's freed blocks: the build's arrays are mapped on their own, never in them.
         crate::huge::release_free_memory(geometry.triangles.len());
         let key = cache.map(|_| bvh_cache::key(&geometry, preset));
@@ -88,7 +91,7 @@ impl Bvh {
         // The build's freed temporaries, before the frame's buffers are made.
         crate::huge::release_free_memory(geometry.triangles.len());
         check_depth(wide.depth)?;
-        let lane_info = lane_info(&wide, &geometry);
+        let lane_info = LaneInfos::new(&wide, &geometry);
         let mut bvh = Bvh {
             stats: BvhStats {
                 triangles: geometry.triangles.len(),
@@ -111,9 +114,7 @@ impl Bvh {
         bvh.stats.node_bytes = bvh.wide.nodes.len() * size_of::<crate::wide::Node8>();
         bvh.stats.leaf_bytes = bvh.wide.groups.len() * size_of::<Tri4>()
             + bvh.wide.group_triangles.len() * size_of::<[u32; 4]>();
-        bvh.stats.bvh_bytes = bvh.stats.node_bytes
-            + bvh.stats.leaf_bytes
-            + bvh.lane_info.len() * size_of::<LaneInfo>();
+        bvh.stats.bvh_bytes = bvh.stats.node_bytes + bvh.stats.leaf_bytes + bvh.lane_info.bytes();
         Ok(bvh)
     }
 
@@ -129,11 +130,11 @@ impl Bvh {
 
     /// The attributes of the triangle in lane `slot` % 4 of group `slot` / 4.
     pub(crate) fn lane_attributes(&self, slot: usize) -> &LaneInfo {
-        &self.lane_info[slot]
+        self.lane_info.get(slot)
     }
 
     /// Every group lane's attributes, in the tree's order.
-    pub(crate) fn lane_infos(&self) -> &[LaneInfo] {
+    pub(crate) fn lane_infos(&self) -> &LaneInfos {
         &self.lane_info
     }
 
@@ -317,7 +318,7 @@ impl Bvh {
         let b = f.barycentrics;
         let slot = f.group * 4 + f.lane;
         let d = self.describe::<f32>(1, &[slot as u32; crate::PACKET], b.x, b.y);
-        let info = &self.lane_info[slot];
+        let info = self.lane_info.get(slot);
         let uv = if info.textured() {
             let [i0, i1, i2] = info.vertices.map(|v| v as usize);
             let uvs = &self.geometry.uvs;
@@ -326,16 +327,17 @@ impl Bvh {
             Vec2::ZERO
         };
         let geometric_normal = Vec3::from_array(d.geometric_normal);
+        let triangle = self.wide.group_triangles[f.group][f.lane];
         Hit {
             t: f.t,
-            triangle: self.wide.group_triangles[f.group][f.lane],
+            triangle,
             barycentrics: b,
             position: Vec3::from_array(d.position),
             geometric_normal,
             shading_normal: Vec3::from_array(d.shading_normal),
             uv,
-            material: info.material,
-            mesh: info.mesh,
+            material: info.material(),
+            mesh: self.geometry.triangles[triangle as usize].mesh,
             front_face: geometric_normal.dot(ray.direction) < 0.0,
         }
     }

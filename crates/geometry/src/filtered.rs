@@ -32,7 +32,7 @@ impl Bvh {
     pub(crate) fn candidate(&self, g: usize, lane: usize, t: f32, b: Vec2) -> Candidate {
         Candidate {
             triangle: self.wide().group_triangles[g][lane],
-            material: self.lane_attributes(g * 4 + lane).material,
+            material: self.lane_attributes(g * 4 + lane).material(),
             t,
             barycentrics: b,
         }

@@ -136,7 +136,7 @@ impl Bvh {
             let [c, a, b] = group.corner_and_edges(slot % 4);
             let g = group.normal(slot % 4);
             let info = self.lane_attributes(slot);
-            material[k] = info.material;
+            material[k] = info.material();
             for axis in 0..3 {
                 (v0[axis][k], e1[axis][k], e2[axis][k]) = (c[axis], a[axis], b[axis]);
                 n[axis][k] = g[axis];
@@ -174,20 +174,26 @@ impl Bvh {
         b2: f32x16,
     ) -> Option<Described<f32x16>> {
         let groups: &[f32] = bytemuck::cast_slice(&self.wide().groups[..]);
-        let info: &[u32] = bytemuck::cast_slice(self.lane_infos());
+        let infos = self.lane_infos();
+        let (firsts, info): (&[u32], &[u32]) =
+            (infos.firsts(), bytemuck::cast_slice(infos.entries()));
         let normals: &[f32] = bytemuck::cast_slice(&self.geometry().normals[..]);
-        if !(fits(groups.len()) && fits(info.len()) && fits(normals.len())) {
+        if !(fits(groups.len()) && fits(info.len()) && fits(normals.len()) && fits(firsts.len())) {
             return None;
         }
-        // A group is 48 floats: v0, e1, e2 and ng, each three rows of four lanes.
-        let corner = Indices::new(slot.map(|s| (s / 4) * 48 + s % 4), found);
+        // A group is 36 floats: v0, e1 and e2, each three rows of four lanes.
+        let corner = Indices::new(slot.map(|s| (s / 4) * 36 + s % 4), found);
         let field = |f: u32| -> V3<f32x16> {
             std::array::from_fn(|a| gather_f32(groups, &corner.offset((f * 3 + a as u32) * 4)))
         };
-        let ng = field(3);
-        let at = Indices::new(slot.map(|s| s * LaneInfo::WORDS), found);
-        let flags = gather_u32(info, &at.offset(LaneInfo::FLAGS)).to_array();
-        let smooth = lanes(found).fold(0, |m, k| m | (flags[k] & LaneInfo::SMOOTH) << k);
+        let ng = crate::tri4::cross(&field(1), &field(2));
+        let first = gather_u32(firsts, &Indices::new(slot.map(|s| s / 4), found)).to_array();
+        let entry = std::array::from_fn(|k| (first[k] + slot[k] % 4) * LaneInfo::WORDS);
+        let at = Indices::new(entry, found);
+        let flags = gather_u32(info, &at.offset(LaneInfo::MATERIAL)).to_array();
+        let smooth = lanes(found).fold(0, |m, k| {
+            m | u32::from(flags[k] & LaneInfo::SMOOTH != 0) << k
+        });
         let vn = std::array::from_fn(|c| {
             let vertex = gather_u32(info, &at.offset(c as u32)).to_array();
             let at = Indices::new(vertex.map(|v| v.wrapping_mul(3)), smooth);
@@ -200,7 +206,7 @@ impl Bvh {
             n: ng.map(|r| -r),
             vn,
             smooth,
-            material: gather_u32(info, &at.offset(LaneInfo::MATERIAL)).to_array(),
+            material: flags.map(|w| w & LaneInfo::MATERIAL_BITS),
         };
         Some(loaded.describe(b1, b2))
     }
@@ -282,5 +288,67 @@ impl Bvh {
         out.position = v3::arrays(&d.position);
         out.geometric_normal = v3::arrays(&d.geometric_normal);
         out.shading_normal = v3::arrays(&d.shading_normal);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use crate::primitives::icosphere;
+    use crate::scene::SceneGeometry;
+    use glam::Vec3;
+
+    /// The gathers' description (AVX-512's path, run here with its loop of loads) gives the
+    /// lane-by-lane one's bits for every lane of every group: corners, normals worked out from
+    /// the edges, vertex normals through the lanes' compacted attributes, and materials.
+    #[test]
+    fn gathered_and_lane_by_lane_descriptions_agree() {
+        let tris = crate::test_rng::triangle_soup(3000, 17, 3.0, 0.4);
+        let positions = tris
+            .iter()
+            .flat_map(|t| [t.v0, t.v1, t.v2].map(Vec3::from))
+            .collect();
+        let faces = (0..tris.len() as u32)
+            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+            .collect();
+        let mut g = SceneGeometry::new();
+        g.add("sphere", &icosphere(1.5, 3).with_material(1), 0);
+        g.add("soup", &Mesh::new("soup", positions, faces), 2);
+        let bvh = Bvh::new(g).expect("a tree");
+        let slots: Vec<u32> = (0..bvh.wide().group_triangles.len())
+            .flat_map(|group| {
+                let lanes = bvh.wide().group_triangles[group];
+                (0..4)
+                    .filter(move |&l| lanes[l] != u32::MAX)
+                    .map(move |l| (group * 4 + l) as u32)
+            })
+            .collect();
+        let mut u = crate::test_rng::signed_uniforms(5);
+        let (mut smooth, mut flat) = (0, 0);
+        for chunk in slots.chunks(PACKET) {
+            let mut slot = [0u32; PACKET];
+            slot[..chunk.len()].copy_from_slice(chunk);
+            let found = first(chunk.len());
+            let b: [[f32; PACKET]; 2] =
+                std::array::from_fn(|_| std::array::from_fn(|_| 0.25 + 0.2 * u()));
+            let (b1, b2) = (f32x16::new(b[0]), f32x16::new(b[1]));
+            let one = bvh.describe::<f32x16>(found, &slot, b1, b2);
+            let all = bvh.describe16(found, &slot, b1, b2).expect("small arrays");
+            let bits = |v: &V3<f32x16>| v.map(|r| r.to_array().map(f32::to_bits));
+            for k in lanes(found) {
+                let at = |v: &V3<f32x16>| bits(v).map(|r| r[k]);
+                assert_eq!(at(&one.position), at(&all.position), "lane {k}");
+                assert_eq!(at(&one.geometric_normal), at(&all.geometric_normal));
+                assert_eq!(at(&one.shading_normal), at(&all.shading_normal));
+                assert_eq!(one.material[k], all.material[k]);
+                match one.material[k] {
+                    1 => smooth += 1,
+                    2 => flat += 1,
+                    m => panic!("material {m}"),
+                }
+            }
+        }
+        assert!(smooth > 100 && flat == 3000, "{smooth} {flat}");
     }
 }

@@ -69,6 +69,30 @@ impl<T: Copy + Send + Sync> HugeArray<T> {
         array
     }
 
+    /// The array whose run of values from `bounds[b]` to `bounds[b + 1]` is `fill(b, run)`'s, the
+    /// runs made in parallel (`bounds` rises from 0 to the array's length). `fill` returns how
+    /// many values of its run it wrote, which must be all of them.
+    pub fn from_runs(
+        bounds: &[usize],
+        fill: impl Fn(usize, &mut [MaybeUninit<T>]) -> usize + Sync,
+    ) -> Self {
+        let len = bounds.last().copied().unwrap_or(0);
+        let mut array = Self::uninit(len);
+        let mut rest = array.uninit_mut();
+        let mut runs = Vec::with_capacity(bounds.len().saturating_sub(1));
+        for w in bounds.windows(2) {
+            let (here, tail) = rest.split_at_mut(w[1] - w[0]);
+            runs.push(here);
+            rest = tail;
+        }
+        runs.into_par_iter().enumerate().for_each(|(b, run)| {
+            let n = run.len();
+            // A run left partly unwritten would be read as values: stop here instead.
+            assert_eq!(fill(b, run), n, "every value of run {b} written");
+        });
+        array
+    }
+
     /// The values of an array made by [`HugeArray::uninit`]: each must be written before the
     /// array is read (both callers write every one).
     fn uninit_mut(&mut self) -> &mut [MaybeUninit<T>] {
@@ -156,6 +180,22 @@ impl<T: Copy + Send + Sync> Drop for HugeArray<T> {
 impl<T: Copy + Send + Sync> Default for HugeArray<T> {
     fn default() -> Self {
         Self::from_slice(&[])
+    }
+}
+
+/// Blocks of at least this many bytes are mapped on their own and unmapped when freed.
+const MAP_MIN_BYTES: usize = 4 << 20;
+
+/// Fixes the allocator's threshold for mapping a block on its own at 4 MiB (call once, before
+/// anything large is allocated). glibc otherwise raises the threshold to the size of each mapped
+/// block freed (up to 32 MiB), so that after a big mesh's first build or frame the next one's
+/// arrays of a few MiB come from the heap, whose freed middle stays resident: each later build
+/// of the full dragon had peaked 5–10 MiB higher than the first.
+pub fn map_large_blocks() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets a number in the allocator's parameters; it takes no pointers.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, MAP_MIN_BYTES as libc::c_int);
     }
 }
 

@@ -7,75 +7,136 @@ use crate::huge::HugeArray;
 use crate::scene::{SceneGeometry, TriangleInfo};
 use crate::wide::{Wide, prefetch};
 
-/// A lane's [`TriangleInfo`] as six words: the vertices, the material, the mesh, the flags.
+/// A lane's [`TriangleInfo`] as four words: the vertices, and the material with the flags in
+/// its top two bits (the mesh is read from the scene's triangle when a hit asks for it).
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub(crate) struct LaneInfo {
     /// [`TriangleInfo::vertices`].
     pub vertices: [u32; 3],
-    /// [`TriangleInfo::material`].
-    pub material: u32,
-    /// [`TriangleInfo::mesh`].
-    pub mesh: u32,
-    /// [`LaneInfo::SMOOTH`] and [`LaneInfo::TEXTURED`].
-    flags: u32,
+    /// [`TriangleInfo::material`] below [`LaneInfo::SMOOTH`] and [`LaneInfo::TEXTURED`].
+    material_flags: u32,
 }
 
 impl LaneInfo {
     /// Words per lane.
-    pub const WORDS: u32 = 6;
-    /// The material's word.
+    pub const WORDS: u32 = 4;
+    /// The word of the material and the flags.
     pub const MATERIAL: u32 = 3;
-    /// The flags' word.
-    pub const FLAGS: u32 = 5;
+    /// The bits of the material in its word: materials are numbered below 2³⁰.
+    pub const MATERIAL_BITS: u32 = (1 << 30) - 1;
     /// The flag of [`TriangleInfo::smooth`].
-    pub const SMOOTH: u32 = 1;
+    pub const SMOOTH: u32 = 1 << 30;
     /// The flag of [`TriangleInfo::textured`].
-    pub const TEXTURED: u32 = 2;
+    pub const TEXTURED: u32 = 1 << 31;
 
     /// A triangle's attributes.
     fn of(t: &TriangleInfo) -> Self {
+        debug_assert!(t.material <= Self::MATERIAL_BITS, "material {}", t.material);
         LaneInfo {
             vertices: t.vertices,
-            material: t.material,
-            mesh: t.mesh,
-            flags: (u32::from(t.smooth) * Self::SMOOTH) | (u32::from(t.textured) * Self::TEXTURED),
+            material_flags: (t.material & Self::MATERIAL_BITS)
+                | (u32::from(t.smooth) * Self::SMOOTH)
+                | (u32::from(t.textured) * Self::TEXTURED),
         }
+    }
+
+    /// [`TriangleInfo::material`].
+    pub fn material(&self) -> u32 {
+        self.material_flags & Self::MATERIAL_BITS
     }
 
     /// [`TriangleInfo::smooth`].
     pub fn smooth(&self) -> bool {
-        self.flags & Self::SMOOTH != 0
+        self.material_flags & Self::SMOOTH != 0
     }
 
     /// [`TriangleInfo::textured`].
     pub fn textured(&self) -> bool {
-        self.flags & Self::TEXTURED != 0
+        self.material_flags & Self::TEXTURED != 0
     }
 }
 
 /// Groups ahead whose triangles' attributes are asked of the cache while one is copied.
 const PREFETCH_AHEAD: usize = 8;
 
-/// The attributes of each group lane's triangle, in the tree's order. Empty lanes get their
-/// group's first triangle's, never read.
-pub(crate) fn lane_info(wide: &Wide, geometry: &SceneGeometry) -> HugeArray<LaneInfo> {
-    HugeArray::from_fn(wide.group_triangles.len() * 4, |slot| {
-        // Read in the scene's order, so each would miss the cache: ask for one well ahead.
-        if let Some(&t) = wide
-            .group_triangles
-            .get(slot / 4 + PREFETCH_AHEAD)
-            .map(|g| &g[slot % 4])
-        {
-            prefetch(geometry.triangles.as_ptr().wrapping_add(t as usize));
+/// Groups whose attributes one worker copies at a time.
+const RUN_GROUPS: usize = 4096;
+
+/// The attributes of each group's triangles in the tree's order, its lanes one after another
+/// and the empty lanes left out (a third of all lanes on the scans): group g's lane k at
+/// `first[g] + k`.
+pub(crate) struct LaneInfos {
+    /// Each group's first entry.
+    first: HugeArray<u32>,
+    info: HugeArray<LaneInfo>,
+}
+
+impl LaneInfos {
+    /// The attributes of every triangle of `wide`'s groups.
+    pub fn new(wide: &Wide, geometry: &SceneGeometry) -> Self {
+        let groups = &wide.group_triangles;
+        let mut first = Vec::with_capacity(groups.len());
+        let mut at = 0u32;
+        for g in groups.iter() {
+            first.push(at);
+            at += g.iter().take_while(|&&t| t != u32::MAX).count() as u32;
         }
-        let group = &wide.group_triangles[slot / 4];
-        let t = match group[slot % 4] {
-            u32::MAX => group[0],
-            t => t,
-        };
-        LaneInfo::of(&geometry.triangles[t as usize])
-    })
+        let bounds: Vec<usize> = (0..groups.len().div_ceil(RUN_GROUPS))
+            .map(|r| first[r * RUN_GROUPS] as usize)
+            .chain([at as usize])
+            .collect();
+        let info = HugeArray::from_runs(&bounds, |r, out| {
+            let mut out = out.iter_mut();
+            let mut written = 0;
+            for g in r * RUN_GROUPS..((r + 1) * RUN_GROUPS).min(groups.len()) {
+                // Read in the scene's order, so each would miss the cache: ask well ahead.
+                if let Some(ahead) = groups.get(g + PREFETCH_AHEAD) {
+                    for &t in ahead.iter().take_while(|&&t| t != u32::MAX) {
+                        prefetch(geometry.triangles.as_ptr().wrapping_add(t as usize));
+                    }
+                }
+                for &t in groups[g].iter().take_while(|&&t| t != u32::MAX) {
+                    if let Some(v) = out.next() {
+                        v.write(LaneInfo::of(&geometry.triangles[t as usize]));
+                        written += 1;
+                    }
+                }
+            }
+            written
+        });
+        LaneInfos {
+            first: HugeArray::from_slice(&first),
+            info,
+        }
+    }
+
+    /// The entry of group `slot` / 4's lane `slot` % 4.
+    #[inline(always)]
+    pub fn index(&self, slot: usize) -> usize {
+        self.first[slot / 4] as usize + slot % 4
+    }
+
+    /// The attributes of group `slot` / 4's lane `slot` % 4 (a lane holding a triangle).
+    #[inline(always)]
+    pub fn get(&self, slot: usize) -> &LaneInfo {
+        &self.info[self.index(slot)]
+    }
+
+    /// Each group's first entry.
+    pub fn firsts(&self) -> &[u32] {
+        &self.first
+    }
+
+    /// The entries, in order.
+    pub fn entries(&self) -> &[LaneInfo] {
+        &self.info
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.first.len() * size_of::<u32>() + self.info.len() * size_of::<LaneInfo>()
+    }
 }
 
 #[cfg(test)]
@@ -94,15 +155,20 @@ mod tests {
         let info = LaneInfo::of(&t);
         let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(&info));
         assert_eq!(words.len(), LaneInfo::WORDS as usize);
-        assert_eq!(words[LaneInfo::MATERIAL as usize], 4);
+        assert_eq!(words[LaneInfo::MATERIAL as usize], 4 | LaneInfo::SMOOTH);
         assert_eq!(&words[..3], &[7, 8, 9]);
-        assert_eq!(words[LaneInfo::FLAGS as usize], LaneInfo::SMOOTH);
-        assert!(info.smooth() && !info.textured());
+        assert!(info.smooth() && !info.textured() && info.material() == 4);
         let info = LaneInfo::of(&TriangleInfo {
             smooth: false,
             textured: true,
             ..t
         });
-        assert!(!info.smooth() && info.textured());
+        assert!(!info.smooth() && info.textured() && info.material() == 4);
+        let last = LaneInfo::MATERIAL_BITS;
+        let info = LaneInfo::of(&TriangleInfo {
+            material: last,
+            ..t
+        });
+        assert!(info.smooth() && !info.textured() && info.material() == last);
     }
 }

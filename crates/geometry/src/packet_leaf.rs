@@ -134,7 +134,8 @@ pub(crate) fn test_group<R>(
     p: &mut Packet,
     take: impl FnOnce(&[LaneHits], &mut Packet) -> R,
 ) -> R {
-    let test = |lane: usize| intersect_lanes(&group.lane(lane), p);
+    let ng = group.normals();
+    let test = |lane: usize| intersect_lanes(&group.lane(lane, &ng), p);
     if group.is_empty(2) {
         let tests = [test(0), test(1)];
         take(&tests, p)

@@ -27,7 +27,9 @@ pub struct SceneGeometry {
     pub positions: Vec<Vec3>,
     /// Vertex normals (zero for vertices of flat meshes).
     pub normals: Vec<Vec3>,
-    /// Vertex texture coordinates (zero where a mesh has none).
+    /// Vertex texture coordinates, up to the last vertex of a mesh that has them (zero for the
+    /// vertices of meshes without, before it; empty when no mesh has them): read only for
+    /// triangles that are [`TriangleInfo::textured`].
     pub uvs: Vec<Vec2>,
     /// Every kept triangle.
     pub triangles: Vec<TriangleInfo>,
@@ -45,6 +47,15 @@ impl SceneGeometry {
         Self::default()
     }
 
+    /// Gives back the arrays' spare capacity (a big realloc is a remap, not a copy).
+    pub fn shrink_to_fit(&mut self) {
+        self.positions.shrink_to_fit();
+        self.normals.shrink_to_fit();
+        self.uvs.shrink_to_fit();
+        self.triangles.shrink_to_fit();
+        self.groups.shrink_to_fit();
+    }
+
     /// Adds a placed mesh; its material ids are shifted by `material_offset`. Returns its index.
     pub fn add(&mut self, name: &str, mesh: &Mesh, material_offset: u32) -> u32 {
         let mesh_id = self.mesh_names.len() as u32;
@@ -57,11 +68,9 @@ impl SceneGeometry {
                 .normals
                 .extend(std::iter::repeat_n(Vec3::ZERO, mesh.positions.len())),
         }
-        match &mesh.uvs {
-            Some(uv) => self.uvs.extend(uv),
-            None => self
-                .uvs
-                .extend(std::iter::repeat_n(Vec2::ZERO, mesh.positions.len())),
+        if let Some(uv) = &mesh.uvs {
+            self.uvs.resize(base as usize, Vec2::ZERO);
+            self.uvs.extend(uv);
         }
         let smooth = mesh.normals.is_some();
         let textured = mesh.uvs.is_some();

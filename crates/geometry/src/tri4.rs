@@ -1,7 +1,9 @@
 //! Four triangles tested against one ray at once: the Möller–Trumbore test of
 //! [`crate::triangle`] in structure-of-arrays form (Embree's "triangle4" idea), with
-//! v0, e1 = v0 − v1, e2 = v2 − v0 and ng = e1 × e2 per lane. Unused lanes hold NaN, which fails
-//! every comparison, so they never hit.
+//! v0, e1 = v0 − v1 and e2 = v2 − v0 per lane, the normal ng = e1 × e2 worked out when a ray is
+//! tested (the same products and differences as obvhs's `RtTriangle::ng`, so the same bits):
+//! 144 bytes for four triangles, not 192. Unused lanes hold NaN, which fails every comparison,
+//! so they never hit.
 
 use crate::triangle::EDGE_TOLERANCE;
 use glam::{Vec3, Vec4};
@@ -9,12 +11,25 @@ use obvhs::rt_triangle::RtTriangle;
 
 /// Four triangles, lane by lane.
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C, align(64))]
+#[repr(C, align(16))]
 pub(crate) struct Tri4 {
     v0: [Vec4; 3],
     e1: [Vec4; 3],
     e2: [Vec4; 3],
-    ng: [Vec4; 3],
+}
+
+/// a × b, axis by axis: the products and differences of glam's `Vec3A::cross`, in any lane
+/// type (a product's operands commute exactly, so the same bits).
+#[inline(always)]
+pub(crate) fn cross<T>(a: &[T; 3], b: &[T; 3]) -> [T; 3]
+where
+    T: Copy + std::ops::Mul<Output = T> + std::ops::Sub<Output = T>,
+{
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// A ray broadcast to four lanes.
@@ -49,14 +64,12 @@ impl Tri4 {
             v0: [Vec4::NAN; 3],
             e1: [Vec4::NAN; 3],
             e2: [Vec4::NAN; 3],
-            ng: [Vec4::NAN; 3],
         };
         for (lane, tri) in tris.iter().enumerate().take(4) {
             for a in 0..3 {
                 t.v0[a][lane] = tri.v0[a];
                 t.e1[a][lane] = tri.e1[a];
                 t.e2[a][lane] = tri.e2[a];
-                t.ng[a][lane] = tri.ng[a];
             }
         }
         t
@@ -70,7 +83,8 @@ impl Tri4 {
 
     /// The unnormalised geometric normal (v1 − v0) × (v2 − v0) of a lane.
     pub fn normal(&self, lane: usize) -> Vec3 {
-        -Vec3::new(self.ng[0][lane], self.ng[1][lane], self.ng[2][lane])
+        let [_, e1, e2] = self.corner_and_edges(lane);
+        -Vec3::from_array(cross(&e1.to_array(), &e2.to_array()))
     }
 
     /// One lane's v0, e1 = v0 − v1 and e2 = v2 − v0.
@@ -80,15 +94,22 @@ impl Tri4 {
         [v(&self.v0), v(&self.e1), v(&self.e2)]
     }
 
-    /// One lane's v0, e1, e2 and ng, axis by axis (NaN for an empty lane).
+    /// The four lanes' normals ng = e1 × e2, axis by axis.
     #[inline(always)]
-    pub fn lane(&self, lane: usize) -> [f32; 12] {
+    pub fn normals(&self) -> [Vec4; 3] {
+        cross(&self.e1, &self.e2)
+    }
+
+    /// One lane's v0, e1, e2 and ng (of `ng`, [`Tri4::normals`]), axis by axis (NaN for an
+    /// empty lane).
+    #[inline(always)]
+    pub fn lane(&self, lane: usize, ng: &[Vec4; 3]) -> [f32; 12] {
         let mut out = [0.0; 12];
         for a in 0..3 {
             out[a] = self.v0[a][lane];
             out[3 + a] = self.e1[a][lane];
             out[6 + a] = self.e2[a][lane];
-            out[9 + a] = self.ng[a][lane];
+            out[9 + a] = ng[a][lane];
         }
         out
     }
@@ -108,12 +129,13 @@ impl Tri4 {
             r.d[2] * c[0] - r.d[0] * c[2],
             r.d[0] * c[1] - r.d[1] * c[0],
         ];
-        let det = dot(&self.ng, &r.d);
+        let ng = self.normals();
+        let det = dot(&ng, &r.d);
         let inv_det = Vec4::ONE / det;
         let b1 = dot(&rr, &self.e2) * inv_det;
         let b2 = dot(&rr, &self.e1) * inv_det;
         let b0 = Vec4::ONE - b1 - b2;
-        let t = dot(&self.ng, &c) * inv_det;
+        let t = dot(&ng, &c) * inv_det;
         let tol = Vec4::splat(-EDGE_TOLERANCE);
         let inside = b1.cmpge(tol) & b2.cmpge(tol) & b0.cmpge(tol) & det.cmpne(Vec4::ZERO);
         let within = t.cmpge(Vec4::splat(t_min)) & t.cmple(Vec4::splat(t_max));

@@ -70,9 +70,10 @@ pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
     for k in lanes(mask) {
         let info = &g.triangles[h.triangle[k] as usize];
         for (c, &v) in info.vertices.iter().enumerate() {
-            let (q, uv) = (g.positions[v as usize], g.uvs[v as usize]);
+            let q = g.positions[v as usize];
             (p[c][0][k], p[c][1][k], p[c][2][k]) = (q.x, q.y, q.z);
             if info.textured {
+                let uv = g.uvs[v as usize];
                 (t[c][0][k], t[c][1][k]) = (uv.x, uv.y);
             }
         }
