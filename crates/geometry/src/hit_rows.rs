@@ -294,10 +294,8 @@ impl Bvh {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Mesh;
     use crate::primitives::icosphere;
     use crate::scene::SceneGeometry;
-    use glam::Vec3;
 
     /// The gathers' description (AVX-512's path, run here with its loop of loads) gives the
     /// lane-by-lane one's bits for every lane of every group: corners, normals worked out from
@@ -305,16 +303,9 @@ mod tests {
     #[test]
     fn gathered_and_lane_by_lane_descriptions_agree() {
         let tris = crate::test_rng::triangle_soup(3000, 17, 3.0, 0.4);
-        let positions = tris
-            .iter()
-            .flat_map(|t| [t.v0, t.v1, t.v2].map(Vec3::from))
-            .collect();
-        let faces = (0..tris.len() as u32)
-            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
-            .collect();
         let mut g = SceneGeometry::new();
         g.add("sphere", &icosphere(1.5, 3).with_material(1), 0);
-        g.add("soup", &Mesh::new("soup", positions, faces), 2);
+        crate::test_rng::add_soup(&mut g, &tris, 2);
         let bvh = Bvh::new(g).expect("a tree");
         let slots: Vec<u32> = (0..bvh.wide().group_triangles.len())
             .flat_map(|group| {

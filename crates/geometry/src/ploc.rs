@@ -87,27 +87,9 @@ pub(crate) fn build(geometry: &SceneGeometry, params: &BvhBuildParams) -> Bvh2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Mesh;
     use crate::preset::BuildPreset;
-    use glam::Vec3;
     use obvhs::bvh2::builder::build_bvh2_from_tris;
     use std::time::Duration;
-
-    /// A soup's triangles as a scene, each its own three vertices, in the soup's order (none is
-    /// degenerate: the soup's corners are random in three dimensions).
-    fn scene_of(tris: &[Triangle]) -> SceneGeometry {
-        let positions = tris
-            .iter()
-            .flat_map(|t| [t.v0, t.v1, t.v2].map(Vec3::from))
-            .collect();
-        let faces = (0..tris.len() as u32)
-            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
-            .collect();
-        let mut g = SceneGeometry::new();
-        g.add("soup", &Mesh::new("soup", positions, faces), 0);
-        assert_eq!(g.triangles.len(), tris.len());
-        g
-    }
 
     /// Below obvhs's parallel threshold (where its scene box is the leaves' own), the tree is
     /// obvhs's own builder's, node for node, for every preset without pre-splits.
@@ -115,7 +97,7 @@ mod tests {
     fn same_tree_as_obvhs_builder() {
         for (n, seed) in [(1, 3), (2, 5), (37, 7), (5000, 11), (40_000, 13)] {
             let tris = crate::test_rng::triangle_soup(n, seed, 4.0, 0.5);
-            let g = scene_of(&tris);
+            let g = crate::test_rng::soup_scene(&tris);
             for preset in BuildPreset::ALL {
                 let params = preset.params();
                 if params.pre_split {
@@ -156,7 +138,7 @@ mod tests {
                 }
             })
             .collect::<Vec<_>>();
-        let g = scene_of(&tris);
+        let g = crate::test_rng::soup_scene(&tris);
         let b = build(&g, &BuildPreset::Medium.params());
         b.validate(&tris, false, false);
     }

@@ -31,3 +31,29 @@ pub(crate) fn triangle_soup(n: usize, seed: u64, extent: f32, size: f32) -> Vec<
         })
         .collect()
 }
+
+/// A soup's triangles as a scene, each its own three vertices, in the soup's order, with
+/// material 0 (none is degenerate: the soup's corners are random in three dimensions).
+pub(crate) fn soup_scene(tris: &[Triangle]) -> crate::scene::SceneGeometry {
+    let mut g = crate::scene::SceneGeometry::new();
+    add_soup(&mut g, tris, 0);
+    assert_eq!(g.triangles.len(), tris.len());
+    g
+}
+
+/// Adds a soup's triangles to `g` as one flat mesh, each its own three vertices, its materials
+/// shifted by `material`.
+pub(crate) fn add_soup(g: &mut crate::scene::SceneGeometry, tris: &[Triangle], material: u32) {
+    let positions = tris
+        .iter()
+        .flat_map(|t| [t.v0, t.v1, t.v2].map(glam::Vec3::from))
+        .collect();
+    let faces = (0..tris.len() as u32)
+        .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+        .collect();
+    g.add(
+        "soup",
+        &crate::mesh::Mesh::new("soup", positions, faces),
+        material,
+    );
+}
