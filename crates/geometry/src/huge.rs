@@ -233,6 +233,41 @@ mod tests {
     }
 
     #[test]
+    fn arrays_made_in_runs_hold_each_runs_values() {
+        // Runs of uneven lengths, empty ones among them, filled with (run, position) pairs.
+        let lengths = [0usize, 3, 1, 0, 4096, 7, 300_000, 0];
+        let bounds: Vec<usize> = std::iter::once(0)
+            .chain(lengths.iter().scan(0, |end, &n| {
+                *end += n;
+                Some(*end)
+            }))
+            .collect();
+        let a = HugeArray::from_runs(&bounds, |r, run| {
+            for (k, v) in run.iter_mut().enumerate() {
+                v.write((r as u32, k as u32));
+            }
+            run.len()
+        });
+        assert_eq!(a.len(), lengths.iter().sum::<usize>());
+        for (r, w) in bounds.windows(2).enumerate() {
+            assert!((w[0]..w[1]).all(|i| a[i] == (r as u32, (i - w[0]) as u32)));
+        }
+        assert_eq!(HugeArray::<u8>::from_runs(&[], |_, _| 0).len(), 0);
+    }
+
+    #[test]
+    #[should_panic(expected = "every value of run 1 written")]
+    fn a_run_left_unwritten_stops_the_array() {
+        HugeArray::<u32>::from_runs(&[0, 2, 5], |r, run| {
+            let n = if r == 1 { 2 } else { run.len() };
+            for v in &mut run[..n] {
+                v.write(0);
+            }
+            n
+        });
+    }
+
+    #[test]
     fn arrays_made_in_parallel_hold_each_index_value() {
         for n in [0usize, 1, 1023, 1025, 3 << 18] {
             let a = HugeArray::from_fn(n, |i| (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));

@@ -129,3 +129,46 @@ fn is_degenerate([a, b, c]: [Vec3; 3]) -> bool {
     let n = (b - a).cross(c - a);
     !(a.is_finite() && b.is_finite() && c.is_finite()) || n == Vec3::ZERO || !n.is_finite()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A quad of two triangles at height `z`, with texture coordinates when `uv` is given.
+    fn quad(z: f32, uv: Option<f32>) -> Mesh {
+        let p = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(|[x, y]| Vec3::new(x, y, z));
+        let mut m = Mesh::new("quad", p.to_vec(), vec![[0, 1, 2], [0, 2, 3]]);
+        m.uvs = uv.map(|s| p.iter().map(|q| Vec2::new(q.x * s, q.y * s)).collect());
+        m
+    }
+
+    /// Texture coordinates are kept up to the last mesh that has them, zero before it for the
+    /// meshes without, and each textured triangle reads its own mesh's.
+    #[test]
+    fn texture_coordinates_end_with_the_last_mesh_that_has_them() {
+        let mut g = SceneGeometry::new();
+        g.add("plain", &quad(0.0, None), 0);
+        assert!(g.uvs.is_empty());
+        g.add("textured", &quad(1.0, Some(2.0)), 0);
+        g.add("plain again", &quad(2.0, None), 0);
+        assert_eq!(g.uvs.len(), 8);
+        assert!(g.uvs[..4].iter().all(|&t| t == Vec2::ZERO));
+        let centre = Vec2::splat(1.0 / 3.0);
+        for (t, info) in g.triangles.iter().enumerate() {
+            let uv = g.uv_at(t as u32, centre);
+            if info.textured {
+                let corners = info
+                    .vertices
+                    .map(|v| g.positions[v as usize].truncate() * 2.0);
+                let expected = (corners[0] + corners[1] + corners[2]) / 3.0;
+                assert!(
+                    (uv - expected).length() < 1e-6,
+                    "{t}: {uv} against {expected}"
+                );
+            } else {
+                assert_eq!(uv, Vec2::ZERO);
+            }
+        }
+        assert_eq!(g.triangles.iter().filter(|t| t.textured).count(), 2);
+    }
+}
