@@ -1,7 +1,8 @@
-//! Each group lane's triangle attributes in the tree's order ([`LaneInfo`]): the hits of
-//! coherent rays read neighbouring entries (on huge pages), where the scene's triangle order
-//! would scatter them over the array. Plain 32-bit words, so that sixteen hits' attributes are
-//! gathered at once ([`lanes::gather`]).
+//! Each group's triangle attributes in the tree's order ([`LaneInfo`], four words a triangle):
+//! the hits of coherent rays read neighbouring entries (on huge pages), where the scene's
+//! triangle order would scatter them over the array. Lane k of group g is entry first(g) + k,
+//! first(g) the number of triangles in the groups before g, so empty lanes take no room. Plain
+//! 32-bit words, so that sixteen hits' attributes are gathered at once ([`lanes::gather`]).
 
 use crate::huge::HugeArray;
 use crate::scene::{SceneGeometry, TriangleInfo};
