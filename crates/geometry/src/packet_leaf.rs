@@ -134,7 +134,11 @@ pub(crate) fn test_group<R>(
     p: &mut Packet,
     take: impl FnOnce(&[LaneHits], &mut Packet) -> R,
 ) -> R {
-    let ng = group.normals();
+    // The four normals put in memory (black_box), so that each triangle's test broadcasts its
+    // three from there, one load each, instead of shuffling them out of a register first:
+    // under cachegrind the bunny's primary kernel ran 112.2M instructions without this,
+    // 107.1M with it, and 105.4M when the groups stored their normals.
+    let ng = std::hint::black_box(group.normals());
     let test = |lane: usize| intersect_lanes(&group.lane(lane, &ng), p);
     if group.is_empty(2) {
         let tests = [test(0), test(1)];
