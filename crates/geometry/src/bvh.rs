@@ -61,14 +61,13 @@ impl Bvh {
     /// Builds the hierarchy as [`Bvh::build`] does, through a cache: a tree built before over
     /// the same positions and triangles with the same preset is read back instead of built.
     pub fn build_cached(
-        geometry: SceneGeometry,
+        mut geometry: SceneGeometry,
         preset: BuildPreset,
         cache: Option<&Cache>,
     ) -> Result<Self, BvhError> {
         let start = Instant::now();
-        let mut geometry = geometry;
-        // The arrays grew by doubling as meshes were added: a quarter of the triangles' array
-        // was spare on average, kept for as long as the scene lives.
+        // The arrays grew by doubling as meshes were added, and their spare room would be kept
+        // for as long as the scene lives (the full dragon's triangles: 25.2 MB for 20.9).
         geometry.shrink_to_fit();
         // The loader's freed blocks: the build's arrays are mapped on their own, never in them.
         crate::huge::release_free_memory(geometry.triangles.len());

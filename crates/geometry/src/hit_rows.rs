@@ -134,7 +134,8 @@ impl Bvh {
             let slot = slot[k] as usize;
             let group = &self.wide().groups[slot / 4];
             let [c, a, b] = group.corner_and_edges(slot % 4);
-            let g = group.normal(slot % 4);
+            // [`Tri4::normal`] of the edges just read.
+            let g = -a.cross(b);
             let info = self.lane_attributes(slot);
             material[k] = info.material();
             for axis in 0..3 {

@@ -61,6 +61,11 @@ impl LaneInfo {
 /// Groups ahead whose triangles' attributes are asked of the cache while one is copied.
 const PREFETCH_AHEAD: usize = 8;
 
+/// A group's triangles: its lanes up to the first empty one.
+fn held(group: &[u32; 4]) -> impl Iterator<Item = u32> + '_ {
+    group.iter().copied().take_while(|&t| t != u32::MAX)
+}
+
 /// Groups whose attributes one worker copies at a time.
 const RUN_GROUPS: usize = 4096;
 
@@ -81,7 +86,7 @@ impl LaneInfos {
         let mut at = 0u32;
         for g in groups.iter() {
             first.push(at);
-            at += g.iter().take_while(|&&t| t != u32::MAX).count() as u32;
+            at += held(g).count() as u32;
         }
         let bounds: Vec<usize> = (0..groups.len().div_ceil(RUN_GROUPS))
             .map(|r| first[r * RUN_GROUPS] as usize)
@@ -93,11 +98,11 @@ impl LaneInfos {
             for g in r * RUN_GROUPS..((r + 1) * RUN_GROUPS).min(groups.len()) {
                 // Read in the scene's order, so each would miss the cache: ask well ahead.
                 if let Some(ahead) = groups.get(g + PREFETCH_AHEAD) {
-                    for &t in ahead.iter().take_while(|&&t| t != u32::MAX) {
+                    for t in held(ahead) {
                         prefetch(geometry.triangles.as_ptr().wrapping_add(t as usize));
                     }
                 }
-                for &t in groups[g].iter().take_while(|&&t| t != u32::MAX) {
+                for t in held(&groups[g]) {
                     if let Some(v) = out.next() {
                         v.write(LaneInfo::of(&geometry.triangles[t as usize]));
                         written += 1;

@@ -82,11 +82,7 @@ fn intersect_lanes(tri: &[f32; 12], p: &Packet) -> LaneHits {
     let dot = |a: &[f32x16; 3], b: &[f32x16; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let c = [v0[0] - p.o[0], v0[1] - p.o[1], v0[2] - p.o[2]];
     let d = &p.d;
-    let rr = [
-        d[1] * c[2] - d[2] * c[1],
-        d[2] * c[0] - d[0] * c[2],
-        d[0] * c[1] - d[1] * c[0],
-    ];
+    let rr = crate::tri4::cross(d, &c);
     let det = dot(&ng, d);
     let inv_det = f32x16::ONE / det;
     let b1 = dot(&rr, &e2) * inv_det;

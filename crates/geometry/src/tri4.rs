@@ -84,7 +84,7 @@ impl Tri4 {
     /// The unnormalised geometric normal (v1 − v0) × (v2 − v0) of a lane.
     pub fn normal(&self, lane: usize) -> Vec3 {
         let [_, e1, e2] = self.corner_and_edges(lane);
-        -Vec3::from_array(cross(&e1.to_array(), &e2.to_array()))
+        -e1.cross(e2)
     }
 
     /// One lane's v0, e1 = v0 − v1 and e2 = v2 − v0.
@@ -123,12 +123,7 @@ impl Tri4 {
             self.v0[1] - r.o[1],
             self.v0[2] - r.o[2],
         ];
-        // r = d × c
-        let rr = [
-            r.d[1] * c[2] - r.d[2] * c[1],
-            r.d[2] * c[0] - r.d[0] * c[2],
-            r.d[0] * c[1] - r.d[1] * c[0],
-        ];
+        let rr = cross(&r.d, &c);
         let ng = self.normals();
         let det = dot(&ng, &r.d);
         let inv_det = Vec4::ONE / det;
