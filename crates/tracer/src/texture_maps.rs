@@ -49,6 +49,13 @@ impl MapRef {
         texture_simd::log2(width * f32x16::splat(stretch * self.texture.texels_across()))
     }
 
+    /// True when `other` reads a texture of the same size the same way (so at the same
+    /// places: a colour map and its bump map, as MTL files pair them).
+    fn same_places(&self, other: &MapRef) -> bool {
+        self.texture.size() == other.texture.size()
+            && (self.scale, self.offset, self.wrap) == (other.scale, other.offset, other.wrap)
+    }
+
     /// True when `other` reads the same texture the same way.
     fn same(&self, other: &MapRef) -> bool {
         Arc::ptr_eq(&self.texture, &other.texture)
@@ -179,7 +186,22 @@ pub(crate) fn textured16(
     mode: TextureMode,
     mask: u32,
 ) -> LaneMaterial {
-    let kd_map = maps.kd.as_ref().map(|t| t.rgb16(at, mode, mask));
+    // A bump map read where the colour map is read shares its placement.
+    let (kd_map, slopes) = match (&maps.kd, &maps.bump) {
+        (Some(kd), Some(b)) if kd.same_places(b) => {
+            let (s, t, level) = kd.place16(at, mode);
+            let ([r, g, bl, _], h) = texture_simd::trilinear_with_heights(
+                &kd.texture,
+                &b.texture,
+                (s, t),
+                level,
+                kd.wrap,
+                mask,
+            );
+            (Some([r, g, bl]), Some(h))
+        }
+        (kd, _) => (kd.as_ref().map(|t| t.rgb16(at, mode, mask)), None),
+    };
     let ka = match (&maps.ka, maps.ka_follows_kd) {
         // The same image read the same way as kd's (as MTL files often have it): its value.
         (Some(t), _) if maps.kd.as_ref().is_some_and(|d| d.same(t)) => times(m.ka, kd_map.as_ref()),
@@ -199,7 +221,13 @@ pub(crate) fn textured16(
         None => f32x16::splat(m.ns),
     };
     let normal = match &maps.bump {
-        Some(b) => bumped16(b, maps.bump_scale, at, mode, mask),
+        Some(b) => {
+            let [_, ds, dt] = slopes.unwrap_or_else(|| {
+                let (s, t, level) = b.place16(at, mode);
+                texture_simd::trilinear_heights(&b.texture, (s, t), level, b.wrap, mask)
+            });
+            bumped16(b, maps.bump_scale, at, (ds, dt))
+        }
         None => at.shading,
     };
     LaneMaterial {
@@ -221,10 +249,9 @@ fn cross(a: &V3<f32x16>, b: &V3<f32x16>) -> V3<f32x16> {
     ]
 }
 
-/// The shading normals after the bump map `b` (the module's formula).
-fn bumped16(b: &MapRef, scale: f32, at: &LaneLookup, mode: TextureMode, mask: u32) -> V3<f32x16> {
-    let (s, t, level) = b.place16(at, mode);
-    let [_, ds, dt] = texture_simd::trilinear_heights(&b.texture, (s, t), level, b.wrap, mask);
+/// The shading normals after the bump map `b`, whose slopes along s and t are `(ds, dt)` (the
+/// module's formula).
+fn bumped16(b: &MapRef, scale: f32, at: &LaneLookup, (ds, dt): (f32x16, f32x16)) -> V3<f32x16> {
     let dhdu = f32x16::splat(scale * b.scale.x) * ds;
     let dhdv = f32x16::splat(scale * b.scale.y) * dt;
     let n = &at.shading;

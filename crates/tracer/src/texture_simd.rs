@@ -105,34 +105,99 @@ fn two_levels(t: &Texture, level: f32x16) -> ([usize; 16], [usize; 16], f32x16) 
     (l0, l0.map(|l| (l + 1).min(top)), frac)
 }
 
-/// The trilinear lookups of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`:
-/// each lane's eight taps weighted by their bilinear weights times (1 − λ's fraction) and the
-/// fraction, and summed in one pass (a lane whose fraction is 0 reads one level).
-pub(crate) fn trilinear(
+/// Where sixteen lookups read a pyramid: the places in both of their levels and the second
+/// level's weight (the lanes whose weight is above 0 read it). Two textures of one size read at
+/// the same (s, t) and level have the same placement.
+struct Placement {
+    a: Place,
+    b: Place,
+    frac: f32x16,
+    second: u32,
+}
+
+/// The placement of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`.
+#[inline(always)]
+fn placement(
     t: &Texture,
     (s, tt): (f32x16, f32x16),
     level: f32x16,
     wrap: Wrap,
     mask: u32,
-) -> Rows4 {
+) -> Placement {
     let st = (wrapped(s, wrap), wrapped(tt, wrap));
     let (l0, l1, frac) = two_levels(t, level);
-    let (a, b) = (place(t, l0, st, mask), place(t, l1, st, mask));
-    let (wa, wb) = (weights(&a, f32x16::ONE - frac), weights(&b, frac));
-    let second = f32x16::bits(frac.gt(f32x16::ZERO));
-    let mut v = [[0.0f32; 16]; 4];
-    for k in lanes(mask) {
-        let (level, at) = taps(t, &a, k, wrap);
-        let mut sum = level.blend(at, [wa[0][k], wa[1][k], wa[2][k], wa[3][k]]);
-        if second & (1 << k) != 0 {
-            let (level, at) = taps(t, &b, k, wrap);
-            sum += level.blend(at, [wb[0][k], wb[1][k], wb[2][k], wb[3][k]]);
-        }
-        // Straight into the channels' rows (indexing a Vec4 by a variable channel is a match).
-        let [r, g, b, a] = sum.to_array();
-        (v[0][k], v[1][k], v[2][k], v[3][k]) = (r, g, b, a);
+    Placement {
+        a: place(t, l0, st, mask),
+        b: place(t, l1, st, mask),
+        frac,
+        second: f32x16::bits(frac.gt(f32x16::ZERO)) & mask,
     }
+}
+
+/// The eight taps of each lane's two levels, with the bilinear weights times (1 − λ's fraction)
+/// and the fraction: `each(k, first level and taps, its weights, second level and taps and
+/// weights if read)`.
+#[inline(always)]
+fn each_lane<'t>(
+    t: &'t Texture,
+    p: &Placement,
+    wrap: Wrap,
+    mask: u32,
+    mut each: impl FnMut(
+        usize,
+        (&'t Level, [usize; 4], [f32; 4]),
+        Option<(&'t Level, [usize; 4], [f32; 4])>,
+    ),
+) {
+    let (wa, wb) = (weights(&p.a, f32x16::ONE - p.frac), weights(&p.b, p.frac));
+    for k in lanes(mask) {
+        let (level, at) = taps(t, &p.a, k, wrap);
+        let first = (level, at, [wa[0][k], wa[1][k], wa[2][k], wa[3][k]]);
+        let second = (p.second & (1 << k) != 0).then(|| {
+            let (level, at) = taps(t, &p.b, k, wrap);
+            (level, at, [wb[0][k], wb[1][k], wb[2][k], wb[3][k]])
+        });
+        each(k, first, second);
+    }
+}
+
+/// The trilinear lookups of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`:
+/// each lane's eight taps weighted by their bilinear weights times (1 − λ's fraction) and the
+/// fraction, and summed in one pass (a lane whose fraction is 0 reads one level).
+pub(crate) fn trilinear(
+    t: &Texture,
+    st: (f32x16, f32x16),
+    level: f32x16,
+    wrap: Wrap,
+    mask: u32,
+) -> Rows4 {
+    let p = placement(t, st, level, wrap, mask);
+    let mut v = [[0.0f32; 16]; 4];
+    each_lane(t, &p, wrap, mask, |k, (level, at, w), second| {
+        put_texel(&mut v, k, blend_two((level, at, w), second));
+    });
     v.map(f32x16::new)
+}
+
+/// A lane's value from its first level's taps, plus its second level's if it reads one.
+#[inline(always)]
+fn blend_two(
+    (level, at, w): (&Level, [usize; 4], [f32; 4]),
+    second: Option<(&Level, [usize; 4], [f32; 4])>,
+) -> glam::Vec4 {
+    let mut sum = level.blend(at, w);
+    if let Some((level, at, w)) = second {
+        sum += level.blend(at, w);
+    }
+    sum
+}
+
+/// Lane k's value straight into the channels' rows (indexing a Vec4 by a variable channel is a
+/// match).
+#[inline(always)]
+fn put_texel(v: &mut [[f32; 16]; 4], k: usize, sum: glam::Vec4) {
+    let [r, g, b, a] = sum.to_array();
+    (v[0][k], v[1][k], v[2][k], v[3][k]) = (r, g, b, a);
 }
 
 /// Heights (the mean of RGB) and their slopes (h, ∂h/∂s, ∂h/∂t) at a place, from its four
@@ -148,38 +213,70 @@ fn slopes(p: &Place, corners: &[[f32; 16]; 4]) -> [f32x16; 3] {
     [h, ds, dt]
 }
 
+/// The corners' heights of one level's taps, into lane k of `corners`.
+#[inline(always)]
+fn put_heights(corners: &mut [[f32; 16]; 4], k: usize, level: &Level, at: [usize; 4]) {
+    for (c, &i) in corners.iter_mut().zip(&at) {
+        c[k] = level.height_at(i);
+    }
+}
+
+/// The heights and slopes of a placement's corners, blended between levels as [`trilinear`]
+/// blends values.
+#[inline(always)]
+fn blend_slopes(p: &Placement, ca: &[[f32; 16]; 4], cb: &[[f32; 16]; 4]) -> [f32x16; 3] {
+    let ha = slopes(&p.a, ca);
+    if p.second == 0 {
+        return ha;
+    }
+    let hb = slopes(&p.b, cb);
+    std::array::from_fn(|c| ha[c] * (f32x16::ONE - p.frac) + hb[c] * p.frac)
+}
+
 /// The heights and slopes (h, ∂h/∂s, ∂h/∂t) of the lanes of `mask`, blended between levels as
 /// [`trilinear`] blends values.
 pub(crate) fn trilinear_heights(
     t: &Texture,
-    (s, tt): (f32x16, f32x16),
+    st: (f32x16, f32x16),
     level: f32x16,
     wrap: Wrap,
     mask: u32,
 ) -> [f32x16; 3] {
-    let st = (wrapped(s, wrap), wrapped(tt, wrap));
-    let (l0, l1, frac) = two_levels(t, level);
-    let (a, b) = (place(t, l0, st, mask), place(t, l1, st, mask));
-    let second = f32x16::bits(frac.gt(f32x16::ZERO)) & mask;
+    let p = placement(t, st, level, wrap, mask);
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
-    for k in lanes(mask) {
-        let (level, at) = taps(t, &a, k, wrap);
-        for (c, &i) in ca.iter_mut().zip(&at) {
-            c[k] = level.height_at(i);
+    each_lane(t, &p, wrap, mask, |k, (level, at, _), second| {
+        put_heights(&mut ca, k, level, at);
+        if let Some((level, at, _)) = second {
+            put_heights(&mut cb, k, level, at);
         }
-        if second & (1 << k) != 0 {
-            let (level, at) = taps(t, &b, k, wrap);
-            for (c, &i) in cb.iter_mut().zip(&at) {
-                c[k] = level.height_at(i);
-            }
+    });
+    blend_slopes(&p, &ca, &cb)
+}
+
+/// [`trilinear`] of `colour` and [`trilinear_heights`] of `heights`, a texture of the same
+/// size, at the same (s, t) and level (a colour map and its bump map, as MTL files pair them):
+/// the placement and each lane's taps worked out once for both, the same values.
+pub(crate) fn trilinear_with_heights(
+    colour: &Texture,
+    heights: &Texture,
+    st: (f32x16, f32x16),
+    level: f32x16,
+    wrap: Wrap,
+    mask: u32,
+) -> (Rows4, [f32x16; 3]) {
+    assert_eq!(colour.size(), heights.size(), "one placement for two sizes");
+    let p = placement(colour, st, level, wrap, mask);
+    let mut v = [[0.0f32; 16]; 4];
+    let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
+    each_lane(colour, &p, wrap, mask, |k, first, second| {
+        put_texel(&mut v, k, blend_two(first, second));
+        // The same level numbers and texel indices in the height field's pyramid.
+        put_heights(&mut ca, k, heights.level(p.a.level[k]), first.1);
+        if let Some((_, at, _)) = second {
+            put_heights(&mut cb, k, heights.level(p.b.level[k]), at);
         }
-    }
-    let ha = slopes(&a, &ca);
-    if second == 0 {
-        return ha;
-    }
-    let hb = slopes(&b, &cb);
-    std::array::from_fn(|c| ha[c] * (f32x16::ONE - frac) + hb[c] * frac)
+    });
+    (v.map(f32x16::new), blend_slopes(&p, &ca, &cb))
 }
 
 #[cfg(test)]
@@ -207,6 +304,34 @@ mod tests {
                         one[c]
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_colour_map_and_its_bump_map_read_together_give_what_each_gives_alone() {
+        let colour = (0..9 * 6)
+            .map(|k| [(k * 5 % 13) as f32, (k % 4) as f32, 0.25 * k as f32, 1.0])
+            .collect();
+        let colour = Texture::new(9, 6, colour, false).unwrap();
+        let heights =
+            Texture::heights(9, 6, (0..9 * 6).map(|k| (k * k % 17) as f32).collect()).unwrap();
+        let s = f32x16::new(std::array::from_fn(|k| -0.4 + 0.17 * k as f32));
+        let tt = f32x16::new(std::array::from_fn(|k| 0.9 - 0.21 * k as f32));
+        // Levels below, inside and above the pyramid, whole and between two.
+        let level = f32x16::new(std::array::from_fn(|k| -0.5 + 0.45 * k as f32));
+        let bits = |r: &[f32x16]| {
+            r.iter()
+                .map(|v| v.to_array().map(f32::to_bits))
+                .collect::<Vec<_>>()
+        };
+        for wrap in [Wrap::Repeat, Wrap::Clamp] {
+            for mask in [0xffff, 0b1010_0110_0001_1001, 1] {
+                let (c, h) = trilinear_with_heights(&colour, &heights, (s, tt), level, wrap, mask);
+                let alone_c = trilinear(&colour, (s, tt), level, wrap, mask);
+                let alone_h = trilinear_heights(&heights, (s, tt), level, wrap, mask);
+                assert_eq!(bits(&c), bits(&alone_c), "{wrap:?} {mask:#x}: colours");
+                assert_eq!(bits(&h), bits(&alone_h), "{wrap:?} {mask:#x}: heights");
             }
         }
     }
