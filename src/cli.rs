@@ -76,7 +76,8 @@ impl CacheArgs {
 /// Settings shared by `render` and `compare`.
 #[derive(Args, Clone)]
 pub struct RenderSettings {
-    /// The scene file (TOML).
+    /// The scene file (TOML), or a mesh (`.obj`, `.ply`, gzipped or not) to see from a default
+    /// view: the `bench` camera and light, the mesh's MTL materials.
     pub scene: PathBuf,
     #[command(flatten)]
     pub cache: CacheArgs,
@@ -150,7 +151,8 @@ pub struct CompareArgs {
 /// `penumbra info`.
 #[derive(Args)]
 pub struct InfoArgs {
-    /// The scene file (TOML).
+    /// The scene file (TOML), or a mesh (`.obj`, `.ply`, gzipped or not) to see from a default
+    /// view: the `bench` camera and light, the mesh's MTL materials.
     pub scene: PathBuf,
     #[command(flatten)]
     pub cache: CacheArgs,

@@ -3,7 +3,6 @@
 use crate::Failure;
 use crate::cli::InfoArgs;
 use lighting::{Illumination, LightKind, Shape};
-use tracer::Scene;
 
 /// Prints the scene's triangles, materials, lights, bounds and BVH statistics.
 pub fn info(args: &InfoArgs) -> Result<(), Failure> {
@@ -11,7 +10,7 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
     let choose = |s: &tracer::Settings, lights: &[tracer::SceneLight], triangles: usize| {
         super::preset_for(args.bvh_preset, s, lights, true, triangles)
     };
-    let scene = Scene::load_choosing(&args.scene, args.cache.cache().as_ref(), choose)?;
+    let scene = super::mesh_scene::load(&args.scene, args.cache.cache().as_ref(), choose)?;
     let b = scene.bvh.stats();
     let g = scene.bvh.geometry();
     println!("scene       {}", scene.path.display());

@@ -136,10 +136,14 @@ pub(crate) fn extension(path: &Path) -> Option<String> {
         .map(str::to_ascii_lowercase)
 }
 
-/// `-o` or the scene's file stem with `suffix`, in the current folder.
+/// `-o` or the scene's file stem (without `.gz` first) with `suffix`, in the current folder.
 fn output_path(scene: &Path, output: Option<&Path>, suffix: &str) -> PathBuf {
     output.map(Path::to_path_buf).unwrap_or_else(|| {
-        let stem = scene
+        let unzipped = match scene.extension() {
+            Some(e) if e.eq_ignore_ascii_case("gz") => scene.with_extension(""),
+            _ => scene.to_path_buf(),
+        };
+        let stem = unzipped
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("penumbra");
@@ -189,7 +193,7 @@ fn load_and_render(
         s.spp = a.spp.unwrap_or(s.spp);
         super::preset_for(a.bvh_preset, &s, lights, shadows, triangles)
     };
-    let scene = Scene::load_choosing(&a.scene, a.cache.cache().as_ref(), choose)?;
+    let scene = super::mesh_scene::load(&a.scene, a.cache.cache().as_ref(), choose)?;
     // Warnings are printed even with --quiet, which silences progress and summaries only.
     for w in &scene.warnings {
         eprintln!("warning: {w}");
