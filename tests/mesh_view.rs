@@ -67,3 +67,17 @@ fn a_mesh_with_nothing_to_see_is_an_error_naming_it_and_writes_nothing() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_model_format_penumbra_does_not_read_is_named_with_what_it_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("part.stl");
+    std::fs::write(&model, "solid part\nendsolid part\n").unwrap();
+    let o = penumbra(&["render", model.to_str().unwrap(), "-o", "never.png"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("part.stl") && err.contains(".stl") && err.contains(".obj"),
+        "{err}"
+    );
+}

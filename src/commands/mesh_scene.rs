@@ -22,6 +22,11 @@ pub fn is_mesh(path: &Path) -> bool {
         .any(|e| name.ends_with(e))
 }
 
+/// Model formats penumbra does not read, which a user may well try.
+const OTHER_FORMATS: [&str; 12] = [
+    "stl", "fbx", "gltf", "glb", "3ds", "dae", "usd", "usda", "usdz", "abc", "blend", "off",
+];
+
 /// The scene file at `path`, or the scene of the module's rules around the mesh at `path`;
 /// its BVH built with the preset `choose` picks (for a mesh, counting the one light to come).
 pub fn load(
@@ -29,6 +34,17 @@ pub fn load(
     cache: Option<&Cache>,
     choose: impl FnOnce(&Settings, &[SceneLight], usize) -> BuildPreset,
 ) -> Result<Scene, Failure> {
+    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if OTHER_FORMATS
+        .iter()
+        .any(|f| f.eq_ignore_ascii_case(extension))
+    {
+        return Err(Failure::input(format!(
+            "{}: penumbra does not read .{extension} models: expected a scene file (.toml) or a \
+             mesh (.obj or .ply, gzipped or not); export the model as OBJ",
+            path.display()
+        )));
+    }
     if !is_mesh(path) {
         return Ok(Scene::load_choosing(path, cache, choose)?);
     }
