@@ -432,6 +432,7 @@ fn load(
     args: &BenchArgs,
 ) -> Result<(Scene, (Vec3, Vec3), PeerSetup, Duration), Failure> {
     let start = Instant::now();
+    crate::commands::mesh_scene::readable_format(path)?;
     let no_geometry = || {
         Failure::input(format!(
             "{}: no triangle with an area (its vertices lie on a single point or a line): \

@@ -81,3 +81,18 @@ fn a_model_format_penumbra_does_not_read_is_named_with_what_it_reads() {
         "{err}"
     );
 }
+
+#[test]
+fn a_broken_mesh_is_reported_at_its_own_line_not_at_a_scene_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("bad.obj");
+    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nf 1 2 9\n").unwrap();
+    let o = penumbra(&["render", mesh.to_str().unwrap(), "-o", "never.png"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with(&format!("error: {}:3: ", mesh.display())),
+        "{err}"
+    );
+    assert!(!err.contains("objects[0]"), "{err}");
+}

@@ -7,7 +7,7 @@
 use crate::Failure;
 use geometry::{BuildPreset, Cache};
 use std::path::Path;
-use tracer::{Scene, SceneLight, Settings};
+use tracer::{Scene, SceneLight, Settings, TracerError};
 use workload::PeerSetup;
 
 /// True when `path` names a mesh (`.obj`, `.ply`, either gzipped) rather than a scene file.
@@ -26,6 +26,22 @@ pub fn is_mesh(path: &Path) -> bool {
 const OTHER_FORMATS: [&str; 12] = [
     "stl", "fbx", "gltf", "glb", "3ds", "dae", "usd", "usda", "usdz", "abc", "blend", "off",
 ];
+
+/// An input error for a model format penumbra does not read (by the file's extension).
+pub fn readable_format(path: &Path) -> Result<(), Failure> {
+    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if OTHER_FORMATS
+        .iter()
+        .any(|f| f.eq_ignore_ascii_case(extension))
+    {
+        return Err(Failure::input(format!(
+            "{}: penumbra does not read .{extension} models: expected a scene file (.toml) or a \
+             mesh (.obj or .ply, gzipped or not); export the model as OBJ",
+            path.display()
+        )));
+    }
+    Ok(())
+}
 
 /// The scene file at `path`, or the scene of the module's rules around the mesh at `path`;
 /// its BVH built with the preset `choose` picks (for a mesh, counting the one light to come).
@@ -61,7 +77,11 @@ pub fn load(
     let choose = |s: &Settings, _: &[SceneLight], triangles: usize| {
         choose(s, std::slice::from_ref(&stand_in), triangles)
     };
-    let mut scene = Scene::from_text_cached(&text, path, choose, cache)?;
+    let mut scene = Scene::from_text_cached(&text, path, choose, cache).map_err(|e| match e {
+        // Not a line of the user's: the mesh's own message names its file and line.
+        TracerError::Scene { message, .. } => Failure::input(message),
+        e => e.into(),
+    })?;
     let view = scene.bvh.geometry().bounds().and_then(|(lo, hi)| {
         let s = &scene.settings;
         PeerSetup::from_bounds(lo, hi, s.width, s.height).camera_and_light()

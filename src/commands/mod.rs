@@ -3,7 +3,7 @@
 mod assemble;
 mod info;
 pub mod memory;
-mod mesh_scene;
+pub mod mesh_scene;
 mod render;
 
 /// The BVH preset for a frame: the one asked for, else the one its rays per triangle call for
