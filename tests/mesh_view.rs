@@ -47,35 +47,37 @@ fn a_mesh_renders_from_the_default_view_with_its_own_materials() {
     );
 }
 
-#[test]
-fn a_mesh_with_nothing_to_see_is_an_error_naming_it_and_writes_nothing() {
+/// Renders a file named `name` holding `content`, expecting an input error (exit 2) and no
+/// output written; the error's text.
+fn render_error(name: &str, content: &str) -> (String, std::path::PathBuf) {
     let dir = tempfile::tempdir().unwrap();
-    let mesh = dir.path().join("point.obj");
-    std::fs::write(&mesh, "v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n").unwrap();
-    let out = dir.path().join("point.png");
+    let file = dir.path().join(name);
+    std::fs::write(&file, content).unwrap();
+    let out = dir.path().join("out.png");
     let o = penumbra(&[
         "render",
-        mesh.to_str().unwrap(),
+        file.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
     ]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!out.exists(), "{err}");
+    (err, file)
+}
+
+#[test]
+fn a_mesh_with_nothing_to_see_is_an_error_naming_it_and_writes_nothing() {
+    let (err, _) = render_error("point.obj", "v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n");
     assert!(
         err.contains("point.obj") && err.contains("no view of the mesh"),
         "{err}"
     );
-    assert!(!out.exists());
 }
 
 #[test]
 fn a_model_format_penumbra_does_not_read_is_named_with_what_it_reads() {
-    let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("part.stl");
-    std::fs::write(&model, "solid part\nendsolid part\n").unwrap();
-    let o = penumbra(&["render", model.to_str().unwrap(), "-o", "never.png"]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (err, _) = render_error("part.stl", "solid part\nendsolid part\n");
     assert!(
         err.contains("part.stl") && err.contains(".stl") && err.contains(".obj"),
         "{err}"
@@ -84,12 +86,7 @@ fn a_model_format_penumbra_does_not_read_is_named_with_what_it_reads() {
 
 #[test]
 fn a_broken_mesh_is_reported_at_its_own_line_not_at_a_scene_line() {
-    let dir = tempfile::tempdir().unwrap();
-    let mesh = dir.path().join("bad.obj");
-    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nf 1 2 9\n").unwrap();
-    let o = penumbra(&["render", mesh.to_str().unwrap(), "-o", "never.png"]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (err, mesh) = render_error("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n");
     assert!(
         err.starts_with(&format!("error: {}:3: ", mesh.display())),
         "{err}"

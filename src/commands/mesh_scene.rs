@@ -50,17 +50,7 @@ pub fn load(
     cache: Option<&Cache>,
     choose: impl FnOnce(&Settings, &[SceneLight], usize) -> BuildPreset,
 ) -> Result<Scene, Failure> {
-    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-    if OTHER_FORMATS
-        .iter()
-        .any(|f| f.eq_ignore_ascii_case(extension))
-    {
-        return Err(Failure::input(format!(
-            "{}: penumbra does not read .{extension} models: expected a scene file (.toml) or a \
-             mesh (.obj or .ply, gzipped or not); export the model as OBJ",
-            path.display()
-        )));
-    }
+    readable_format(path)?;
     if !is_mesh(path) {
         return Ok(Scene::load_choosing(path, cache, choose)?);
     }
