@@ -54,7 +54,12 @@ pub fn load(
     if !is_mesh(path) {
         return Ok(Scene::load_choosing(path, cache, choose)?);
     }
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+        return Err(Failure::input(format!(
+            "{}: expected a file name in UTF-8 for a mesh",
+            path.display()
+        )));
+    };
     // The camera is a stand-in until the mesh's bounds are known.
     let text = format!(
         "ambient = [0.1, 0.1, 0.1]\n\n[camera]\neye = [0, 0, 1]\ntarget = [0, 0, 0]\nfov = 40\n\n\
