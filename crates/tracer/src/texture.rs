@@ -93,8 +93,6 @@ fn four(at: [usize; 4], texel: impl Fn(usize) -> Vec4) -> [Vec4; 4] {
 pub(crate) struct Level {
     pub width: usize,
     pub height: usize,
-    /// The width and height as floats.
-    pub size: (f32, f32),
     texels: Texels,
 }
 
@@ -180,7 +178,6 @@ impl Level {
         Level {
             width: w,
             height: h,
-            size: (w as f32, h as f32),
             texels,
         }
     }
@@ -243,7 +240,6 @@ impl Texture {
         let mut levels = vec![Level {
             width,
             height,
-            size: (width as f32, height as f32),
             texels,
         }];
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
@@ -322,10 +318,14 @@ impl Texture {
     }
 }
 
-/// Rows reordered from top-down (as images are stored) to bottom-up; `None` for an empty image
-/// or a texel count that does not match.
+/// Rows reordered from top-down (as images are stored) to bottom-up; `None` for an empty image,
+/// a texel count that does not match or a side of 2³¹ texels or more.
 fn bottom_up<T: Copy>(width: usize, height: usize, top_down: Vec<T>) -> Option<Vec<T>> {
     if width == 0 || height == 0 || top_down.len() != width.checked_mul(height)? {
+        return None;
+    }
+    // The lookups work out level sizes in 32 bits.
+    if width > i32::MAX as usize || height > i32::MAX as usize {
         return None;
     }
     let mut texels = Vec::with_capacity(top_down.len());

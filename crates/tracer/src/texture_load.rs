@@ -161,7 +161,12 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
             .collect();
         Texture::new(w, h, texels, has_alpha)
     };
-    texture.ok_or_else(|| LoadFailure::Bad(format!("{} has no pixels", path.display())))
+    texture.ok_or_else(|| {
+        LoadFailure::Bad(format!(
+            "{} has no pixels, or a side of 2^31 or more",
+            path.display()
+        ))
+    })
 }
 
 /// A stored value in [0, 1] as a linear number.

@@ -46,6 +46,9 @@ struct Place {
     level: [usize; 16],
     width: f32x16,
     height: f32x16,
+    /// The level's width and height in texels.
+    columns: [i32; 16],
+    rows: [i32; 16],
     x0: [i32; 16],
     y0: [i32; 16],
     f: f32x16,
@@ -54,12 +57,22 @@ struct Place {
 
 /// The places of (s, t) in the lanes' levels `l`.
 #[inline(always)]
-fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16), mask: u32) -> Place {
-    let (mut w, mut h) = ([1.0f32; 16], [1.0f32; 16]);
-    for k in lanes(mask) {
-        (w[k], h[k]) = t.level(l[k]).size;
+fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16)) -> Place {
+    // Each level halves the one below, rounding up ([`Texture::new`]'s pyramid): level l of an
+    // n-texel side has ⌈n / 2ˡ⌉ = ((n − 1) >> l) + 1 texels (l is below the level count, so
+    // below 64), worked out for all sixteen lanes at once.
+    let (w0, h0) = t.size();
+    let (w0, h0) = (w0 as i32, h0 as i32);
+    let (mut columns, mut rows) = ([1i32; 16], [1i32; 16]);
+    for k in 0..16 {
+        let shift = l[k] as u32;
+        columns[k] = ((w0 - 1) >> shift) + 1;
+        rows[k] = ((h0 - 1) >> shift) + 1;
     }
-    let (width, height) = (f32x16::new(w), f32x16::new(h));
+    let (width, height) = (
+        f32x16::new(columns.map(|c| c as f32)),
+        f32x16::new(rows.map(|r| r as f32)),
+    );
     let half = f32x16::splat(0.5);
     let x = s * width - half;
     let y = tt * height - half;
@@ -68,6 +81,8 @@ fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16), mask: u32) -> P
         level: l,
         width,
         height,
+        columns,
+        rows,
         // Whole numbers in [−1, n] (the coordinates are in [0, 1]): converted exactly.
         x0: x0.trunc_int().to_array(),
         y0: y0.trunc_int().to_array(),
@@ -80,7 +95,7 @@ fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16), mask: u32) -> P
 #[inline(always)]
 fn taps<'t>(t: &'t Texture, p: &Place, k: usize, wrap: Wrap) -> (&'t Level, [usize; 4]) {
     let level = t.level(p.level[k]);
-    let (w, h) = (level.width, level.height);
+    let (w, h) = (p.columns[k] as usize, p.rows[k] as usize);
     let ((i0, i1), (j0, j1)) = (indices(p.x0[k], w, wrap), indices(p.y0[k], h, wrap));
     (level, [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1])
 }
@@ -127,8 +142,8 @@ fn placement(
     let st = (wrapped(s, wrap), wrapped(tt, wrap));
     let (l0, l1, frac) = two_levels(t, level);
     Placement {
-        a: place(t, l0, st, mask),
-        b: place(t, l1, st, mask),
+        a: place(t, l0, st),
+        b: place(t, l1, st),
         frac,
         second: f32x16::bits(frac.gt(f32x16::ZERO)) & mask,
     }
