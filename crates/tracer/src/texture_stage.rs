@@ -151,14 +151,18 @@ pub(crate) fn texture_lanes(
     if mode == TextureMode::Off {
         return;
     }
-    let shades = |k: usize| {
-        scene.maps[h.material[k] as usize]
-            .as_ref()
-            .is_some_and(|m| m.shade())
-    };
-    let mut todo = lanes(h.found)
-        .filter(|&k| shades(k))
-        .fold(0u32, |m, k| m | 1 << k);
+    let shades = |id: u32| scene.maps[id as usize].as_ref().is_some_and(|m| m.shade());
+    // Neighbouring lanes mostly share a material: its maps are asked about once a run.
+    let (mut todo, mut run) = (0u32, None);
+    for k in lanes(h.found) {
+        let id = h.material[k];
+        let on = match run {
+            Some((m, on)) if m == id => on,
+            _ => shades(id),
+        };
+        run = Some((id, on));
+        todo |= u32::from(on) << k;
+    }
     while todo != 0 {
         let id = h.material[todo.trailing_zeros() as usize];
         let same = lanes(todo)
@@ -271,9 +275,9 @@ impl Tile {
             return;
         }
         let hits = &mut self.hits;
-        for k in lanes(hits.found) {
-            self.cone_at_hit[k] = batch.cone[k] + frame.spread * hits.t[k];
-        }
+        // Every lane at once (the lanes without a hit are never read).
+        let width = f32x16::new(batch.cone) + f32x16::splat(frame.spread) * f32x16::new(hits.t);
+        self.cone_at_hit = width.to_array();
         let lanes_in = TextureHits {
             found: hits.found,
             material: &hits.material,
