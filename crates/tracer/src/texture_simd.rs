@@ -59,8 +59,8 @@ struct Place {
 #[inline(always)]
 fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16)) -> Place {
     // Each level halves the one below, rounding up ([`Texture::new`]'s pyramid): level l of an
-    // n-texel side has ⌈n / 2ˡ⌉ = ((n − 1) >> l) + 1 texels (l is below the level count, so
-    // below 64), worked out for all sixteen lanes at once.
+    // n-texel side has ⌈n / 2ˡ⌉ = ((n − 1) >> l) + 1 texels, worked out for all sixteen lanes at
+    // once. Sides are below 2³¹, so there are at most 32 levels and l ≤ 31 fits an i32 shift.
     let (w0, h0) = t.size();
     let (w0, h0) = (w0 as i32, h0 as i32);
     let (mut columns, mut rows) = ([1i32; 16], [1i32; 16]);
