@@ -18,7 +18,8 @@
 //!   as the values are: one lookup gives the filtered height and slope (exact on a ramp).
 //! - Storage: colour images keep linear floats (decoded from sRGB once, exactly); data images
 //!   (alpha, shininess) of 8 bits keep their bytes, read as c/255, their coarser levels the
-//!   means rounded back to bytes; bump maps keep one float a texel, the mean of its RGB.
+//!   means rounded back to bytes; bump maps keep one float a texel, the mean of its RGB. All
+//!   levels share one buffer, level after level, so that one index names any level's texel.
 //!
 //! The sixteen-lane lookups of a ray batch are in [`crate::texture_simd`].
 
@@ -59,7 +60,7 @@ pub(crate) fn indices(i: i32, n: usize, wrap: Wrap) -> (usize, usize) {
     (i0 as usize, i1 as usize)
 }
 
-/// A level's texels, row-major from the bottom row up.
+/// A pyramid's texels, level after level, each row-major from the bottom row up.
 #[derive(Clone, Debug)]
 enum Texels {
     /// An 8-bit data image: c/255.
@@ -88,98 +89,66 @@ fn four(at: [usize; 4], texel: impl Fn(usize) -> Vec4) -> [Vec4; 4] {
     [texel(at[0]), texel(at[1]), texel(at[2]), texel(at[3])]
 }
 
-/// One level of the pyramid.
-#[derive(Clone, Debug)]
+/// One level of the pyramid: its size and where its texels start in the pyramid's.
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Level {
     pub width: usize,
     pub height: usize,
-    texels: Texels,
+    /// The pyramid index of the level's first texel.
+    pub offset: usize,
 }
 
-impl Level {
-    /// Texel `k` as linear RGBA.
+impl Texels {
+    /// The number of texels.
+    fn len(&self) -> usize {
+        match self {
+            Texels::Bytes(t) => t.len(),
+            Texels::Floats(t) => t.len(),
+            Texels::Heights(t) => t.len(),
+        }
+    }
+
+    /// Texel `k` (a pyramid index) as linear RGBA.
     #[inline(always)]
-    pub fn fetch(&self, k: usize) -> Vec4 {
-        match &self.texels {
+    fn fetch(&self, k: usize) -> Vec4 {
+        match self {
             Texels::Bytes(t) => byte_texel(t[k]),
             Texels::Floats(t) => Vec4::from_array(t[k]),
             Texels::Heights(t) => height_texel(t[k]),
         }
     }
 
-    /// Texel `k`'s height: the mean of its RGB.
-    #[inline(always)]
-    pub fn height_at(&self, k: usize) -> f32 {
-        match &self.texels {
-            Texels::Heights(t) => t[k],
-            _ => {
-                let x = self.fetch(k);
-                (x.x + x.y + x.z) / 3.0
-            }
-        }
-    }
-
-    /// The four texels around (s, t) ∈ [0, 1]² as indices (i0, j0), (i1, j0), (i0, j1),
-    /// (i1, j1), and the weights (f, g) towards the second of each.
-    #[inline(always)]
-    pub fn taps(&self, s: f32, t: f32, wrap: Wrap) -> ([usize; 4], f32, f32) {
-        let (w, h) = (self.width, self.height);
-        let x = s * w as f32 - 0.5;
-        let y = t * h as f32 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let ((i0, i1), (j0, j1)) = (indices(x0 as i32, w, wrap), indices(y0 as i32, h, wrap));
-        (
-            [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1],
-            x - x0,
-            y - y0,
-        )
-    }
-
-    /// The weighted sum of four texels: a·(1 − f)(1 − g) + b·f(1 − g) + c·(1 − f)g + d·fg.
-    #[inline(always)]
-    pub fn blend(&self, at: [usize; 4], weights: [f32; 4]) -> Vec4 {
-        // [`Level::fetch`] of each tap, the storage matched once for the four (`at.map` of it
-        // was a call of its own, and a match per texel).
-        let [a, b, c, d] = match &self.texels {
-            Texels::Bytes(t) => four(at, |k| byte_texel(t[k])),
-            Texels::Floats(t) => four(at, |k| Vec4::from_array(t[k])),
-            Texels::Heights(t) => four(at, |k| height_texel(t[k])),
+    /// The level above `level` appended: each texel the mean of the (up to) 2 × 2 linear
+    /// texels under it, stored as these are.
+    fn push_half(&mut self, level: &Level) -> Level {
+        let (w, h) = (level.width.div_ceil(2), level.height.div_ceil(2));
+        let next = Level {
+            width: w,
+            height: h,
+            offset: level.offset + level.width * level.height,
         };
-        a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
-    }
-
-    /// The level above: each texel the mean of the (up to) 2 × 2 linear texels under it,
-    /// stored as this level is.
-    fn half(&self) -> Level {
-        let (w, h) = (self.width.div_ceil(2), self.height.div_ceil(2));
         let mean = |k: usize| -> Vec4 {
             let (i, j) = (k % w, k / w);
             let at = |di: usize, dj: usize| {
-                let x = (2 * i + di).min(self.width - 1);
-                let y = (2 * j + dj).min(self.height - 1);
-                self.fetch(y * self.width + x)
+                let x = (2 * i + di).min(level.width - 1);
+                let y = (2 * j + dj).min(level.height - 1);
+                self.fetch(level.offset + y * level.width + x)
             };
             ((at(0, 0) + at(1, 0)) + (at(0, 1) + at(1, 1))) * 0.25
         };
-        let texels = match &self.texels {
-            Texels::Bytes(_) => Texels::Bytes(
-                (0..w * h)
-                    .map(|k| {
-                        (mean(k) * 255.0)
-                            .round()
-                            .clamp(Vec4::ZERO, Vec4::splat(255.0))
-                    })
-                    .map(|m| m.to_array().map(|c| c as u8))
-                    .collect(),
-            ),
-            Texels::Floats(_) => Texels::Floats((0..w * h).map(|k| mean(k).to_array()).collect()),
-            Texels::Heights(_) => Texels::Heights((0..w * h).map(|k| mean(k).x).collect()),
-        };
-        Level {
-            width: w,
-            height: h,
-            texels,
+        let means: Vec<Vec4> = (0..w * h).map(mean).collect();
+        match self {
+            Texels::Bytes(t) => t.extend(means.iter().map(|m| {
+                (*m * 255.0)
+                    .round()
+                    .clamp(Vec4::ZERO, Vec4::splat(255.0))
+                    .to_array()
+                    .map(|c| c as u8)
+            })),
+            Texels::Floats(t) => t.extend(means.iter().map(|m| m.to_array())),
+            Texels::Heights(t) => t.extend(means.iter().map(|m| m.x)),
         }
+        next
     }
 }
 
@@ -193,6 +162,11 @@ pub(crate) fn weights(f: f32, g: f32) -> [f32; 4] {
 #[derive(Clone, Debug)]
 pub struct Texture {
     levels: Vec<Level>,
+    /// Every level's texels, one buffer (so that one index names a texel of any level).
+    texels: Texels,
+    /// Each level's pyramid offset as an `i32`, for the sixteen-lane lookups; the table has
+    /// room for the most levels there can be (32, for sides below 2³¹).
+    offsets: [i32; 32],
     /// True when the image had an alpha channel.
     pub has_alpha: bool,
 }
@@ -236,17 +210,26 @@ impl Texture {
     }
 
     /// The pyramid over level 0.
-    fn build(width: usize, height: usize, texels: Texels, has_alpha: bool) -> Self {
+    fn build(width: usize, height: usize, mut texels: Texels, has_alpha: bool) -> Self {
         let mut levels = vec![Level {
             width,
             height,
-            texels,
+            offset: 0,
         }];
-        while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-            let next = last.half();
-            levels.push(next);
+        while let Some(&last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
+            levels.push(texels.push_half(&last));
         }
-        Texture { levels, has_alpha }
+        // At most 2³⁰ texels in level 0 ([`bottom_up`]), so fewer than 2³¹ in the pyramid.
+        let mut offsets = [0i32; 32];
+        for (o, l) in offsets.iter_mut().zip(&levels) {
+            *o = l.offset as i32;
+        }
+        Texture {
+            levels,
+            texels,
+            offsets,
+            has_alpha,
+        }
     }
 
     /// Width and height of the full image.
@@ -259,20 +242,25 @@ impl Texture {
         self.levels.len()
     }
 
-    /// Pyramid level `l`.
+    /// The pyramid offset of each level as an `i32` (entries past the top level are 0).
     #[inline(always)]
-    pub(crate) fn level(&self, l: usize) -> &Level {
-        &self.levels[l]
+    pub(crate) fn offsets(&self) -> &[i32; 32] {
+        &self.offsets
+    }
+
+    /// The number of texels in the pyramid.
+    #[inline(always)]
+    pub(crate) fn texel_count(&self) -> usize {
+        self.texels.len()
     }
 
     /// Bytes held by every level.
     pub fn bytes(&self) -> usize {
-        let texel = |l: &Level| match &l.texels {
+        match &self.texels {
             Texels::Bytes(t) => t.len() * 4,
             Texels::Floats(t) => t.len() * 16,
             Texels::Heights(t) => t.len() * 4,
-        };
-        self.levels.iter().map(texel).sum()
+        }
     }
 
     /// Texels per unit of (u, v), √(w·h): a footprint `width` wide in (u, v) units reads
@@ -292,12 +280,78 @@ impl Texture {
         (l0 as usize, level - l0)
     }
 
+    /// The four texels around (s, t) ∈ [0, 1]² in level `l` as pyramid indices (i0, j0),
+    /// (i1, j0), (i0, j1), (i1, j1), and the weights (f, g) towards the second of each.
+    fn taps(&self, l: usize, s: f32, t: f32, wrap: Wrap) -> ([usize; 4], f32, f32) {
+        let Level {
+            width: w,
+            height: h,
+            offset,
+        } = self.levels[l];
+        let x = s * w as f32 - 0.5;
+        let y = t * h as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let ((i0, i1), (j0, j1)) = (indices(x0 as i32, w, wrap), indices(y0 as i32, h, wrap));
+        let (r0, r1) = (offset + j0 * w, offset + j1 * w);
+        ([r0 + i0, r0 + i1, r1 + i0, r1 + i1], x - x0, y - y0)
+    }
+
+    /// The weighted sum of four texels (pyramid indices): a·w₀ + b·w₁ + c·w₂ + d·w₃, the
+    /// bilinear weights (1 − f)(1 − g), f(1 − g), (1 − f)g, fg.
+    #[inline(always)]
+    pub(crate) fn blend(&self, at: [usize; 4], weights: [f32; 4]) -> Vec4 {
+        // The storage matched once for the four taps (`at.map` of a fetch was a call of its
+        // own, and a match per texel).
+        let [a, b, c, d] = match &self.texels {
+            Texels::Bytes(t) => four(at, |k| byte_texel(t[k])),
+            Texels::Floats(t) => four(at, |k| Vec4::from_array(t[k])),
+            Texels::Heights(t) => four(at, |k| height_texel(t[k])),
+        };
+        a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
+    }
+
+    /// [`Texture::blend`] without bounds checks.
+    ///
+    /// # Safety
+    /// Every index of `at` must be below [`Texture::texel_count`].
+    #[inline(always)]
+    pub(crate) unsafe fn blend_unchecked(&self, at: [usize; 4], weights: [f32; 4]) -> Vec4 {
+        // SAFETY: the caller's (each index is inside the buffer).
+        let [a, b, c, d] = unsafe {
+            match &self.texels {
+                Texels::Bytes(t) => four(at, |k| byte_texel(*t.get_unchecked(k))),
+                Texels::Floats(t) => four(at, |k| Vec4::from_array(*t.get_unchecked(k))),
+                Texels::Heights(t) => four(at, |k| height_texel(*t.get_unchecked(k))),
+            }
+        };
+        a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
+    }
+
+    /// Texel `k`'s height (a pyramid index), the mean of its RGB, without bounds checks.
+    ///
+    /// # Safety
+    /// `k` must be below [`Texture::texel_count`].
+    #[inline(always)]
+    pub(crate) unsafe fn height_unchecked(&self, k: usize) -> f32 {
+        // SAFETY: the caller's.
+        match &self.texels {
+            Texels::Heights(t) => unsafe { *t.get_unchecked(k) },
+            Texels::Bytes(t) => {
+                let x = byte_texel(unsafe { *t.get_unchecked(k) });
+                (x.x + x.y + x.z) / 3.0
+            }
+            Texels::Floats(t) => {
+                let x = Vec4::from_array(unsafe { *t.get_unchecked(k) });
+                (x.x + x.y + x.z) / 3.0
+            }
+        }
+    }
+
     /// The bilinear lookup at (u, v) of level `l`.
     fn bilinear_at(&self, l: usize, u: f32, v: f32, wrap: Wrap) -> Vec4 {
-        let level = &self.levels[l];
         let (s, t) = (wrap_coordinate(u, wrap), wrap_coordinate(v, wrap));
-        let (at, f, g) = level.taps(s, t, wrap);
-        level.blend(at, weights(f, g))
+        let (at, f, g) = self.taps(l, s, t, wrap);
+        self.blend(at, weights(f, g))
     }
 
     /// The bilinear lookup at (u, v) in the full image.
@@ -318,14 +372,17 @@ impl Texture {
     }
 }
 
+/// The most texels an image may have, 2³⁰ (32768 × 32768): its pyramid then has fewer than
+/// 2³¹, so that the sixteen-lane lookups index every texel in 32 bits.
+pub const MAX_TEXELS: usize = 1 << 30;
+
 /// Rows reordered from top-down (as images are stored) to bottom-up; `None` for an empty image,
-/// a texel count that does not match or a side of 2³¹ texels or more.
+/// a texel count that does not match or more than [`MAX_TEXELS`].
 fn bottom_up<T: Copy>(width: usize, height: usize, top_down: Vec<T>) -> Option<Vec<T>> {
     if width == 0 || height == 0 || top_down.len() != width.checked_mul(height)? {
         return None;
     }
-    // The lookups work out level sizes in 32 bits.
-    if width > i32::MAX as usize || height > i32::MAX as usize {
+    if top_down.len() > MAX_TEXELS {
         return None;
     }
     let mut texels = Vec::with_capacity(top_down.len());

@@ -163,7 +163,7 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
     };
     texture.ok_or_else(|| {
         LoadFailure::Bad(format!(
-            "{} has no pixels, or a side of 2^31 or more",
+            "{} has no pixels, or more than 2^30 (32768 x 32768)",
             path.display()
         ))
     })

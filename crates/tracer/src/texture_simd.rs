@@ -1,13 +1,13 @@
 //! Sixteen texture lookups at once, one per lane of a ray batch ([`crate::texture`]'s rules):
-//! the coordinates wrapped, the mip level clamped and split, the bilinear positions and
-//! weights worked out for all lanes together; only the texel reads are lane by lane. The
-//! one-ray oracle reads through the same functions with one lane in use, so both give the same
-//! bits.
+//! the coordinates wrapped, the mip level clamped and split, the bilinear positions, weights and
+//! the taps' texel indices in the pyramid's one buffer worked out for all lanes together in
+//! SIMD; only the texel reads are lane by lane. The one-ray oracle reads through the same
+//! functions with one lane in use, so both give the same bits.
 
-use crate::texture::{Level, Texture, Wrap, indices};
+use crate::texture::{Texture, Wrap};
 
 use lanes::{Float, lanes};
-use wide::f32x16;
+use wide::{f32x16, i32x16, u32x16};
 
 /// Sixteen values per channel.
 pub(crate) type Rows4 = [f32x16; 4];
@@ -28,76 +28,101 @@ pub(crate) fn log2(x: f32x16) -> f32x16 {
     x.ln() * f32x16::splat(std::f32::consts::LOG2_E)
 }
 
-/// Per lane, the first level a lookup at `level` reads (clamped to the pyramid; NaN, negative
-/// and −∞ read the full image) and the second level's weight.
+/// Per lane, the two levels a lookup at `level` reads (the first clamped to the pyramid, NaN,
+/// negative and −∞ reading the full image; the second the next one up, or the top again) and
+/// the second level's weight.
 #[inline(always)]
-fn split_levels(t: &Texture, level: f32x16) -> ([usize; 16], f32x16) {
-    let top = f32x16::splat((t.level_count() - 1) as f32);
-    let level = f32x16::select(level.gt(f32x16::ZERO), level.min(top), f32x16::ZERO);
+fn two_levels(t: &Texture, level: f32x16) -> (i32x16, i32x16, f32x16) {
+    let top = t.level_count() as i32 - 1;
+    let level = f32x16::select(
+        level.gt(f32x16::ZERO),
+        level.min(f32x16::splat(top as f32)),
+        f32x16::ZERO,
+    );
     let l0 = level.floor();
     // Whole numbers in [0, top]: the SIMD conversion is exact.
-    let l = l0.trunc_int().to_array();
-    (std::array::from_fn(|k| l[k] as usize), level - l0)
+    let first = l0.trunc_int();
+    let second = (first + i32x16::ONE).min(i32x16::splat(top));
+    (first, second, level - l0)
 }
 
-/// Where the lanes of `mask` read one of their two levels: per lane the level, its size, the
-/// floor of the texel position (x0, y0) and the bilinear positions (f, g).
+/// Where the lanes read one of their two levels: per lane the level's size, the pyramid
+/// indices of the four taps, (i0, j0), (i1, j0), (i0, j1), (i1, j1), and the bilinear
+/// positions (f, g).
 struct Place {
-    level: [usize; 16],
     width: f32x16,
     height: f32x16,
-    /// The level's width and height in texels.
-    columns: [i32; 16],
-    rows: [i32; 16],
-    x0: [i32; 16],
-    y0: [i32; 16],
+    at: [[i32; 16]; 4],
     f: f32x16,
     g: f32x16,
 }
 
+/// The two texel positions along an axis of `n` texels (per lane) that x = s·n − ½ falls
+/// between, from its floor `i` (a whole number in [−1, n] for s ∈ [0, 1]), wrapped or clamped
+/// into [0, n): [`crate::texture::indices`], sixteen lanes at once.
+#[inline(always)]
+fn axis(i: i32x16, n: i32x16, wrap: Wrap) -> (i32x16, i32x16) {
+    let (last, next, zero) = (n - i32x16::ONE, i + i32x16::ONE, i32x16::ZERO);
+    match wrap {
+        Wrap::Repeat => (
+            i.simd_lt(zero).bitselect(last, i.min(last)),
+            next.simd_gt(last).bitselect(zero, next),
+        ),
+        Wrap::Clamp => (i.max(zero).min(last), next.max(zero).min(last)),
+    }
+}
+
 /// The places of (s, t) in the lanes' levels `l`.
 #[inline(always)]
-fn place(t: &Texture, l: [usize; 16], (s, tt): (f32x16, f32x16)) -> Place {
+fn place(t: &Texture, l: i32x16, (s, tt): (f32x16, f32x16), wrap: Wrap) -> Place {
     // Each level halves the one below, rounding up ([`Texture::new`]'s pyramid): level l of an
-    // n-texel side has ⌈n / 2ˡ⌉ = ((n − 1) >> l) + 1 texels, worked out for all sixteen lanes at
-    // once. Sides are below 2³¹, so there are at most 32 levels and l ≤ 31 fits an i32 shift.
+    // n-texel side has ⌈n / 2ˡ⌉ = ((n − 1) >> l) + 1 texels. A pyramid has at most 32 levels.
     let (w0, h0) = t.size();
-    let (w0, h0) = (w0 as i32, h0 as i32);
-    let (mut columns, mut rows) = ([1i32; 16], [1i32; 16]);
-    for k in 0..16 {
-        let shift = l[k] as u32;
-        columns[k] = ((w0 - 1) >> shift) + 1;
-        rows[k] = ((h0 - 1) >> shift) + 1;
-    }
-    let (width, height) = (
-        f32x16::new(columns.map(|c| c as f32)),
-        f32x16::new(rows.map(|r| r as f32)),
-    );
+    let shift: u32x16 = wide::bytemuck::cast(l);
+    let columns = (i32x16::splat(w0 as i32 - 1) >> shift) + i32x16::ONE;
+    let rows = (i32x16::splat(h0 as i32 - 1) >> shift) + i32x16::ONE;
+    let offsets = t.offsets();
+    let offset = i32x16::new(l.to_array().map(|l| offsets[(l & 31) as usize]));
+    let (width, height) = (columns.round_float(), rows.round_float());
     let half = f32x16::splat(0.5);
     let x = s * width - half;
     let y = tt * height - half;
     let (x0, y0) = (x.floor(), y.floor());
+    // Whole numbers in [−1, n] (the coordinates are in [0, 1]): converted exactly.
+    let (i0, i1) = axis(x0.trunc_int(), columns, wrap);
+    let (j0, j1) = axis(y0.trunc_int(), rows, wrap);
+    let (r0, r1) = (offset + j0 * columns, offset + j1 * columns);
     Place {
-        level: l,
         width,
         height,
-        columns,
-        rows,
-        // Whole numbers in [−1, n] (the coordinates are in [0, 1]): converted exactly.
-        x0: x0.trunc_int().to_array(),
-        y0: y0.trunc_int().to_array(),
+        at: [r0 + i0, r0 + i1, r1 + i0, r1 + i1].map(|v| v.to_array()),
         f: x - x0,
         g: y - y0,
     }
 }
 
-/// The four texel indices of lane k's place.
+/// Panics unless every lane's taps of `p` lie inside a pyramid of `count` texels (they do by
+/// construction: levels clamped, coordinates wrapped; the texel reads rely on it).
 #[inline(always)]
-fn taps<'t>(t: &'t Texture, p: &Place, k: usize, wrap: Wrap) -> (&'t Level, [usize; 4]) {
-    let level = t.level(p.level[k]);
-    let (w, h) = (p.columns[k] as usize, p.rows[k] as usize);
-    let ((i0, i1), (j0, j1)) = (indices(p.x0[k], w, wrap), indices(p.y0[k], h, wrap));
-    (level, [j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1])
+fn check(p: &Place, count: usize) {
+    let taps = p.at.map(i32x16::new);
+    let low = taps[0].min(taps[1]).min(taps[2].min(taps[3])).reduce_min();
+    let high = taps[0].max(taps[1]).max(taps[2].max(taps[3])).reduce_max();
+    assert!(
+        low >= 0 && (high as usize) < count,
+        "texel {low}..={high} outside a pyramid of {count}"
+    );
+}
+
+/// The four pyramid indices of lane k's place.
+#[inline(always)]
+fn taps(p: &Place, k: usize) -> [usize; 4] {
+    [
+        p.at[0][k] as usize,
+        p.at[1][k] as usize,
+        p.at[2][k] as usize,
+        p.at[3][k] as usize,
+    ]
 }
 
 /// The bilinear weights of a place, each times `scale`: (1 − f)(1 − g), f(1 − g), (1 − f)g, fg.
@@ -112,14 +137,6 @@ fn weights(p: &Place, scale: f32x16) -> [[f32; 16]; 4] {
     ]
 }
 
-/// The lanes' two levels (the second the next one up, or the top again) and the second's weight.
-#[inline(always)]
-fn two_levels(t: &Texture, level: f32x16) -> ([usize; 16], [usize; 16], f32x16) {
-    let (l0, frac) = split_levels(t, level);
-    let top = t.level_count() - 1;
-    (l0, l0.map(|l| (l + 1).min(top)), frac)
-}
-
 /// Where sixteen lookups read a pyramid: the places in both of their levels and the second
 /// level's weight (the lanes whose weight is above 0 read it). Two textures of one size read at
 /// the same (s, t) and level have the same placement.
@@ -130,7 +147,8 @@ struct Placement {
     second: u32,
 }
 
-/// The placement of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`.
+/// The placement of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`, checked
+/// against a pyramid of `count` texels.
 #[inline(always)]
 fn placement(
     t: &Texture,
@@ -138,40 +156,34 @@ fn placement(
     level: f32x16,
     wrap: Wrap,
     mask: u32,
+    count: usize,
 ) -> Placement {
     let st = (wrapped(s, wrap), wrapped(tt, wrap));
     let (l0, l1, frac) = two_levels(t, level);
+    let (a, b) = (place(t, l0, st, wrap), place(t, l1, st, wrap));
+    check(&a, count);
+    check(&b, count);
     Placement {
-        a: place(t, l0, st),
-        b: place(t, l1, st),
+        a,
+        b,
         frac,
         second: f32x16::bits(frac.gt(f32x16::ZERO)) & mask,
     }
 }
 
-/// The eight taps of each lane's two levels, with the bilinear weights times (1 − λ's fraction)
-/// and the fraction: `each(k, first level and taps, its weights, second level and taps and
-/// weights if read)`.
+/// The taps of each lane's two levels, with the bilinear weights times (1 − λ's fraction) and
+/// the fraction: `each(k, first level's taps and weights, second's if read)`.
 #[inline(always)]
-fn each_lane<'t>(
-    t: &'t Texture,
+fn each_lane(
     p: &Placement,
-    wrap: Wrap,
     mask: u32,
-    mut each: impl FnMut(
-        usize,
-        (&'t Level, [usize; 4], [f32; 4]),
-        Option<(&'t Level, [usize; 4], [f32; 4])>,
-    ),
+    mut each: impl FnMut(usize, ([usize; 4], [f32; 4]), Option<([usize; 4], [f32; 4])>),
 ) {
     let (wa, wb) = (weights(&p.a, f32x16::ONE - p.frac), weights(&p.b, p.frac));
     for k in lanes(mask) {
-        let (level, at) = taps(t, &p.a, k, wrap);
-        let first = (level, at, [wa[0][k], wa[1][k], wa[2][k], wa[3][k]]);
-        let second = (p.second & (1 << k) != 0).then(|| {
-            let (level, at) = taps(t, &p.b, k, wrap);
-            (level, at, [wb[0][k], wb[1][k], wb[2][k], wb[3][k]])
-        });
+        let first = (taps(&p.a, k), [wa[0][k], wa[1][k], wa[2][k], wa[3][k]]);
+        let second = (p.second & (1 << k) != 0)
+            .then(|| (taps(&p.b, k), [wb[0][k], wb[1][k], wb[2][k], wb[3][k]]));
         each(k, first, second);
     }
 }
@@ -186,23 +198,30 @@ pub(crate) fn trilinear(
     wrap: Wrap,
     mask: u32,
 ) -> Rows4 {
-    let p = placement(t, st, level, wrap, mask);
+    let p = placement(t, st, level, wrap, mask, t.texel_count());
     let mut v = [[0.0f32; 16]; 4];
-    each_lane(t, &p, wrap, mask, |k, (level, at, w), second| {
-        put_texel(&mut v, k, blend_two((level, at, w), second));
+    each_lane(&p, mask, |k, first, second| {
+        // SAFETY: `placement` checked every tap against the pyramid's texels.
+        put_texel(&mut v, k, unsafe { blend_two(t, first, second) });
     });
     v.map(f32x16::new)
 }
 
 /// A lane's value from its first level's taps, plus its second level's if it reads one.
+///
+/// # Safety
+/// Every tap must be a texel of `t`.
 #[inline(always)]
-fn blend_two(
-    (level, at, w): (&Level, [usize; 4], [f32; 4]),
-    second: Option<(&Level, [usize; 4], [f32; 4])>,
+unsafe fn blend_two(
+    t: &Texture,
+    (at, w): ([usize; 4], [f32; 4]),
+    second: Option<([usize; 4], [f32; 4])>,
 ) -> glam::Vec4 {
-    let mut sum = level.blend(at, w);
-    if let Some((level, at, w)) = second {
-        sum += level.blend(at, w);
+    // SAFETY: the caller's.
+    let mut sum = unsafe { t.blend_unchecked(at, w) };
+    if let Some((at, w)) = second {
+        // SAFETY: the caller's.
+        sum += unsafe { t.blend_unchecked(at, w) };
     }
     sum
 }
@@ -229,10 +248,14 @@ fn slopes(p: &Place, corners: &[[f32; 16]; 4]) -> [f32x16; 3] {
 }
 
 /// The corners' heights of one level's taps, into lane k of `corners`.
+///
+/// # Safety
+/// Every tap must be a texel of `t`.
 #[inline(always)]
-fn put_heights(corners: &mut [[f32; 16]; 4], k: usize, level: &Level, at: [usize; 4]) {
+unsafe fn put_heights(corners: &mut [[f32; 16]; 4], k: usize, t: &Texture, at: [usize; 4]) {
     for (c, &i) in corners.iter_mut().zip(&at) {
-        c[k] = level.height_at(i);
+        // SAFETY: the caller's.
+        c[k] = unsafe { t.height_unchecked(i) };
     }
 }
 
@@ -257,12 +280,14 @@ pub(crate) fn trilinear_heights(
     wrap: Wrap,
     mask: u32,
 ) -> [f32x16; 3] {
-    let p = placement(t, st, level, wrap, mask);
+    let p = placement(t, st, level, wrap, mask, t.texel_count());
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
-    each_lane(t, &p, wrap, mask, |k, (level, at, _), second| {
-        put_heights(&mut ca, k, level, at);
-        if let Some((level, at, _)) = second {
-            put_heights(&mut cb, k, level, at);
+    each_lane(&p, mask, |k, (at, _), second| {
+        // SAFETY: `placement` checked every tap against the pyramid's texels.
+        unsafe { put_heights(&mut ca, k, t, at) };
+        if let Some((at, _)) = second {
+            // SAFETY: as above.
+            unsafe { put_heights(&mut cb, k, t, at) };
         }
     });
     blend_slopes(&p, &ca, &cb)
@@ -280,15 +305,20 @@ pub(crate) fn trilinear_with_heights(
     mask: u32,
 ) -> (Rows4, [f32x16; 3]) {
     assert_eq!(colour.size(), heights.size(), "one placement for two sizes");
-    let p = placement(colour, st, level, wrap, mask);
+    // Pyramids over images of one size have the same levels: the same indices name the same
+    // places in both.
+    let count = colour.texel_count().min(heights.texel_count());
+    let p = placement(colour, st, level, wrap, mask, count);
     let mut v = [[0.0f32; 16]; 4];
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
-    each_lane(colour, &p, wrap, mask, |k, first, second| {
-        put_texel(&mut v, k, blend_two(first, second));
-        // The same level numbers and texel indices in the height field's pyramid.
-        put_heights(&mut ca, k, heights.level(p.a.level[k]), first.1);
-        if let Some((_, at, _)) = second {
-            put_heights(&mut cb, k, heights.level(p.b.level[k]), at);
+    each_lane(&p, mask, |k, first, second| {
+        // SAFETY: `placement` checked every tap against both pyramids' texels.
+        unsafe {
+            put_texel(&mut v, k, blend_two(colour, first, second));
+            put_heights(&mut ca, k, heights, first.0);
+            if let Some((at, _)) = second {
+                put_heights(&mut cb, k, heights, at);
+            }
         }
     });
     (v.map(f32x16::new), blend_slopes(&p, &ca, &cb))
