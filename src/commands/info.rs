@@ -88,17 +88,19 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
             t.time.as_secs_f64()
         );
     }
-    let total = b.bvh_bytes + b.mesh_bytes + t.bytes;
+    let frames = scene.texture_frame_bytes();
+    let total = b.bvh_bytes + b.mesh_bytes + t.bytes + frames;
     let mib = |n: usize| n as f64 / (1024.0 * 1024.0);
     let lanes = b.bvh_bytes - b.node_bytes - b.leaf_bytes;
     println!(
-        "memory      {:.1} MiB in all: BVH nodes {:.1}, leaf triangles {:.1}, their attributes in tree order {:.1}, the scene's vertices and triangles {:.1}, textures {:.1}",
+        "memory      {:.1} MiB in all: BVH nodes {:.1}, leaf triangles {:.1}, their attributes in tree order {:.1}, the scene's vertices and triangles {:.1}, textures {:.1}, the triangles' texture frames {:.1}",
         mib(total),
         mib(b.node_bytes),
         mib(b.leaf_bytes),
         mib(lanes),
         mib(b.mesh_bytes),
-        mib(t.bytes)
+        mib(t.bytes),
+        mib(frames)
     );
     if let Some(kib) = peak_resident_kib() {
         println!(

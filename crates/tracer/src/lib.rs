@@ -56,4 +56,5 @@ pub use settings::{MAX_IMAGE_SIDE, MAX_SPP, Region, Settings, TextureMode};
 pub use stats::{RayCounts, RenderStats};
 pub use texture::{Texture, Wrap};
 pub use texture_maps::{MapRef, MaterialMaps};
+pub use texture_stage::TriangleFrames;
 pub use tonemap::{Tone, encode};

@@ -12,6 +12,7 @@ use crate::scene_textures::{mtl_maps, scene_maps};
 use crate::settings::Settings;
 use crate::texture_load::TextureCache;
 use crate::texture_maps::MaterialMaps;
+use crate::texture_stage::{TriangleFrame, TriangleFrames, frames_of};
 use geometry::{BuildPreset, Bvh, Cache, SceneGeometry};
 use glam::Vec3;
 use lighting::{
@@ -67,6 +68,9 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// Time spent reading the scene and its meshes.
     pub load_time: Duration,
+    /// Each triangle's texture frame, for the texture stage: worked out at load when some
+    /// material has maps that shade, else when first asked for.
+    pub frames: TriangleFrames,
 }
 
 impl Scene {
@@ -251,6 +255,10 @@ impl Scene {
         if let Some(c) = mesh_cache {
             warnings.extend(c.take_warnings());
         }
+        let frames = TriangleFrames::default();
+        if maps.iter().flatten().any(|m| m.shade()) {
+            let _ = frames.0.set(frames_of(bvh.geometry()));
+        }
         Ok(Scene {
             path: path.to_path_buf(),
             camera,
@@ -264,7 +272,22 @@ impl Scene {
             bvh,
             warnings,
             load_time,
+            frames,
         })
+    }
+
+    /// Each triangle's texture frame ([`TriangleFrame`]).
+    pub(crate) fn triangle_frames(&self) -> &[TriangleFrame] {
+        self.frames.0.get_or_init(|| frames_of(self.bvh.geometry()))
+    }
+
+    /// Bytes held by the triangles' texture frames (none unless some material has maps that
+    /// shade).
+    pub fn texture_frame_bytes(&self) -> usize {
+        self.frames
+            .0
+            .get()
+            .map_or(0, |f| std::mem::size_of_val(f.as_slice()))
     }
 }
 

@@ -61,31 +61,66 @@ pub(crate) struct TextureHits<'a> {
     pub shading: &'a Rows3,
 }
 
-/// The texture frames of the lanes of `mask` ([`geometry::UvFrame`]'s formulas, sixteen at
-/// once), and their footprints' widths in (u, v) units (the cone's width over |N_g·D|, times
-/// the triangle's (u, v) units per unit of length).
-pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
-    let g = scene.bvh.geometry();
-    let (mut p, mut t) = ([[[0.0f32; PACKET]; 3]; 3], [[[0.0f32; PACKET]; 2]; 3]);
-    for k in lanes(mask) {
-        let info = &g.triangles[h.triangle[k] as usize];
-        for (c, &v) in info.vertices.iter().enumerate() {
-            let q = g.positions[v as usize];
-            (p[c][0][k], p[c][1][k], p[c][2][k]) = (q.x, q.y, q.z);
-            if info.textured {
-                let uv = g.uvs[v as usize];
-                (t[c][0][k], t[c][1][k]) = (uv.x, uv.y);
+/// A triangle's texture frame, worked out once per scene ([`frames_of`]): its corners'
+/// (u, v), ∂p/∂u, ∂p/∂v and (u, v) units per unit of length, one cache line, so that a hit
+/// reads one line instead of its triangle's record, three positions and three (u, v).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub(crate) struct TriangleFrame {
+    uv: [[f32; 2]; 3],
+    dpdu: [f32; 3],
+    dpdv: [f32; 3],
+    per_length: f32,
+}
+
+/// A scene's triangle frames, worked out once (at load, or when first asked for).
+#[derive(Debug, Default)]
+pub struct TriangleFrames(pub(crate) std::sync::OnceLock<Vec<TriangleFrame>>);
+
+/// The texture frames of every triangle of `scene`'s geometry, sixteen at a time through the
+/// formulas of [`frame16`].
+pub(crate) fn frames_of(scene_geometry: &geometry::SceneGeometry) -> Vec<TriangleFrame> {
+    let g = scene_geometry;
+    let n = g.triangles.len();
+    let mut frames = vec![TriangleFrame::default(); n];
+    for (chunk, out) in frames.chunks_mut(PACKET).enumerate() {
+        let first = chunk * PACKET;
+        let mask = lanes::mask::first(out.len());
+        let (mut p, mut t) = ([[[0.0f32; PACKET]; 3]; 3], [[[0.0f32; PACKET]; 2]; 3]);
+        for k in lanes(mask) {
+            let info = &g.triangles[first + k];
+            for (c, &v) in info.vertices.iter().enumerate() {
+                let q = g.positions[v as usize];
+                (p[c][0][k], p[c][1][k], p[c][2][k]) = (q.x, q.y, q.z);
+                if info.textured {
+                    let uv = g.uvs[v as usize];
+                    (t[c][0][k], t[c][1][k]) = (uv.x, uv.y);
+                }
             }
         }
+        let corners = t.map(|r| r.map(f32x16::new));
+        let (dpdu, dpdv, per_length) = frame16(p.map(|r| v3::rows(&r)), &corners, mask);
+        let (u, v, per_length) = (v3::arrays(&dpdu), v3::arrays(&dpdv), per_length.to_array());
+        for (k, f) in out.iter_mut().enumerate() {
+            *f = TriangleFrame {
+                uv: std::array::from_fn(|c| [t[c][0][k], t[c][1][k]]),
+                dpdu: [u[0][k], u[1][k], u[2][k]],
+                dpdv: [v[0][k], v[1][k], v[2][k]],
+                per_length: per_length[k],
+            };
+        }
     }
-    let [p0, p1, p2] = p.map(|r| v3::rows(&r));
-    let [t0, t1, t2] = t.map(|r| r.map(f32x16::new));
-    let (b1, b2) = (
-        f32x16::new(h.barycentrics[0]),
-        f32x16::new(h.barycentrics[1]),
-    );
-    let w0 = f32x16::ONE - b1 - b2;
-    let uv = std::array::from_fn(|a| t0[a] * w0 + t1[a] * b1 + t2[a] * b2);
+    frames
+}
+
+/// Sixteen triangles' texture frames from their corners' positions and (u, v)
+/// ([`geometry::UvFrame`]'s formulas): ∂p/∂u, ∂p/∂v (a frame around the normal where the
+/// corners' (u, v) give none) and the (u, v) units per unit of length.
+fn frame16(
+    [p0, p1, p2]: [V3<f32x16>; 3],
+    [t0, t1, t2]: &[[f32x16; 2]; 3],
+    mask: u32,
+) -> (V3<f32x16>, V3<f32x16>, f32x16) {
     let (d02, d12) = (
         [t0[0] - t2[0], t0[1] - t2[1]],
         [t1[0] - t2[0], t1[1] - t2[1]],
@@ -125,16 +160,45 @@ pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
     }
     let has_area = area.gt(f32x16::ZERO) & finite;
     let per_length = f32x16::select(has_area, (det.abs() / area).sqrt(), f32x16::ZERO);
+    (dpdu, dpdv, per_length)
+}
+
+/// The texture frames of the lanes of `mask` (their triangles' [`TriangleFrame`]s), their
+/// (u, v) interpolated, and their footprints' widths in (u, v) units (the cone's width over
+/// |N_g·D|, times the triangle's (u, v) units per unit of length).
+pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
+    let frames = scene.triangle_frames();
+    let (mut t, mut u, mut v) = (
+        [[[0.0f32; PACKET]; 2]; 3],
+        [[0.0f32; PACKET]; 3],
+        [[0.0f32; PACKET]; 3],
+    );
+    let mut per_length = [0.0f32; PACKET];
+    for k in lanes(mask) {
+        let f = &frames[h.triangle[k] as usize];
+        for c in 0..3 {
+            (t[c][0][k], t[c][1][k]) = (f.uv[c][0], f.uv[c][1]);
+            (u[c][k], v[c][k]) = (f.dpdu[c], f.dpdv[c]);
+        }
+        per_length[k] = f.per_length;
+    }
+    let [t0, t1, t2] = t.map(|r| r.map(f32x16::new));
+    let (b1, b2) = (
+        f32x16::new(h.barycentrics[0]),
+        f32x16::new(h.barycentrics[1]),
+    );
+    let w0 = f32x16::ONE - b1 - b2;
+    let uv = std::array::from_fn(|a| t0[a] * w0 + t1[a] * b1 + t2[a] * b2);
     let geometric = v3::rows(h.geometric);
     let cos = v3::dot(&geometric, &v3::rows(h.direction))
         .abs()
         .max(f32x16::splat(1e-4));
     LaneLookup {
         uv,
-        width: f32x16::new(*h.cone) / cos * per_length,
+        width: f32x16::new(*h.cone) / cos * f32x16::new(per_length),
         shading: v3::rows(h.shading),
-        dpdu,
-        dpdv,
+        dpdu: v3::rows(&u),
+        dpdv: v3::rows(&v),
     }
 }
 

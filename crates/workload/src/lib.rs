@@ -151,6 +151,7 @@ impl PeerSetup {
             bvh,
             warnings: Vec::new(),
             load_time: Duration::ZERO,
+            frames: Default::default(),
         })
     }
 
@@ -193,6 +194,7 @@ impl PeerSetup {
             bvh: Bvh::build(geometry, preset)?,
             warnings: Vec::new(),
             load_time: Duration::ZERO,
+            frames: Default::default(),
         })
     }
 
