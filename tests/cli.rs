@@ -129,7 +129,7 @@ fn compare_and_info_run_end_to_end() {
         .filter_map(|w| w.parse().ok())
         .collect();
     let (total, parts) = numbers.split_first().unwrap();
-    assert_eq!(parts.len(), 5, "{line}");
+    assert_eq!(parts.len(), 6, "{line}");
     assert!((parts.iter().sum::<f64>() - total).abs() <= 0.3, "{line}");
     assert!(
         text.contains("peak") || !cfg!(target_os = "linux"),
