@@ -11,7 +11,7 @@ use crate::scene_objects::object_mesh;
 use crate::scene_textures::{mtl_maps, scene_maps};
 use crate::settings::Settings;
 use crate::texture_load::TextureCache;
-use crate::texture_maps::MaterialMaps;
+use crate::texture_maps::{MaterialMaps, pair_heights, texture_bytes};
 use crate::texture_stage::{TriangleFrame, TriangleFrames, frames_of};
 use geometry::{BuildPreset, Bvh, Cache, SceneGeometry};
 use glam::Vec3;
@@ -244,9 +244,11 @@ impl Scene {
             material_names.push("default".into());
             maps.push(None);
         }
+        pair_heights(&mut maps);
+        let (count, bytes) = texture_bytes(&maps);
         let textures = TextureSummary {
-            count: cache.len(),
-            bytes: cache.bytes(),
+            count,
+            bytes,
             time: cache.time,
         };
         let load_time = start.elapsed();

@@ -169,6 +169,8 @@ pub struct Texture {
     offsets: [i32; 32],
     /// True when the image had an alpha channel.
     pub has_alpha: bool,
+    /// True when the alpha channel holds a bump map's heights ([`Texture::with_heights`]).
+    pub(crate) heights_in_alpha: bool,
 }
 
 impl Texture {
@@ -229,7 +231,33 @@ impl Texture {
             texels,
             offsets,
             has_alpha,
+            heights_in_alpha: false,
         }
+    }
+
+    /// `colour`'s texels with `heights`' in their alpha channel, (r, g, b, h) in every level:
+    /// a colour map and its bump map read by one load a tap. `None` unless `colour` keeps
+    /// floats, `heights` is a height field and the images are the same size (so that their
+    /// pyramids have the same levels, texel for texel).
+    pub(crate) fn with_heights(colour: &Texture, heights: &Texture) -> Option<Texture> {
+        let (Texels::Floats(c), Texels::Heights(h)) = (&colour.texels, &heights.texels) else {
+            return None;
+        };
+        if colour.size() != heights.size() || c.len() != h.len() {
+            return None;
+        }
+        let texels = c
+            .iter()
+            .zip(h)
+            .map(|(c, &h)| [c[0], c[1], c[2], h])
+            .collect();
+        Some(Texture {
+            levels: colour.levels.clone(),
+            texels: Texels::Floats(texels),
+            offsets: colour.offsets,
+            has_alpha: false,
+            heights_in_alpha: true,
+        })
     }
 
     /// Width and height of the full image.
@@ -325,6 +353,20 @@ impl Texture {
             }
         };
         a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
+    }
+
+    /// Four texels (pyramid indices) of a texture that keeps floats, as they are, without
+    /// bounds checks.
+    ///
+    /// # Safety
+    /// Every index of `at` must be below [`Texture::texel_count`].
+    #[inline(always)]
+    pub(crate) unsafe fn four_unchecked(&self, at: [usize; 4]) -> [Vec4; 4] {
+        match &self.texels {
+            // SAFETY: the caller's (each index is inside the buffer).
+            Texels::Floats(t) => four(at, |k| Vec4::from_array(unsafe { *t.get_unchecked(k) })),
+            texels => four(at, |k| texels.fetch(k)),
+        }
     }
 
     /// Texel `k`'s height (a pyramid index), the mean of its RGB, without bounds checks.

@@ -86,16 +86,6 @@ impl TextureCache {
             Err(LoadFailure::Bad(e)) => Err(e),
         }
     }
-
-    /// Bytes held by every loaded texture's pyramid.
-    pub fn bytes(&self) -> usize {
-        self.loaded.values().map(|t| t.bytes()).sum()
-    }
-
-    /// How many textures are loaded.
-    pub fn len(&self) -> usize {
-        self.loaded.len()
-    }
 }
 
 /// Reads and decodes one image file.
@@ -201,7 +191,7 @@ mod tests {
         let mut cache = TextureCache::default();
         let a = cache.get(&png, Encoding::Srgb).unwrap();
         let b = cache.get(&png, Encoding::Srgb).unwrap();
-        assert!(Arc::ptr_eq(&a, &b) && cache.len() == 1);
+        assert!(Arc::ptr_eq(&a, &b) && cache.loaded.len() == 1);
         assert_eq!(
             a.bilinear(0.25, 0.5, crate::texture::Wrap::Clamp),
             [1.0, 0.0, 0.0, 128.0 / 255.0]

@@ -24,6 +24,7 @@ use crate::texture_simd;
 use glam::{Vec2, Vec3};
 use lanes::{Float, V3, v3};
 use lighting::Material;
+use std::collections::HashMap;
 use std::sync::Arc;
 use wide::f32x16;
 
@@ -113,6 +114,61 @@ impl MaterialMaps {
     }
 }
 
+/// Gives each material whose colour map and bump map are read at the same places
+/// ([`MapRef::same_places`]) a colour map that holds the heights too
+/// ([`Texture::with_heights`]): one load a tap for both. Its other colour maps of the same
+/// image (ka, ks, ke: RGB only) read the new texture too, so the old one is not kept for them;
+/// the bump map and a cut-out map keep theirs. Materials that share maps share the new texture.
+pub(crate) fn pair_heights(maps: &mut [Option<Arc<MaterialMaps>>]) {
+    let key = |t: &Arc<Texture>| Arc::as_ptr(t) as usize;
+    let mut made: HashMap<(usize, usize), Option<Arc<Texture>>> = HashMap::new();
+    for m in maps.iter_mut().flatten() {
+        let (Some(kd), Some(bump)) = (&m.kd, &m.bump) else {
+            continue;
+        };
+        if !kd.same_places(bump) || kd.texture.heights_in_alpha {
+            continue;
+        }
+        let old = kd.texture.clone();
+        let both = made
+            .entry((key(&old), key(&bump.texture)))
+            .or_insert_with(|| Texture::with_heights(&old, &bump.texture).map(Arc::new));
+        let Some(both) = both else {
+            continue;
+        };
+        let mut paired = (**m).clone();
+        for map in [
+            &mut paired.kd,
+            &mut paired.ka,
+            &mut paired.ks,
+            &mut paired.ke,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if Arc::ptr_eq(&map.texture, &old) {
+                map.texture = both.clone();
+            }
+        }
+        *m = Arc::new(paired);
+    }
+}
+
+/// The distinct textures `maps` read: how many, and their bytes.
+pub(crate) fn texture_bytes(maps: &[Option<Arc<MaterialMaps>>]) -> (usize, usize) {
+    let mut seen = std::collections::HashSet::new();
+    let mut bytes = 0;
+    for m in maps.iter().flatten() {
+        let all = [&m.ka, &m.kd, &m.ks, &m.ke, &m.ns, &m.alpha, &m.bump];
+        for t in all.into_iter().flatten() {
+            if seen.insert(Arc::as_ptr(&t.texture)) {
+                bytes += t.texture.bytes();
+            }
+        }
+    }
+    (seen.len(), bytes)
+}
+
 /// A hit's material after its maps, and its shading normal after the bump map (the oracle's).
 #[cfg(test)]
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,14 +246,19 @@ pub(crate) fn textured16(
     let (kd_map, slopes) = match (&maps.kd, &maps.bump) {
         (Some(kd), Some(b)) if kd.same_places(b) => {
             let (s, t, level) = kd.place16(at, mode);
-            let ([r, g, bl, _], h) = texture_simd::trilinear_with_heights(
-                &kd.texture,
-                &b.texture,
-                (s, t),
-                level,
-                kd.wrap,
-                mask,
-            );
+            let ([r, g, bl, _], h) = if kd.texture.heights_in_alpha {
+                // The colour map holds the heights too ([`pair_heights`]).
+                texture_simd::trilinear_rgbh(&kd.texture, (s, t), level, kd.wrap, mask)
+            } else {
+                texture_simd::trilinear_with_heights(
+                    &kd.texture,
+                    &b.texture,
+                    (s, t),
+                    level,
+                    kd.wrap,
+                    mask,
+                )
+            };
             (Some([r, g, bl]), Some(h))
         }
         (kd, _) => (kd.as_ref().map(|t| t.rgb16(at, mode, mask)), None),

@@ -324,6 +324,39 @@ pub(crate) fn trilinear_with_heights(
     (v.map(f32x16::new), blend_slopes(&p, &ca, &cb))
 }
 
+/// [`trilinear_with_heights`] of a texture that holds both ([`Texture::with_heights`]): its
+/// RGB the colour map's, its alpha the heights, one load a tap for both; the same values.
+pub(crate) fn trilinear_rgbh(
+    t: &Texture,
+    st: (f32x16, f32x16),
+    level: f32x16,
+    wrap: Wrap,
+    mask: u32,
+) -> (Rows4, [f32x16; 3]) {
+    debug_assert!(t.heights_in_alpha, "a texture with heights in its alpha");
+    let p = placement(t, st, level, wrap, mask, t.texel_count());
+    let mut v = [[0.0f32; 16]; 4];
+    let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
+    each_lane(&p, mask, |k, (at, w), second| {
+        // SAFETY: `placement` checked every tap against the pyramid's texels.
+        let taps = unsafe { t.four_unchecked(at) };
+        let mut sum = taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
+        for (c, tap) in ca.iter_mut().zip(&taps) {
+            c[k] = tap.w;
+        }
+        if let Some((at, w)) = second {
+            // SAFETY: as above.
+            let taps = unsafe { t.four_unchecked(at) };
+            sum += taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
+            for (c, tap) in cb.iter_mut().zip(&taps) {
+                c[k] = tap.w;
+            }
+        }
+        put_texel(&mut v, k, sum);
+    });
+    (v.map(f32x16::new), blend_slopes(&p, &ca, &cb))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -379,6 +412,38 @@ mod tests {
                 assert_eq!(bits(&h), bits(&alone_h), "{wrap:?} {mask:#x}: heights");
             }
         }
+    }
+
+    #[test]
+    fn a_texture_holding_colours_and_heights_reads_what_the_two_give() {
+        let colour = (0..9 * 6)
+            .map(|k| [(k * 5 % 13) as f32, (k % 4) as f32, 0.25 * k as f32, 1.0])
+            .collect();
+        let colour = Texture::new(9, 6, colour, false).unwrap();
+        let heights =
+            Texture::heights(9, 6, (0..9 * 6).map(|k| (k * k % 17) as f32).collect()).unwrap();
+        let both = Texture::with_heights(&colour, &heights).unwrap();
+        let s = f32x16::new(std::array::from_fn(|k| -0.4 + 0.17 * k as f32));
+        let tt = f32x16::new(std::array::from_fn(|k| 0.9 - 0.21 * k as f32));
+        let level = f32x16::new(std::array::from_fn(|k| -0.5 + 0.45 * k as f32));
+        let bits = |r: &[f32x16]| {
+            r.iter()
+                .map(|v| v.to_array().map(f32::to_bits))
+                .collect::<Vec<_>>()
+        };
+        for wrap in [Wrap::Repeat, Wrap::Clamp] {
+            for mask in [0xffff, 0b1010_0110_0001_1001, 1] {
+                let (c, h) = trilinear_rgbh(&both, (s, tt), level, wrap, mask);
+                let (c2, h2) =
+                    trilinear_with_heights(&colour, &heights, (s, tt), level, wrap, mask);
+                assert_eq!(bits(&c[..3]), bits(&c2[..3]), "{wrap:?} {mask:#x}: colours");
+                assert_eq!(bits(&h), bits(&h2), "{wrap:?} {mask:#x}: heights");
+            }
+        }
+        // Only a float colour map and a height field of its size pair up.
+        let small = Texture::heights(3, 2, vec![0.0; 6]).unwrap();
+        assert!(Texture::with_heights(&colour, &small).is_none());
+        assert!(Texture::with_heights(&heights, &heights).is_none());
     }
 
     #[test]

@@ -126,3 +126,62 @@ fn a_bump_ramp_tilts_the_normal_by_the_closed_form_angle() {
         assert!(texture_hit(&scene, TextureMode::Off, &h).is_none());
     }
 }
+
+#[test]
+fn a_colour_map_paired_with_its_bump_map_shades_as_the_two_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    grey_png(&dir.path().join("c.png"), (64, 32), |i, j| {
+        (i * 3 + j * 5) as u8
+    });
+    grey_png(&dir.path().join("h.png"), (64, 32), |i, j| {
+        ((i * j) % 251) as u8
+    });
+    let mut scene = scene_in(
+        dir.path(),
+        "[camera]\neye = [0, 3, 0.1]\ntarget = [0, 0, 0]\n\
+         [materials.m]\nkd_map = \"c.png\"\nbump_map = \"h.png\"\nbump_scale = 0.1\n\
+         [[objects]]\nshape = \"quad\"\nsize = [2, 1, 1]\nmaterial = \"m\"\n",
+    );
+    let maps = scene.maps[0].clone().expect("maps");
+    let kd = maps.kd.as_ref().unwrap();
+    assert!(kd.texture.heights_in_alpha, "the pair shares one texture");
+    assert_eq!(
+        scene.textures.count, 2,
+        "the colour map's floats are not kept twice"
+    );
+    let hits: Vec<_> = [-0.7f32, -0.3, 0.05, 0.45, 0.8]
+        .iter()
+        .map(|&x| {
+            let ray = Ray::new(Vec3::new(x, 1.0, 0.2 - 0.1 * x), -Vec3::Y);
+            let hit = scene.bvh.closest_hit(&ray, 0.0, f32::INFINITY).unwrap();
+            TextureHit {
+                material: hit.material,
+                triangle: hit.triangle,
+                barycentrics: hit.barycentrics,
+                cone_width: 0.01 * (1.0 + x),
+                direction: ray.direction,
+                geometric: hit.geometric_normal,
+                shading: hit.shading_normal,
+            }
+        })
+        .collect();
+    let paired: Vec<_> = hits
+        .iter()
+        .map(|h| texture_hit(&scene, TextureMode::Mipmap, h).unwrap())
+        .collect();
+    // The same material with its colour map apart again (loaded afresh from the file).
+    let alone = scene_in(
+        dir.path(),
+        "[camera]\neye = [0, 3, 0.1]\ntarget = [0, 0, 0]\n\
+         [materials.m]\nkd_map = \"c.png\"\n[[objects]]\nshape = \"quad\"\nmaterial = \"m\"\n",
+    );
+    let mut apart = (*maps).clone();
+    apart.kd = alone.maps[0].as_ref().unwrap().kd.clone();
+    assert!(!apart.kd.as_ref().unwrap().texture.heights_in_alpha);
+    scene.maps[0] = Some(std::sync::Arc::new(apart));
+    for (h, p) in hits.iter().zip(&paired) {
+        let a = texture_hit(&scene, TextureMode::Mipmap, h).unwrap();
+        assert_eq!(format!("{a:?}"), format!("{p:?}"), "same bits");
+        assert!(a.normal != Vec3::Y, "the bump map tilts the normal");
+    }
+}
