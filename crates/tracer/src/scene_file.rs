@@ -313,6 +313,9 @@ fn default_true() -> bool {
     true
 }
 
+/// The keys a scene file must give at its top level (no table has a field of these names).
+const ROOT_REQUIRED: &[&str] = &["camera"];
+
 /// Parses scene text; errors carry the line, column and key.
 pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
     toml::from_str(text).map_err(|e| {
@@ -339,6 +342,11 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneFile, TracerError> {
         let line_start = |at: usize| text[..at.min(text.len())].rfind('\n').map_or(0, |i| i + 1);
         let key = named
             .map(|k| match e.span() {
+                // The file's own required keys are reported at its start, whatever table
+                // comes first.
+                _ if message.starts_with("missing field") && ROOT_REQUIRED.contains(&k) => {
+                    k.to_string()
+                }
                 // A missing field is reported at its table's header, which names the table.
                 Some(s) if message.starts_with("missing field") => {
                     let end = text[s.start.min(text.len())..]
@@ -461,6 +469,20 @@ mod tests {
         let e = parse(&text, Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.starts_with("s.toml:5:9: image.width: "), "{e}");
         assert!(e.contains("expected u32"), "{e}");
+    }
+
+    #[test]
+    fn missing_keys_are_named_in_their_own_table() {
+        let text = "[materials.m]\nkd = [1, 0, 0]\n[[objects]]\nshape = \"quad\"\n";
+        let e = parse(text, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains(": camera: missing field `camera`"), "{e}");
+        let e = parse("[camera]\ntarget = [0, 0, 0]\n", Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(": camera.eye: missing field `eye`"), "{e}");
+        let text = format!("{MINIMAL}[[lights]]\nposition = [0, 1, 0]\n");
+        let e = parse(&text, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains(": lights[0].type: missing field `type`"), "{e}");
     }
 
     #[test]
