@@ -64,10 +64,19 @@ const SCENES: &[(&str, &str)] = &[
     ("|ambient = \"dim\"", "ambient"),
     ("|fog = 1", "fog"),
     ("[camera]|eye = [nan, 0, 0]", "eye"),
-    ("[camera]|eye = [0, 0, 0]", "camera"),
+    (
+        "[camera]|eye = [0, 0, 0]",
+        "camera.target: expected a target apart from the eye",
+    ),
     ("[camera]|eye = [0, 1]", "eye"),
-    ("[camera]|up = [0, -1, -5]", "up"),
-    ("[camera]|up = [0, 0, 0]", "up"),
+    (
+        "[camera]|up = [0, -1, -5]",
+        "camera.up: expected a direction not parallel",
+    ),
+    (
+        "[camera]|up = [0, 0, 0]",
+        "camera.up: expected a direction, found the zero",
+    ),
     ("[camera]|fov = 0", "fov"),
     ("[camera]|fov = 180", "fov"),
     ("[camera]|fov = -5", "fov"),

@@ -446,12 +446,23 @@ fn camera(file: &SceneFile, ctx: &Ctx) -> Result<Camera, TracerError> {
         ));
     }
     Camera::look_at(eye, target, up, c.fov).ok_or_else(|| {
-        ctx.error(
-            None,
-            "camera",
-            "target",
-            "the eye equals the target, or `up` is parallel to the view direction".into(),
-        )
+        // The key at fault: the eye on the target, a zero `up`, or `up` along the view.
+        let view = target - eye;
+        let (key, message) = if view.length_squared() == 0.0 {
+            (
+                "target",
+                format!("expected a target apart from the eye, found both at {eye}"),
+            )
+        } else if up.length_squared() == 0.0 {
+            (
+                "up",
+                "expected a direction, found the zero vector".to_string(),
+            )
+        } else {
+            let along = format!("not parallel to the view direction {view}, found {up}");
+            ("up", format!("expected a direction {along}"))
+        };
+        ctx.error(None, "camera", key, message)
     })
 }
 
