@@ -6,6 +6,9 @@ use crate::error::TracerError;
 use crate::tonemap::Tone;
 use glam::Vec3;
 
+/// The largest exposure, in stops either way (2^64 scales a picture past any use).
+pub const MAX_EXPOSURE: f32 = 64.0;
+
 /// Largest accepted image side, in pixels.
 pub const MAX_IMAGE_SIDE: u32 = 16_384;
 /// Largest accepted number of samples per pixel.
@@ -180,10 +183,14 @@ impl Settings {
                 format!("expected a weight in [0, 1], found {}", self.bailout),
             ));
         }
-        if !self.exposure.is_finite() {
+        // 2^±64 is already absurd; beyond ±127 stops 2^exposure is no longer a finite f32.
+        if !(self.exposure.abs() <= MAX_EXPOSURE) {
             return Err(bad(
                 "exposure",
-                format!("expected a finite number of stops, found {}", self.exposure),
+                format!(
+                    "expected a number of stops in [-{MAX_EXPOSURE}, {MAX_EXPOSURE}], found {}",
+                    self.exposure
+                ),
             ));
         }
         Ok(())
