@@ -101,7 +101,10 @@ const SCENES: &[(&str, &str)] = &[
     ("[image]|background = [inf, 0, 0]", "background"),
     ("[image]|exposure = nan", "exposure"),
     ("[image]|exposure = inf", "exposure"),
-    ("[image]|exposure = 1e30", "image.exposure: expected a number of stops in [-64, 64]"),
+    (
+        "[image]|exposure = 1e30",
+        "image.exposure: expected a number of stops in [-64, 64]",
+    ),
     ("[image]|tone = \"filmic\"", "tone"),
     ("[image]|seed = -1", "seed"),
     ("[image]|seed = \"x\"", "seed"),

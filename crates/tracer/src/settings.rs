@@ -184,7 +184,7 @@ impl Settings {
             ));
         }
         // 2^±64 is already absurd; beyond ±127 stops 2^exposure is no longer a finite f32.
-        if !(self.exposure.abs() <= MAX_EXPOSURE) {
+        if !self.exposure.is_finite() || self.exposure.abs() > MAX_EXPOSURE {
             return Err(bad(
                 "exposure",
                 format!(
