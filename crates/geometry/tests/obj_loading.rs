@@ -276,3 +276,26 @@ fn a_byte_order_mark_and_windows_line_ends_are_read_past() {
     assert_eq!(obj.mesh.positions[0], geometry::Vec3::ZERO);
     assert_eq!(obj.mesh.positions[2], geometry::Vec3::Y);
 }
+
+#[test]
+fn a_one_value_colour_is_grey_and_a_two_value_one_a_warning_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n";
+    std::fs::write(
+        dir.path().join("m.mtl"),
+        "newmtl a\nKd 0.5\nKs 0.25 0.5 1\n",
+    )
+    .unwrap();
+    let loaded = load_obj_str(obj, Path::new("g.obj"), dir.path()).expect("loads");
+    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    let a = &loaded.materials[0];
+    assert_eq!(a.name, "a");
+    assert_eq!(a.kd, Some([0.5; 3]), "{a:?}");
+    assert_eq!(a.ks, Some([0.25, 0.5, 1.0]), "{a:?}");
+    // Two values (tobj panicked on them): the default material and a warning naming the line.
+    std::fs::write(dir.path().join("m.mtl"), "newmtl a\nKs 1 1 1\nKd 1 2\n").unwrap();
+    let loaded = load_obj_str(obj, Path::new("g.obj"), dir.path()).expect("loads");
+    assert_eq!(loaded.materials[0].name, "default");
+    let w = &loaded.warnings[0];
+    assert!(w.contains("m.mtl: line 3: `Kd` expects 3 numbers"), "{w}");
+}
