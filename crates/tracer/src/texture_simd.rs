@@ -337,20 +337,19 @@ pub(crate) fn trilinear_rgbh(
     let p = placement(t, st, level, wrap, mask, t.texel_count());
     let mut v = [[0.0f32; 16]; 4];
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
-    each_lane(&p, mask, |k, (at, w), second| {
+    // One level's four taps: their weighted sum, and their heights into lane k of `corners`.
+    let read = |k: usize, (at, w): ([usize; 4], [f32; 4]), corners: &mut [[f32; 16]; 4]| {
         // SAFETY: `placement` checked every tap against the pyramid's texels.
         let taps = unsafe { t.four_unchecked(at) };
-        let mut sum = taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
-        for (c, tap) in ca.iter_mut().zip(&taps) {
+        for (c, tap) in corners.iter_mut().zip(&taps) {
             c[k] = tap.w;
         }
-        if let Some((at, w)) = second {
-            // SAFETY: as above.
-            let taps = unsafe { t.four_unchecked(at) };
-            sum += taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
-            for (c, tap) in cb.iter_mut().zip(&taps) {
-                c[k] = tap.w;
-            }
+        taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3]
+    };
+    each_lane(&p, mask, |k, first, second| {
+        let mut sum = read(k, first, &mut ca);
+        if let Some(second) = second {
+            sum += read(k, second, &mut cb);
         }
         put_texel(&mut v, k, sum);
     });
@@ -386,8 +385,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_colour_map_and_its_bump_map_read_together_give_what_each_gives_alone() {
+    /// A 9 × 6 colour map and a height field of its size, and sixteen lanes' (s, t) and levels
+    /// (below, inside and above the pyramid, whole and between two).
+    fn pair() -> (Texture, Texture, (f32x16, f32x16), f32x16) {
         let colour = (0..9 * 6)
             .map(|k| [(k * 5 % 13) as f32, (k % 4) as f32, 0.25 * k as f32, 1.0])
             .collect();
@@ -396,48 +396,34 @@ mod tests {
             Texture::heights(9, 6, (0..9 * 6).map(|k| (k * k % 17) as f32).collect()).unwrap();
         let s = f32x16::new(std::array::from_fn(|k| -0.4 + 0.17 * k as f32));
         let tt = f32x16::new(std::array::from_fn(|k| 0.9 - 0.21 * k as f32));
-        // Levels below, inside and above the pyramid, whole and between two.
         let level = f32x16::new(std::array::from_fn(|k| -0.5 + 0.45 * k as f32));
-        let bits = |r: &[f32x16]| {
-            r.iter()
-                .map(|v| v.to_array().map(f32::to_bits))
-                .collect::<Vec<_>>()
-        };
-        for wrap in [Wrap::Repeat, Wrap::Clamp] {
-            for mask in [0xffff, 0b1010_0110_0001_1001, 1] {
-                let (c, h) = trilinear_with_heights(&colour, &heights, (s, tt), level, wrap, mask);
-                let alone_c = trilinear(&colour, (s, tt), level, wrap, mask);
-                let alone_h = trilinear_heights(&heights, (s, tt), level, wrap, mask);
-                assert_eq!(bits(&c), bits(&alone_c), "{wrap:?} {mask:#x}: colours");
-                assert_eq!(bits(&h), bits(&alone_h), "{wrap:?} {mask:#x}: heights");
-            }
-        }
+        (colour, heights, (s, tt), level)
+    }
+
+    /// Rows as their bits.
+    fn bits(r: &[f32x16]) -> Vec<[u32; 16]> {
+        r.iter().map(|v| v.to_array().map(f32::to_bits)).collect()
     }
 
     #[test]
-    fn a_texture_holding_colours_and_heights_reads_what_the_two_give() {
-        let colour = (0..9 * 6)
-            .map(|k| [(k * 5 % 13) as f32, (k % 4) as f32, 0.25 * k as f32, 1.0])
-            .collect();
-        let colour = Texture::new(9, 6, colour, false).unwrap();
-        let heights =
-            Texture::heights(9, 6, (0..9 * 6).map(|k| (k * k % 17) as f32).collect()).unwrap();
+    fn a_colour_map_and_its_bump_map_read_together_give_what_each_gives_alone() {
+        let (colour, heights, st, level) = pair();
         let both = Texture::with_heights(&colour, &heights).unwrap();
-        let s = f32x16::new(std::array::from_fn(|k| -0.4 + 0.17 * k as f32));
-        let tt = f32x16::new(std::array::from_fn(|k| 0.9 - 0.21 * k as f32));
-        let level = f32x16::new(std::array::from_fn(|k| -0.5 + 0.45 * k as f32));
-        let bits = |r: &[f32x16]| {
-            r.iter()
-                .map(|v| v.to_array().map(f32::to_bits))
-                .collect::<Vec<_>>()
-        };
         for wrap in [Wrap::Repeat, Wrap::Clamp] {
             for mask in [0xffff, 0b1010_0110_0001_1001, 1] {
-                let (c, h) = trilinear_rgbh(&both, (s, tt), level, wrap, mask);
-                let (c2, h2) =
-                    trilinear_with_heights(&colour, &heights, (s, tt), level, wrap, mask);
-                assert_eq!(bits(&c[..3]), bits(&c2[..3]), "{wrap:?} {mask:#x}: colours");
-                assert_eq!(bits(&h), bits(&h2), "{wrap:?} {mask:#x}: heights");
+                let (c, h) = trilinear_with_heights(&colour, &heights, st, level, wrap, mask);
+                let alone_c = trilinear(&colour, st, level, wrap, mask);
+                let alone_h = trilinear_heights(&heights, st, level, wrap, mask);
+                assert_eq!(bits(&c), bits(&alone_c), "{wrap:?} {mask:#x}: colours");
+                assert_eq!(bits(&h), bits(&alone_h), "{wrap:?} {mask:#x}: heights");
+                // One texture of (r, g, b, h) texels: the same RGB and heights.
+                let (c2, h2) = trilinear_rgbh(&both, st, level, wrap, mask);
+                assert_eq!(
+                    bits(&c2[..3]),
+                    bits(&c[..3]),
+                    "{wrap:?} {mask:#x}: rgbh colours"
+                );
+                assert_eq!(bits(&h2), bits(&h), "{wrap:?} {mask:#x}: rgbh heights");
             }
         }
         // Only a float colour map and a height field of its size pair up.
