@@ -337,19 +337,20 @@ pub(crate) fn trilinear_rgbh(
     let p = placement(t, st, level, wrap, mask, t.texel_count());
     let mut v = [[0.0f32; 16]; 4];
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
-    // One level's four taps: their weighted sum, and their heights into lane k of `corners`.
-    let read = |k: usize, (at, w): ([usize; 4], [f32; 4]), corners: &mut [[f32; 16]; 4]| {
+    each_lane(&p, mask, |k, (at, w), second| {
         // SAFETY: `placement` checked every tap against the pyramid's texels.
         let taps = unsafe { t.four_unchecked(at) };
-        for (c, tap) in corners.iter_mut().zip(&taps) {
+        let mut sum = taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
+        for (c, tap) in ca.iter_mut().zip(&taps) {
             c[k] = tap.w;
         }
-        taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3]
-    };
-    each_lane(&p, mask, |k, first, second| {
-        let mut sum = read(k, first, &mut ca);
-        if let Some(second) = second {
-            sum += read(k, second, &mut cb);
+        if let Some((at, w)) = second {
+            // SAFETY: as above.
+            let taps = unsafe { t.four_unchecked(at) };
+            sum += taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
+            for (c, tap) in cb.iter_mut().zip(&taps) {
+                c[k] = tap.w;
+            }
         }
         put_texel(&mut v, k, sum);
     });
