@@ -216,23 +216,17 @@ pub(crate) fn texture_lanes(
         return;
     }
     let shades = |id: u32| scene.maps[id as usize].as_ref().is_some_and(|m| m.shade());
-    // Neighbouring lanes mostly share a material: its maps are asked about once a run.
-    let (mut todo, mut run) = (0u32, None);
-    for k in lanes(h.found) {
-        let id = h.material[k];
-        let on = match run {
-            Some((m, on)) if m == id => on,
-            _ => shades(id),
-        };
-        run = Some((id, on));
-        todo |= u32::from(on) << k;
-    }
+    // The found lanes by material, one comparison of all sixteen a material (neighbouring
+    // lanes mostly share one).
+    let materials = wide::u32x16::new(*h.material);
+    let mut todo = h.found;
     while todo != 0 {
         let id = h.material[todo.trailing_zeros() as usize];
-        let same = lanes(todo)
-            .filter(|&k| h.material[k] == id)
-            .fold(0u32, |m, k| m | 1 << k);
+        let same = materials.simd_eq(wide::u32x16::splat(id)).to_bitmask() & todo;
         todo &= !same;
+        if !shades(id) {
+            continue;
+        }
         let maps = scene.maps[id as usize]
             .as_deref()
             .expect("a material with maps");
