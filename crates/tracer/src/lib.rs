@@ -40,6 +40,7 @@ mod texture_stage;
 mod texture_tests;
 mod tile;
 mod tonemap;
+mod triangle_frames;
 
 pub use camera::{Camera, Raster};
 pub use compare::{LightShadowReport, compare_picture, hot, shadow_reports};
@@ -56,5 +57,5 @@ pub use settings::{MAX_IMAGE_SIDE, MAX_SPP, Region, Settings, TextureMode};
 pub use stats::{RayCounts, RenderStats};
 pub use texture::{Texture, Wrap};
 pub use texture_maps::{MapRef, MaterialMaps};
-pub use texture_stage::TriangleFrames;
 pub use tonemap::{Tone, encode};
+pub use triangle_frames::TriangleFrames;

@@ -12,7 +12,7 @@ use crate::scene_textures::{mtl_maps, scene_maps};
 use crate::settings::Settings;
 use crate::texture_load::TextureCache;
 use crate::texture_maps::{MaterialMaps, pair_heights, texture_bytes};
-use crate::texture_stage::{TriangleFrame, TriangleFrames, frames_of};
+use crate::triangle_frames::{TriangleFrame, TriangleFrames, frames_of};
 use geometry::{BuildPreset, Bvh, Cache, SceneGeometry};
 use glam::Vec3;
 use lighting::{

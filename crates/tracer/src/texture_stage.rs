@@ -15,11 +15,11 @@ use crate::settings::TextureMode;
 use crate::texture_maps::Textured;
 use crate::texture_maps::{LaneLookup, textured16};
 use crate::tile::{Frame, Tile};
+use crate::triangle_frames::frame_rows;
 use geometry::{Candidate, PACKET};
 #[cfg(test)]
-use glam::Vec2;
-use glam::Vec3;
-use lanes::{Float, V3, lane_mask, lanes, v3};
+use glam::{Vec2, Vec3};
+use lanes::{V3, lane_mask, v3};
 use wide::f32x16;
 
 /// Sixteen rows of floats, one per axis.
@@ -61,128 +61,16 @@ pub(crate) struct TextureHits<'a> {
     pub shading: &'a Rows3,
 }
 
-/// A triangle's texture frame, worked out once per scene ([`frames_of`]): its corners'
-/// (u, v), ∂p/∂u, ∂p/∂v and (u, v) units per unit of length, one cache line, so that a hit
-/// reads one line instead of its triangle's record, three positions and three (u, v).
-#[derive(Clone, Copy, Debug, Default)]
-#[repr(C, align(64))]
-pub(crate) struct TriangleFrame {
-    uv: [[f32; 2]; 3],
-    dpdu: [f32; 3],
-    dpdv: [f32; 3],
-    per_length: f32,
-}
-
-/// A scene's triangle frames, worked out once (at load, or when first asked for).
-#[derive(Debug, Default)]
-pub struct TriangleFrames(pub(crate) std::sync::OnceLock<Vec<TriangleFrame>>);
-
-/// The texture frames of every triangle of `scene`'s geometry, sixteen at a time through the
-/// formulas of [`frame16`].
-pub(crate) fn frames_of(scene_geometry: &geometry::SceneGeometry) -> Vec<TriangleFrame> {
-    let g = scene_geometry;
-    let n = g.triangles.len();
-    let mut frames = vec![TriangleFrame::default(); n];
-    for (chunk, out) in frames.chunks_mut(PACKET).enumerate() {
-        let first = chunk * PACKET;
-        let mask = lanes::mask::first(out.len());
-        let (mut p, mut t) = ([[[0.0f32; PACKET]; 3]; 3], [[[0.0f32; PACKET]; 2]; 3]);
-        for k in lanes(mask) {
-            let info = &g.triangles[first + k];
-            for (c, &v) in info.vertices.iter().enumerate() {
-                let q = g.positions[v as usize];
-                (p[c][0][k], p[c][1][k], p[c][2][k]) = (q.x, q.y, q.z);
-                if info.textured {
-                    let uv = g.uvs[v as usize];
-                    (t[c][0][k], t[c][1][k]) = (uv.x, uv.y);
-                }
-            }
-        }
-        let corners = t.map(|r| r.map(f32x16::new));
-        let (dpdu, dpdv, per_length) = frame16(p.map(|r| v3::rows(&r)), &corners, mask);
-        let (u, v, per_length) = (v3::arrays(&dpdu), v3::arrays(&dpdv), per_length.to_array());
-        for (k, f) in out.iter_mut().enumerate() {
-            *f = TriangleFrame {
-                uv: std::array::from_fn(|c| [t[c][0][k], t[c][1][k]]),
-                dpdu: [u[0][k], u[1][k], u[2][k]],
-                dpdv: [v[0][k], v[1][k], v[2][k]],
-                per_length: per_length[k],
-            };
-        }
-    }
-    frames
-}
-
-/// Sixteen triangles' texture frames from their corners' positions and (u, v)
-/// ([`geometry::UvFrame`]'s formulas): ∂p/∂u, ∂p/∂v (a frame around the normal where the
-/// corners' (u, v) give none) and the (u, v) units per unit of length.
-fn frame16(
-    [p0, p1, p2]: [V3<f32x16>; 3],
-    [t0, t1, t2]: &[[f32x16; 2]; 3],
-    mask: u32,
-) -> (V3<f32x16>, V3<f32x16>, f32x16) {
-    let (d02, d12) = (
-        [t0[0] - t2[0], t0[1] - t2[1]],
-        [t1[0] - t2[0], t1[1] - t2[1]],
-    );
-    let (dp02, dp12) = (v3::sub(&p0, &p2), v3::sub(&p1, &p2));
-    let det = d02[0] * d12[1] - d02[1] * d12[0];
-    let e1 = v3::sub(&p1, &p0);
-    let e2 = v3::sub(&p2, &p0);
-    let n = [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ];
-    let area = v3::dot(&n, &n).sqrt();
-    let finite = det.is_finite();
-    let ok = det.abs().gt(f32x16::splat(1e-12)) & finite;
-    let inv = f32x16::ONE / det;
-    let mut dpdu = v3::scale(
-        &v3::sub(&v3::scale(&dp02, d12[1]), &v3::scale(&dp12, d02[1])),
-        inv,
-    );
-    let mut dpdv = v3::scale(
-        &v3::sub(&v3::scale(&dp12, d02[0]), &v3::scale(&dp02, d12[0])),
-        inv,
-    );
-    let flat = !f32x16::bits(ok) & mask;
-    if flat != 0 {
-        // No texture frame (no coordinates, or corners sharing one): a frame around the normal.
-        let (mut u, mut v) = (v3::arrays(&dpdu), v3::arrays(&dpdv));
-        for k in lanes(flat) {
-            let normal = v3::lane(&n, k).normalize_or(Vec3::Z);
-            let (a, b) = normal.any_orthonormal_pair();
-            (u[0][k], u[1][k], u[2][k]) = (a.x, a.y, a.z);
-            (v[0][k], v[1][k], v[2][k]) = (b.x, b.y, b.z);
-        }
-        (dpdu, dpdv) = (v3::rows(&u), v3::rows(&v));
-    }
-    let has_area = area.gt(f32x16::ZERO) & finite;
-    let per_length = f32x16::select(has_area, (det.abs() / area).sqrt(), f32x16::ZERO);
-    (dpdu, dpdv, per_length)
-}
-
 /// The texture frames of the lanes of `mask` (their triangles' [`TriangleFrame`]s), their
 /// (u, v) interpolated, and their footprints' widths in (u, v) units (the cone's width over
 /// |N_g·D|, times the triangle's (u, v) units per unit of length).
 pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
-    let frames = scene.triangle_frames();
-    let (mut t, mut u, mut v) = (
-        [[[0.0f32; PACKET]; 2]; 3],
-        [[0.0f32; PACKET]; 3],
-        [[0.0f32; PACKET]; 3],
-    );
-    let mut per_length = [0.0f32; PACKET];
-    for k in lanes(mask) {
-        let f = &frames[h.triangle[k] as usize];
-        for c in 0..3 {
-            (t[c][0][k], t[c][1][k]) = (f.uv[c][0], f.uv[c][1]);
-            (u[c][k], v[c][k]) = (f.dpdu[c], f.dpdv[c]);
-        }
-        per_length[k] = f.per_length;
-    }
-    let [t0, t1, t2] = t.map(|r| r.map(f32x16::new));
+    let rows = frame_rows(scene.triangle_frames(), h.triangle, mask);
+    let row = |j: usize| f32x16::new(rows[j]);
+    let t = [0, 1, 2].map(|c| [row(2 * c), row(2 * c + 1)]);
+    let (u, v) = ([row(6), row(7), row(8)], [row(9), row(10), row(11)]);
+    let per_length = row(12);
+    let [t0, t1, t2] = t;
     let (b1, b2) = (
         f32x16::new(h.barycentrics[0]),
         f32x16::new(h.barycentrics[1]),
@@ -195,10 +83,10 @@ pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
         .max(f32x16::splat(1e-4));
     LaneLookup {
         uv,
-        width: f32x16::new(*h.cone) / cos * f32x16::new(per_length),
+        width: f32x16::new(*h.cone) / cos * per_length,
         shading: v3::rows(h.shading),
-        dpdu: v3::rows(&u),
-        dpdv: v3::rows(&v),
+        dpdu: u,
+        dpdv: v,
     }
 }
 
