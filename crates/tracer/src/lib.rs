@@ -36,6 +36,7 @@ mod texture_load;
 mod texture_maps;
 mod texture_simd;
 mod texture_stage;
+mod texture_taps;
 #[cfg(test)]
 mod texture_tests;
 mod tile;

@@ -276,6 +276,15 @@ impl Texture {
         &self.offsets
     }
 
+    /// The pyramid's texels, if it keeps them as RGBA floats.
+    #[inline(always)]
+    pub(crate) fn floats(&self) -> Option<&[[f32; 4]]> {
+        match &self.texels {
+            Texels::Floats(t) => Some(t),
+            _ => None,
+        }
+    }
+
     /// The number of texels in the pyramid.
     #[inline(always)]
     pub(crate) fn texel_count(&self) -> usize {
@@ -353,20 +362,6 @@ impl Texture {
             }
         };
         a * weights[0] + b * weights[1] + c * weights[2] + d * weights[3]
-    }
-
-    /// Four texels (pyramid indices) of a texture that keeps floats, as they are, without
-    /// bounds checks.
-    ///
-    /// # Safety
-    /// Every index of `at` must be below [`Texture::texel_count`].
-    #[inline(always)]
-    pub(crate) unsafe fn four_unchecked(&self, at: [usize; 4]) -> [Vec4; 4] {
-        match &self.texels {
-            // SAFETY: the caller's (each index is inside the buffer).
-            Texels::Floats(t) => four(at, |k| Vec4::from_array(unsafe { *t.get_unchecked(k) })),
-            texels => four(at, |k| texels.fetch(k)),
-        }
     }
 
     /// Texel `k`'s height (a pyramid index), the mean of its RGB, without bounds checks.

@@ -5,8 +5,9 @@
 //! functions with one lane in use, so both give the same bits.
 
 use crate::texture::{Texture, Wrap};
+use crate::texture_taps::{TapRows, tap_rows};
 
-use lanes::{Float, lanes};
+use lanes::{Float, lane_mask, lanes};
 use wide::{f32x16, i32x16, u32x16};
 
 /// Sixteen values per channel.
@@ -199,6 +200,16 @@ pub(crate) fn trilinear(
     mask: u32,
 ) -> Rows4 {
     let p = placement(t, st, level, wrap, mask, t.texel_count());
+    if let Some(texels) = t.floats() {
+        // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
+        let (va, _) = unsafe { level_rows(texels, &p.a, f32x16::ONE - p.frac) };
+        if p.second == 0 {
+            return two_level_sum(&p, &va, None, mask);
+        }
+        // SAFETY: as above.
+        let (vb, _) = unsafe { level_rows(texels, &p.b, p.frac) };
+        return two_level_sum(&p, &va, Some(&vb), mask);
+    }
     let mut v = [[0.0f32; 16]; 4];
     each_lane(&p, mask, |k, first, second| {
         // SAFETY: `placement` checked every tap against the pyramid's texels.
@@ -325,7 +336,9 @@ pub(crate) fn trilinear_with_heights(
 }
 
 /// [`trilinear_with_heights`] of a texture that holds both ([`Texture::with_heights`]): its
-/// RGB the colour map's, its alpha the heights, one load a tap for both; the same values.
+/// RGB the colour map's, its alpha the heights, one load a tap for both; the same values. The
+/// taps of all sixteen lanes are read into rows ([`tap_rows`]) and blended there, a level at a
+/// time (the second only if some lane reads it), in the order a lane-by-lane blend takes.
 pub(crate) fn trilinear_rgbh(
     t: &Texture,
     st: (f32x16, f32x16),
@@ -334,27 +347,61 @@ pub(crate) fn trilinear_rgbh(
     mask: u32,
 ) -> (Rows4, [f32x16; 3]) {
     debug_assert!(t.heights_in_alpha, "a texture with heights in its alpha");
-    let p = placement(t, st, level, wrap, mask, t.texel_count());
-    let mut v = [[0.0f32; 16]; 4];
-    let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
-    each_lane(&p, mask, |k, (at, w), second| {
-        // SAFETY: `placement` checked every tap against the pyramid's texels.
-        let taps = unsafe { t.four_unchecked(at) };
-        let mut sum = taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
-        for (c, tap) in ca.iter_mut().zip(&taps) {
-            c[k] = tap.w;
-        }
-        if let Some((at, w)) = second {
-            // SAFETY: as above.
-            let taps = unsafe { t.four_unchecked(at) };
-            sum += taps[0] * w[0] + taps[1] * w[1] + taps[2] * w[2] + taps[3] * w[3];
-            for (c, tap) in cb.iter_mut().zip(&taps) {
-                c[k] = tap.w;
-            }
-        }
-        put_texel(&mut v, k, sum);
+    let texels = t.floats().expect("heights in the alpha of float texels");
+    let p = placement(t, st, level, wrap, mask, texels.len());
+    // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
+    let (va, ra) = unsafe { level_rows(texels, &p.a, f32x16::ONE - p.frac) };
+    let ca = corner_heights(&ra, mask);
+    if p.second == 0 {
+        let v = two_level_sum(&p, &va, None, mask);
+        return (v, blend_slopes(&p, &ca, &[[0.0; 16]; 4]));
+    }
+    // SAFETY: as above.
+    let (vb, rb) = unsafe { level_rows(texels, &p.b, p.frac) };
+    let v = two_level_sum(&p, &va, Some(&vb), mask);
+    (v, blend_slopes(&p, &ca, &corner_heights(&rb, p.second)))
+}
+
+/// One level's blend of the taps at `place`, its bilinear weights times `scale` (in the order
+/// [`Texture::blend_unchecked`] takes), and the taps' rows.
+///
+/// # Safety
+/// Every lane's taps must be texels of `texels`.
+#[inline(always)]
+unsafe fn level_rows(texels: &[[f32; 4]], place: &Place, scale: f32x16) -> (Rows4, TapRows) {
+    // SAFETY: the caller's.
+    let rows = unsafe { tap_rows(texels, &place.at) };
+    let (f, g, one) = (place.f, place.g, f32x16::ONE);
+    let w = [
+        (one - f) * (one - g) * scale,
+        f * (one - g) * scale,
+        (one - f) * g * scale,
+        f * g * scale,
+    ];
+    let tap = |i: usize, c: usize| f32x16::new(rows[i][c]);
+    let v = std::array::from_fn(|c| {
+        tap(0, c) * w[0] + tap(1, c) * w[1] + tap(2, c) * w[2] + tap(3, c) * w[3]
     });
-    (v.map(f32x16::new), blend_slopes(&p, &ca, &cb))
+    (v, rows)
+}
+
+/// The taps' alphas (the heights of [`Texture::with_heights`]), 0 outside the lanes of `keep`.
+#[inline(always)]
+fn corner_heights(rows: &TapRows, keep: u32) -> [[f32; 16]; 4] {
+    let on = lane_mask(keep);
+    rows.map(|tap| on.bitselect(f32x16::new(tap[3]), f32x16::ZERO).to_array())
+}
+
+/// The sixteen lanes' values from a placement's first level `va`, plus the second level's `vb`
+/// where a lane reads it (`Placement::second`), 0 outside `mask`: what [`blend_two`] gives.
+#[inline(always)]
+fn two_level_sum(p: &Placement, va: &Rows4, vb: Option<&Rows4>, mask: u32) -> Rows4 {
+    let on = lane_mask(mask);
+    let two = lane_mask(p.second);
+    std::array::from_fn(|c| {
+        let v = vb.map_or(va[c], |vb| two.bitselect(va[c] + vb[c], va[c]));
+        on.bitselect(v, f32x16::ZERO)
+    })
 }
 
 #[cfg(test)]

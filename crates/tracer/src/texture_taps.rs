@@ -1,0 +1,126 @@
+//! A level's four bilinear taps for sixteen lanes at once, read from a pyramid of RGBA floats
+//! into rows, one per tap and channel: `rows[tap][channel][lane]`. Where AVX is there, two
+//! lanes' texels go into one 256-bit register and four such registers are transposed in their
+//! 128-bit halves (unpack, then shuffle), giving a channel of eight lanes in order; a loop of
+//! loads otherwise. Either way the rows hold the texels' floats as they are, so a blend of them
+//! in rows gives the bits a blend lane by lane gives.
+
+/// One level's taps for sixteen lanes: `[tap][channel]`, sixteen lanes a row.
+pub(crate) type TapRows = [[[f32; 16]; 4]; 4];
+
+/// The texels at pyramid indices `at[tap][lane]` of `texels`, into rows.
+///
+/// # Safety
+/// Every index of `at` (all sixteen lanes, used or not) must be inside `texels`.
+#[inline(always)]
+pub(crate) unsafe fn tap_rows(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        // SAFETY: the caller's.
+        unsafe { transposed(texels, at) }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        // SAFETY: the caller's.
+        unsafe { one_by_one(texels, at) }
+    }
+}
+
+/// [`tap_rows`] lane by lane.
+///
+/// # Safety
+/// As [`tap_rows`].
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+#[inline(always)]
+unsafe fn one_by_one(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
+    let mut rows = [[[0.0f32; 16]; 4]; 4];
+    for (tap, row) in rows.iter_mut().enumerate() {
+        for k in 0..16 {
+            // SAFETY: the caller's.
+            let texel = unsafe { texels.get_unchecked(at[tap][k] as usize) };
+            for c in 0..4 {
+                row[c][k] = texel[c];
+            }
+        }
+    }
+    rows
+}
+
+/// [`tap_rows`] by AVX: for each tap and each half of the lanes, lanes j and j + 4 in one
+/// register (j < 4), the four registers transposed within their 128-bit halves.
+///
+/// # Safety
+/// As [`tap_rows`].
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[inline(always)]
+unsafe fn transposed(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
+    use std::arch::x86_64::*;
+    let mut rows = [[[0.0f32; 16]; 4]; 4];
+    let base = texels.as_ptr().cast::<f32>();
+    for (tap, row) in rows.iter_mut().enumerate() {
+        for half in 0..2 {
+            let lane = |k: usize| at[tap][8 * half + k] as usize;
+            // SAFETY: the build targets AVX (this function's cfg); each load reads the four
+            // floats of a texel inside `texels` (the caller's).
+            let r: [__m256; 4] = std::array::from_fn(|j| unsafe {
+                let low = _mm_loadu_ps(base.add(4 * lane(j)));
+                let high = _mm_loadu_ps(base.add(4 * lane(j + 4)));
+                _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(low), high)
+            });
+            // SAFETY: register arithmetic only, on a build that targets AVX.
+            let channels = unsafe { transpose4x2(r) };
+            for (c, v) in channels.iter().enumerate() {
+                // SAFETY: eight floats stored into a live row of sixteen, at 0 or 8.
+                unsafe { _mm256_storeu_ps(row[c][8 * half..].as_mut_ptr(), *v) };
+            }
+        }
+    }
+    rows
+}
+
+/// Two 4 × 4 transposes, one in each 128-bit half: element c of the result's row j is element
+/// j of input c's half.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[inline(always)]
+unsafe fn transpose4x2(r: [std::arch::x86_64::__m256; 4]) -> [std::arch::x86_64::__m256; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's: the build targets AVX.
+    unsafe {
+        let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+        let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+        let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+        let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+        [
+            _mm256_shuffle_ps::<0x44>(t0, t2),
+            _mm256_shuffle_ps::<0xEE>(t0, t2),
+            _mm256_shuffle_ps::<0x44>(t1, t3),
+            _mm256_shuffle_ps::<0xEE>(t1, t3),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_lanes_taps_become_rows_as_one_by_one_loads_give() {
+        let texels: Vec<[f32; 4]> = (0..50)
+            .map(|i| std::array::from_fn(|c| (4 * i + c) as f32 * 0.25 - 7.0))
+            .collect();
+        let at: [[i32; 16]; 4] =
+            std::array::from_fn(|t| std::array::from_fn(|k| ((k * 11 + t * 5 + 3) % 50) as i32));
+        // SAFETY: every index is below 50.
+        let rows = unsafe { tap_rows(&texels, &at) };
+        for (t, row) in rows.iter().enumerate() {
+            for k in 0..16 {
+                for c in 0..4 {
+                    let want = texels[at[t][k] as usize][c];
+                    assert_eq!(row[c][k].to_bits(), want.to_bits(), "tap {t} lane {k} {c}");
+                }
+            }
+        }
+        // SAFETY: as above.
+        assert_eq!(unsafe { one_by_one(&texels, &at) }, rows);
+    }
+}
