@@ -55,10 +55,10 @@ unsafe fn one_by_one(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
 #[inline(always)]
 unsafe fn transposed(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
     use std::arch::x86_64::*;
-    let mut rows = [[[0.0f32; 16]; 4]; 4];
     let base = texels.as_ptr().cast::<f32>();
-    for (tap, row) in rows.iter_mut().enumerate() {
-        for half in 0..2 {
+    // Built by value, not stored into zeroed rows (which costs a memset a call).
+    std::array::from_fn(|tap| {
+        let halves: [[__m256; 4]; 2] = std::array::from_fn(|half| {
             let lane = |k: usize| at[tap][8 * half + k] as usize;
             // SAFETY: the build targets AVX (this function's cfg); each load reads the four
             // floats of a texel inside `texels` (the caller's).
@@ -68,14 +68,13 @@ unsafe fn transposed(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
                 _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(low), high)
             });
             // SAFETY: register arithmetic only, on a build that targets AVX.
-            let channels = unsafe { transpose4x2(r) };
-            for (c, v) in channels.iter().enumerate() {
-                // SAFETY: eight floats stored into a live row of sixteen, at 0 or 8.
-                unsafe { _mm256_storeu_ps(row[c][8 * half..].as_mut_ptr(), *v) };
-            }
-        }
-    }
-    rows
+            unsafe { transpose4x2(r) }
+        });
+        // SAFETY: two registers of eight floats are sixteen floats, in lane order.
+        std::array::from_fn(|c| unsafe {
+            std::mem::transmute::<[__m256; 2], [f32; 16]>([halves[0][c], halves[1][c]])
+        })
+    })
 }
 
 /// Two 4 × 4 transposes, one in each 128-bit half: element c of the result's row j is element

@@ -179,9 +179,9 @@ fn one_by_one<'f>(record: impl Fn(usize) -> &'f TriangleFrame) -> FrameRows {
 #[inline(always)]
 fn transposed<'f>(record: impl Fn(usize) -> &'f TriangleFrame) -> FrameRows {
     use std::arch::x86_64::*;
-    let mut rows = [[0.0f32; PACKET]; 13];
-    for half in 0..2 {
-        for part in 0..2 {
+    // Built by value, not stored into zeroed rows (which costs a memset a call).
+    let halves: [[[__m256; 8]; 2]; 2] = std::array::from_fn(|half| {
+        std::array::from_fn(|part| {
             // SAFETY: the build targets AVX (this function's cfg); each load reads eight of the
             // sixteen floats of a live record, 64-byte aligned (`repr(C, align(64))`: thirteen
             // fields, then padding that is read but not kept).
@@ -190,17 +190,16 @@ fn transposed<'f>(record: impl Fn(usize) -> &'f TriangleFrame) -> FrameRows {
                 _mm256_load_ps(at.add(8 * part))
             });
             // SAFETY: register arithmetic only, on a build that targets AVX.
-            let out = unsafe { transpose8(r) };
-            for (j, o) in out.iter().enumerate() {
-                let field = 8 * part + j;
-                if field < 13 {
-                    // SAFETY: eight floats stored into a live row of sixteen, at 0 or 8.
-                    unsafe { _mm256_storeu_ps(rows[field][8 * half..].as_mut_ptr(), *o) };
-                }
-            }
+            unsafe { transpose8(r) }
+        })
+    });
+    std::array::from_fn(|field| {
+        let (part, j) = (field / 8, field % 8);
+        // SAFETY: two registers of eight floats are sixteen floats, in lane order.
+        unsafe {
+            std::mem::transmute::<[__m256; 2], [f32; 16]>([halves[0][part][j], halves[1][part][j]])
         }
-    }
-    rows
+    })
 }
 
 /// An 8 × 8 transpose: row j of the result is element j of each input.
