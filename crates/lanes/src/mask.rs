@@ -1,14 +1,27 @@
 //! Lane masks: bit k of a `u32` for lane k, and the same set of lanes as a SIMD selection mask
 //! (all ones in a chosen lane, zero elsewhere) for `bitselect`.
 
-use wide::f32x16;
+use wide::{f32x16, u32x16};
 
 /// All ones in the lanes set in `bits`, zero elsewhere.
 #[inline]
 pub fn lane_mask(bits: u32) -> f32x16 {
-    f32x16::new(std::array::from_fn(|k| {
-        f32::from_bits(if bits & (1 << k) != 0 { u32::MAX } else { 0 })
-    }))
+    // Lane k keeps bit k of the splatted bits and compares it with itself: sixteen lanes in
+    // three SIMD operations, not sixteen scalar tests.
+    const BIT: u32x16 = u32x16::new(lane_bits());
+    let on = (u32x16::splat(bits) & BIT).simd_eq(BIT);
+    wide::bytemuck::cast(on)
+}
+
+/// Bit k in lane k.
+const fn lane_bits() -> [u32; 16] {
+    let mut bits = [0; 16];
+    let mut k = 0;
+    while k < 16 {
+        bits[k] = 1 << k;
+        k += 1;
+    }
+    bits
 }
 
 /// The lanes set in `mask`, lowest first.
