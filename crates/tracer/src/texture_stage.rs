@@ -121,14 +121,28 @@ pub(crate) fn texture_lanes(
         let at = lookups(scene, h, same);
         let t = textured16(maps, &scene.materials[id as usize], &at, mode, same);
         let on = lane_mask(same);
+        // The first material's values go in whole (the lanes outside `out.mask` are never
+        // read), later ones by lane: plain stores for the common batch of one material, where
+        // a select with the stored rows compiles to masked stores, slow on some CPUs.
+        let first = out.mask == 0;
         let put = |rows: &mut Rows3, v: &V3<f32x16>| {
-            *rows = v3::arrays(&v3::select(on, v, &v3::rows(rows)))
+            *rows = if first {
+                v3::arrays(v)
+            } else {
+                v3::arrays(&v3::select(on, v, &v3::rows(rows)))
+            }
         };
         for (rows, v) in out.colours.iter_mut().zip([&t.ka, &t.ke, &t.kd, &t.ks]) {
             put(rows, v);
         }
-        put(&mut out.normal, &t.normal);
-        out.ns = f32x16::select(on, t.ns, f32x16::new(out.ns)).to_array();
+        // Every lane's normal is read: the hits' own outside the textured lanes.
+        let before = if first { h.shading } else { &out.normal };
+        out.normal = v3::arrays(&v3::select(on, &t.normal, &v3::rows(before)));
+        out.ns = if first {
+            t.ns.to_array()
+        } else {
+            f32x16::select(on, t.ns, f32x16::new(out.ns)).to_array()
+        };
         out.mask |= same;
     }
 }
