@@ -83,7 +83,7 @@ fn place(t: &Texture, l: i32x16, (s, tt): (f32x16, f32x16), wrap: Wrap) -> Place
     let columns = (i32x16::splat(w0 as i32 - 1) >> shift) + i32x16::ONE;
     let rows = (i32x16::splat(h0 as i32 - 1) >> shift) + i32x16::ONE;
     let offsets = t.offsets();
-    let offset = i32x16::new(l.to_array().map(|l| offsets[(l & 31) as usize]));
+    let offset = level_offsets(offsets, l);
     let (width, height) = (columns.round_float(), rows.round_float());
     let half = f32x16::splat(0.5);
     let x = s * width - half;
@@ -99,6 +99,31 @@ fn place(t: &Texture, l: i32x16, (s, tt): (f32x16, f32x16), wrap: Wrap) -> Place
         at: [r0 + i0, r0 + i1, r1 + i0, r1 + i1].map(|v| v.to_array()),
         f: x - x0,
         g: y - y0,
+    }
+}
+
+/// Each lane's level offset in the pyramid, `offsets[l & 31]`: two AVX2 gathers where the
+/// build has them, sixteen loads otherwise.
+#[inline(always)]
+fn level_offsets(offsets: &[i32; 32], l: i32x16) -> i32x16 {
+    let l = l & i32x16::splat(31);
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: the build targets AVX2 (this block's cfg); every index is in 0..32, inside
+        // the table; a pair of 256-bit registers is the sixteen lanes in order.
+        unsafe {
+            let [low, high] = std::mem::transmute::<i32x16, [__m256i; 2]>(l);
+            let base = offsets.as_ptr();
+            std::mem::transmute::<[__m256i; 2], i32x16>([
+                _mm256_i32gather_epi32::<4>(base, low),
+                _mm256_i32gather_epi32::<4>(base, high),
+            ])
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        i32x16::new(l.to_array().map(|l| offsets[l as usize]))
     }
 }
 
