@@ -30,6 +30,7 @@ mod scene_objects;
 mod scene_textures;
 mod settings;
 mod shadow_stage;
+mod stage_clock;
 mod stats;
 mod texture;
 mod texture_load;

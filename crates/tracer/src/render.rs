@@ -86,6 +86,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     let n = (ww * BAND) as usize;
     let frame = Frame::new(scene, options);
     let start = Instant::now();
+    let clock = crate::stage_clock::Calibration::start();
     let (counts, image): (Vec<RayCounts>, _) = pool.install(|| {
         // The picture is taken out while the part layers are borrowed, and put back after.
         let mut image = std::mem::take(&mut film.image);
@@ -136,6 +137,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     }
     let mut rays = RayCounts::default();
     counts.into_iter().for_each(|c| rays += c);
+    (rays.primary_nanos, rays.secondary_nanos) = (
+        clock.nanos(rays.primary_ticks),
+        clock.nanos(rays.secondary_ticks),
+    );
     let stats = RenderStats {
         rays,
         render_time,

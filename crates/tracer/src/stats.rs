@@ -34,6 +34,11 @@ pub struct RayCounts {
     pub primary_nanos: u64,
     /// Nanoseconds spent finding mirror and refracted rays' closest hits.
     pub secondary_nanos: u64,
+    /// The camera rays' closest-hit time in the stage clock's ticks, as the tiles count it
+    /// (the render turns it into `primary_nanos`).
+    pub primary_ticks: u64,
+    /// The same for mirror and refracted rays.
+    pub secondary_ticks: u64,
 }
 
 impl RayCounts {
@@ -57,6 +62,8 @@ impl AddAssign for RayCounts {
         self.stopped_budget += o.stopped_budget;
         self.primary_nanos += o.primary_nanos;
         self.secondary_nanos += o.secondary_nanos;
+        self.primary_ticks += o.primary_ticks;
+        self.secondary_ticks += o.secondary_ticks;
     }
 }
 

@@ -257,7 +257,7 @@ impl Tile {
         let bvh = &frame.scene.bvh;
         // Closest-hit time is measured where there are secondary rays to compare with.
         let timed = frame.bounces && frame.options.settings.max_depth > 0;
-        let start = timed.then(std::time::Instant::now);
+        let start = timed.then(crate::stage_clock::now);
         if frame.cutouts {
             let (scene, mode) = (frame.scene, frame.options.settings.textures);
             let keep = |_: usize, c: &geometry::Candidate| !in_hole(scene, mode, c);
@@ -271,7 +271,7 @@ impl Tile {
         } else {
             bvh.closest_hit_rows_of(rays, 0.0, f32::INFINITY, batch.used, &mut self.hits);
         }
-        let nanos = start.map_or(0, |s| s.elapsed().as_nanos() as u64);
+        let ticks = start.map_or(0, |s| crate::stage_clock::now().saturating_sub(s));
         let (n, found) = (batch.used.count_ones(), self.hits.found.count_ones());
         match batch.purpose {
             Purpose::Camera => {
@@ -279,7 +279,7 @@ impl Tile {
                     counts.primary + n as u64,
                     counts.primary_hits + found as u64,
                 );
-                counts.primary_nanos += nanos;
+                counts.primary_ticks += ticks;
             }
             purpose => {
                 match purpose {
@@ -287,7 +287,7 @@ impl Tile {
                     _ => counts.refracted += n as u64,
                 }
                 counts.secondary_hits += found as u64;
-                counts.secondary_nanos += nanos;
+                counts.secondary_ticks += ticks;
             }
         }
         let mut layers = layers;
