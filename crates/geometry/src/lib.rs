@@ -23,6 +23,7 @@ mod mesh;
 mod morton;
 mod mtl;
 mod mtl_maps;
+mod mtl_text;
 mod near_far;
 mod normals;
 mod obj;

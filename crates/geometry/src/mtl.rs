@@ -117,7 +117,7 @@ impl MtlMaterial {
         let tr = m
             .unknown_param
             .get("Tr")
-            .and_then(|s| s.trim().parse().ok());
+            .and_then(|s| s.split_whitespace().next()?.parse().ok());
         MtlMaterial {
             name: m.name.clone(),
             ka: m.ambient,

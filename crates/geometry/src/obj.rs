@@ -390,33 +390,6 @@ fn first_error(
 
 /// Reads one MTL library (named at `line` of the OBJ), turning a missing or malformed file into a warning; with its text
 /// when it was read.
-/// The MTL text with each one-value colour (`Kd 0.5`: the MTL format's grey, g and b equal to
-/// r) written out as three, line for line; an error naming the line of a colour of two values
-/// or none (which `tobj` cannot parse: it would panic on it).
-fn grey_colours(text: &str) -> Result<String, String> {
-    let mut out = String::with_capacity(text.len() + 16);
-    for (i, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        let key = words.next();
-        let values: Vec<&str> = words.collect();
-        match key {
-            Some(k @ ("Ka" | "Kd" | "Ks" | "Ke")) if values.len() < 3 => match values[..] {
-                [r] => out.push_str(&format!("{k} {r} {r} {r}")),
-                _ => {
-                    return Err(format!(
-                        "line {}: `{k}` expects 3 numbers (or 1, a grey), found {}",
-                        i + 1,
-                        values.len()
-                    ));
-                }
-            },
-            _ => out.push_str(line),
-        }
-        out.push('\n');
-    }
-    Ok(out)
-}
-
 fn load_mtl(
     file: &Path,
     line: usize,
@@ -439,7 +412,7 @@ fn load_mtl(
     }
     let text = std::fs::read_to_string(file).map_err(|e| e.to_string());
     let result = text.as_ref().map_err(Clone::clone).and_then(|s| {
-        let colours = grey_colours(s)?;
+        let colours = crate::mtl_text::prepared(s)?;
         let loaded = tobj::load_mtl_buf(&mut colours.as_bytes()).map_err(|e| e.to_string())?;
         if loaded.0.is_empty() && !s.trim().is_empty() {
             return Err(
