@@ -235,6 +235,7 @@ fn times(k: Vec3, map: Option<&V3<f32x16>>) -> V3<f32x16> {
 }
 
 /// The module's rules applied to material `m` at the lanes of `mask`.
+#[inline(always)]
 pub(crate) fn textured16(
     maps: &MaterialMaps,
     m: &Material,
