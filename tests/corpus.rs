@@ -122,6 +122,10 @@ const SCENES: &[(&str, &str)] = &[
     ("[materials.m]|wrap = \"mirror\"", "wrap"),
     ("[materials.m]|bump_scale = nan", "bump_scale"),
     ("[materials.m]|kd_map = 3", "kd_map"),
+    (
+        "[materials.m]|alpha_map = \" \"",
+        "materials.m.alpha_map: expected an image file's path, found an empty string",
+    ),
     ("[materials.m]|kd_map = \"junk.png\"", "materials.m.kd_map"),
     (
         "[materials.m]|bump_map = \"junk.png\"",

@@ -131,6 +131,10 @@ pub(crate) fn scene_maps(
     let mut any = false;
     for (key, file, encoding, slot) in slots {
         let Some(file) = file else { continue };
+        if file.trim().is_empty() {
+            let m = "expected an image file's path, found an empty string".into();
+            return Err(error(key, m));
+        }
         let place = format!("{}: `{table}.{key}`", ctx.path.display());
         let loaded = cache.load_or_warn(&dir.join(file), encoding, &place, warnings);
         if let Some(texture) = loaded.map_err(|e| error(key, e))? {
