@@ -249,6 +249,9 @@ fn finish(
         libraries: read.statements.clone(),
         mtl_hash: read.hash(),
         unmaterialed: models.unmaterialed,
+        unknown_material: models
+            .unknown_material
+            .map(|(name, chunk, line)| (name, lines_before[chunk] + line)),
         has_area,
     };
     let obj = complete(mesh, models.materials, read, &recipe, path, dir);
@@ -304,6 +307,8 @@ pub(crate) struct Recipe {
     pub mtl_hash: u64,
     /// The first model without a known material.
     pub unmaterialed: Option<String>,
+    /// The first `usemtl` (name, line) naming no material of the libraries read.
+    pub unknown_material: Option<(String, usize)>,
     /// Whether any triangle has an area.
     pub has_area: bool,
 }
@@ -331,7 +336,15 @@ pub(crate) fn complete(
         })
         .collect();
     if let Some(name) = &recipe.unmaterialed {
-        if !materials.is_empty() {
+        if materials.is_empty() {
+            // No library: faces without materials are the file's plain intent.
+        } else if let Some((wanted, line)) = &recipe.unknown_material {
+            warnings.push(format!(
+                "{}:{line}: `usemtl {wanted}`: no material of that name in the libraries read; \
+                 its faces use the default material",
+                path.display()
+            ));
+        } else {
             warnings.push(format!(
                 "{}: object `{name}` has no known material; using the default material",
                 path.display()

@@ -38,6 +38,9 @@ pub(crate) fn write(cache: &Cache, key: u128, mesh: &Mesh, recipe: &Recipe) {
     if let Some(name) = &recipe.unmaterialed {
         meta += &format!("unmaterialed\t{name}\n");
     }
+    if let Some((name, line)) = &recipe.unknown_material {
+        meta += &format!("unknown_material\t{line}\t{name}\n");
+    }
     for (name, line) in &recipe.libraries {
         meta += &format!("library\t{line}\t{name}\n");
     }
@@ -110,6 +113,7 @@ fn decode(s: &Sections) -> Result<(Mesh, Recipe), String> {
         libraries: Vec::new(),
         mtl_hash: 0,
         unmaterialed: None,
+        unknown_material: None,
         has_area: false,
     };
     let mut names = Vec::new();
@@ -124,6 +128,13 @@ fn decode(s: &Sections) -> Result<(Mesh, Recipe), String> {
                 recipe.mtl_hash = u64::from_str_radix(value, 16).map_err(|e| e.to_string())?
             }
             "unmaterialed" => recipe.unmaterialed = Some(value.to_string()),
+            "unknown_material" => {
+                let (line, name) = value.split_once('\t').ok_or("a material without a line")?;
+                let line = line
+                    .parse()
+                    .map_err(|e: std::num::ParseIntError| e.to_string())?;
+                recipe.unknown_material = Some((name.to_string(), line));
+            }
             "library" => {
                 let (line, name) = value.split_once('\t').ok_or("a library without a line")?;
                 let line = line

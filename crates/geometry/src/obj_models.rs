@@ -24,6 +24,9 @@ pub(crate) struct Models {
     pub materials: Vec<tobj::Material>,
     /// The name of the first model with no known material, when one has none.
     pub unmaterialed: Option<String>,
+    /// The first `usemtl` naming no material of the libraries read whose model has faces: its
+    /// name, chunk and line within the chunk.
+    pub unknown_material: Option<(String, usize, usize)>,
 }
 
 /// The material index of a triangle whose model names no known material.
@@ -69,6 +72,8 @@ pub(crate) fn assemble(
         name: "unnamed_object".to_string(),
         material: None,
         unmaterialed: None,
+        asked: None,
+        unknown_material: None,
     };
     let mut materials = Vec::new();
     let mut names: HashMap<String, usize> = HashMap::new();
@@ -96,6 +101,7 @@ pub(crate) fn assemble(
         mesh,
         materials,
         unmaterialed: b.unmaterialed,
+        unknown_material: b.unknown_material,
     }
 }
 
@@ -144,6 +150,10 @@ struct Builder<'a> {
     material: Option<usize>,
     /// The first model with no known material.
     unmaterialed: Option<String>,
+    /// The `usemtl` in force when it names no known material: name, chunk, line.
+    asked: Option<(String, usize, usize)>,
+    /// The first such `usemtl` that faces followed.
+    unknown_material: Option<(String, usize, usize)>,
 }
 
 impl Builder<'_> {
@@ -174,6 +184,8 @@ impl Builder<'_> {
                     self.end_model();
                 }
                 self.material = wanted;
+                self.asked = (wanted.is_none() && !e.text.is_empty())
+                    .then(|| (e.text.clone(), chunk, e.line));
             }
             EventKind::Library => {
                 if let Some((mut more, map)) = library(&e.text, chunk, e.line) {
@@ -268,6 +280,9 @@ impl Builder<'_> {
             Some(i) => i as u32,
             None => {
                 self.unmaterialed.get_or_insert_with(|| self.name.clone());
+                if self.unknown_material.is_none() {
+                    self.unknown_material.clone_from(&self.asked);
+                }
                 NO_MATERIAL
             }
         };

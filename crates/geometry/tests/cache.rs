@@ -193,6 +193,29 @@ fn a_mesh_read_back_is_the_mesh_loaded() {
 }
 
 #[test]
+fn a_mesh_read_back_warns_of_its_unknown_usemtl_as_the_mesh_loaded() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("m.obj");
+    std::fs::write(dir.path().join("m.mtl"), "newmtl a\nKd 1 0 0\n").unwrap();
+    std::fs::write(
+        &obj,
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl zz\nf 1 2 3\n",
+    )
+    .unwrap();
+    let cache = Cache::new(dir.path().join("cache"));
+    let fresh = load_obj(&obj).unwrap();
+    load_obj_cached(&obj, Some(&cache)).unwrap();
+    let back = load_obj_cached(&obj, Some(&cache)).unwrap();
+    assert!(
+        fresh.warnings[0].contains(":5: `usemtl zz`"),
+        "{:?}",
+        fresh.warnings
+    );
+    assert_eq!(back.warnings, fresh.warnings);
+    assert_eq!(cache.take_warnings(), Vec::<String>::new());
+}
+
+#[test]
 fn a_changed_library_or_mesh_is_loaded_again_and_damage_is_caught() {
     let dir = tempfile::tempdir().unwrap();
     let cache = Cache::new(dir.path().join("cache"));

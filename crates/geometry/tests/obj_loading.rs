@@ -299,3 +299,22 @@ fn a_one_value_colour_is_grey_and_a_two_value_one_a_warning_at_its_line() {
     let w = &loaded.warnings[0];
     assert!(w.contains("m.mtl: line 3: `Kd` expects 3 numbers"), "{w}");
 }
+
+#[test]
+fn a_usemtl_naming_no_material_of_the_library_is_a_warning_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.mtl"), "newmtl a\nKd 1 0 0\n").unwrap();
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n\nusemtl zz\nf 1 3 2\n";
+    let loaded = load_obj_str(obj, Path::new("g.obj"), dir.path()).expect("loads");
+    assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+    let w = &loaded.warnings[0];
+    assert!(
+        w.starts_with("g.obj:8: `usemtl zz`: no material of that name"),
+        "{w}"
+    );
+    // The first face keeps its material, the second takes the default one.
+    let names: Vec<&str> = loaded.materials.iter().map(|m| m.name.as_str()).collect();
+    let ids = &loaded.mesh.material_ids;
+    assert_eq!(names[ids[0] as usize], "a");
+    assert_eq!(names[ids[1] as usize], "default");
+}
