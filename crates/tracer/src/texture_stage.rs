@@ -108,6 +108,10 @@ pub(crate) fn texture_lanes(
     // lanes mostly share one).
     let materials = wide::u32x16::new(*h.material);
     let mut todo = h.found;
+    // The lookups (frames, uv, footprints) of every lane still to come, worked out at the
+    // first material with maps and read by each one after it (a lane's values do not depend
+    // on the mask it was worked out under).
+    let mut at: Option<LaneLookup> = None;
     while todo != 0 {
         let id = h.material[todo.trailing_zeros() as usize];
         let same = materials.simd_eq(wide::u32x16::splat(id)).to_bitmask() & todo;
@@ -118,8 +122,8 @@ pub(crate) fn texture_lanes(
         let maps = scene.maps[id as usize]
             .as_deref()
             .expect("a material with maps");
-        let at = lookups(scene, h, same);
-        let t = textured16(maps, &scene.materials[id as usize], &at, mode, same);
+        let at = at.get_or_insert_with(|| lookups(scene, h, same | todo));
+        let t = textured16(maps, &scene.materials[id as usize], at, mode, same);
         let on = lane_mask(same);
         // The first material's values go in whole (the lanes outside `out.mask` are never
         // read), later ones by lane: plain stores for the common batch of one material, where
