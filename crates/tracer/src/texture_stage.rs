@@ -91,7 +91,7 @@ pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
 }
 
 /// The texture stage's values for the lanes of `h` on materials with maps that shade, into
-/// `out` (whose normals start as the hits' own).
+/// `out` (its normals, where some lane is textured, the hits' own in the other lanes).
 pub(crate) fn texture_lanes(
     scene: &Scene,
     mode: TextureMode,
@@ -99,7 +99,6 @@ pub(crate) fn texture_lanes(
     out: &mut TexturedLanes,
 ) {
     out.mask = 0;
-    out.normal = *h.shading;
     if mode == TextureMode::Off {
         return;
     }
