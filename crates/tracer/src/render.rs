@@ -198,7 +198,7 @@ fn render_band<const ALL: bool>(
             };
             // Each lane's pixel in the image, which the light samples' scrambles read.
             tile.camera.pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
-            tile.clear_sums();
+            tile.clear_sums::<ALL>();
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
                 // Every lane, also those a partial tile leaves unused: a loop of fixed length.

@@ -219,9 +219,16 @@ impl Tile {
         }
     }
 
-    /// Sets every pixel's sums to zero, before its first sample.
-    pub fn clear_sums(&mut self) {
-        self.sums = NO_SUMS;
+    /// Sets every pixel's sums to zero, before its first sample: every part's if `ALL`, else
+    /// only the picture's (the only ones such a render adds to and reads).
+    pub fn clear_sums<const ALL: bool>(&mut self) {
+        if ALL {
+            self.sums = NO_SUMS;
+        } else {
+            for p in Part::SHADOWED {
+                self.sums[p.index()] = [f32x16::ZERO; 3];
+            }
+        }
     }
 
     /// One sample of every pixel of the tile: the camera batch traced, shaded and its shadow
