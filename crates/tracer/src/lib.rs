@@ -25,6 +25,7 @@ mod render;
 mod sampler;
 mod scene;
 mod scene_file;
+mod scene_lights;
 mod scene_materials;
 mod scene_objects;
 mod scene_textures;

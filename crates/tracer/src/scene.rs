@@ -1,11 +1,12 @@
 //! A scene ready to render: the scene file resolved into a camera, settings, materials, lights
-//! and one BVH over every placed object. Materials named in the scene come first; each OBJ's own
-//! MTL materials follow, unless the object names a material that overrides them.
+//! ([`crate::scene_lights`]) and one BVH over every placed object. Materials named in the scene
+//! come first; each OBJ's own MTL materials follow, unless the object names a material that
+//! overrides them.
 
 use crate::camera::Camera;
 use crate::error::TracerError;
-use crate::light_shape_keys;
-use crate::scene_file::{self, LightDesc, ObjectDesc, SceneFile};
+use crate::scene_file::{self, SceneFile};
+use crate::scene_lights::{emitters, glowing_light, light, push_light};
 use crate::scene_materials::{material, mtl_error, mtl_params, over_unity_warning, stand_ins};
 use crate::scene_objects::object_mesh;
 use crate::scene_textures::{mtl_maps, scene_maps};
@@ -15,9 +16,7 @@ use crate::texture_maps::{MaterialMaps, pair_heights, texture_bytes};
 use crate::triangle_frames::{TriangleFrame, TriangleFrames, frames_of};
 use geometry::{BuildPreset, Bvh, Cache, SceneGeometry};
 use glam::Vec3;
-use lighting::{
-    Area, Light, LightingError, Material, RadialAttenuation, Shape, SpotFalloff, Triangles,
-};
+use lighting::{Light, LightingError, Material};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -293,77 +292,6 @@ impl Scene {
     }
 }
 
-/// Adds a light to the scene's, refusing a name already taken (by a `[[lights]]` table or a
-/// glowing object): the name is the light's layer. `(table, i)` is where it was given.
-fn push_light(
-    lights: &mut Vec<SceneLight>,
-    light: SceneLight,
-    (table, i): (&str, usize),
-    ctx: &Ctx,
-) -> Result<(), TracerError> {
-    if lights.iter().any(|l| l.light.name == light.light.name) {
-        return Err(ctx.error(
-            Some(i),
-            table,
-            "name",
-            format!(
-                "a light is already named `{}`: names must be unique",
-                light.light.name
-            ),
-        ));
-    }
-    lights.push(light);
-    Ok(())
-}
-
-/// The emitter materials (`emitter = true`) by name, with their ke; an emitter without ke is
-/// an error.
-fn emitters(
-    file: &SceneFile,
-    ctx: &Ctx,
-) -> Result<std::collections::HashMap<String, Vec3>, TracerError> {
-    let mut out = std::collections::HashMap::new();
-    for (name, d) in &file.materials {
-        if d.emitter != Some(true) {
-            continue;
-        }
-        let ke = Vec3::from(d.ke.unwrap_or([0.0; 3]));
-        if ke.max_element() <= 0.0 {
-            return Err(ctx.error(
-                None,
-                &format!("materials.{name}"),
-                "emitter",
-                "an emitter needs `ke` > 0 in some channel: its light's colour".into(),
-            ));
-        }
-        out.insert(name.clone(), ke);
-    }
-    Ok(out)
-}
-
-/// The light of a glowing object: its placed triangles, sampled by area, of colour ke, named
-/// by the object.
-fn glowing_light(d: &ObjectDesc, mesh: &geometry::Mesh, ke: Vec3) -> Result<Light, LightingError> {
-    let name = d.name.clone().ok_or_else(|| {
-        LightingError::new(
-            "name",
-            "a glowing object needs `name`: it names its light's layer",
-        )
-    })?;
-    let corners: Vec<[Vec3; 3]> = mesh
-        .triangles
-        .iter()
-        .map(|t| t.map(|v| mesh.positions[v as usize]))
-        .collect();
-    let triangles = Triangles::new(corners)?;
-    let centre = triangles.centre();
-    Light::point(&name, centre, ke, RadialAttenuation::NONE)?.with_area(Area {
-        shape: Shape::Triangles(std::sync::Arc::new(triangles)),
-        samples: d.samples.unwrap_or(light_shape_keys::DEFAULT_LIGHT_SAMPLES),
-        illumination: light_shape_keys::illumination(d.illumination.as_deref())?,
-    })
-}
-
 /// Where a scene file's errors are located: its text and path.
 pub(crate) struct Ctx<'a> {
     pub text: &'a str,
@@ -504,132 +432,4 @@ fn settings(file: &SceneFile, ctx: &Ctx) -> Result<Settings, TracerError> {
         other => other,
     })?;
     Ok(s)
-}
-
-/// A scene light: its kind's keys, then its shape's ([`crate::light_shape_keys`]).
-fn light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
-    let light = base_light(d, index)?;
-    let axis = match &light.kind {
-        lighting::LightKind::Spot { axis, .. } => Some(*axis),
-        _ => None,
-    };
-    match light_shape_keys::area(d, axis)? {
-        Some(area) => light.with_area(area),
-        None => Ok(light),
-    }
-}
-
-/// A scene light without its shape.
-fn base_light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
-    let name = d.name.clone().unwrap_or_else(|| format!("light{index}"));
-    let color = Vec3::from(d.color);
-    let need = |v: Option<[f32; 3]>, key: &str| {
-        v.map(Vec3::from)
-            .ok_or_else(|| LightingError::new(key, format!("a {} light needs `{key}`", d.kind)))
-    };
-    let attenuation = || {
-        let [a0, a1, a2] = d.attenuation.unwrap_or([1.0, 0.0, 0.0]);
-        RadialAttenuation::new(a0, a1, a2)
-    };
-    let reject = |present: bool, key: &str| {
-        if present {
-            Err(LightingError::new(
-                key,
-                format!("`{key}` does not apply to a {} light", d.kind),
-            ))
-        } else {
-            Ok(())
-        }
-    };
-    let spot_keys = [
-        (d.axis.is_some(), "axis"),
-        (d.cutoff.is_some(), "cutoff"),
-        (d.exponent.is_some(), "exponent"),
-        (d.falloff.is_some(), "falloff"),
-        (d.inner_cutoff.is_some(), "inner_cutoff"),
-    ];
-    match d.kind.as_str() {
-        "point" => {
-            reject(d.direction.is_some(), "direction")?;
-            for (present, key) in spot_keys {
-                reject(present, key)?;
-            }
-            Light::point(&name, need(d.position, "position")?, color, attenuation()?)
-        }
-        "directional" => {
-            reject(d.position.is_some(), "position")?;
-            reject(d.attenuation.is_some(), "attenuation")?;
-            for (present, key) in spot_keys {
-                reject(present, key)?;
-            }
-            Light::directional(&name, need(d.direction, "direction")?, color)
-        }
-        "spot" => {
-            reject(d.direction.is_some(), "direction")?;
-            let cutoff = d.cutoff.ok_or_else(|| {
-                LightingError::new("cutoff", "a spot light needs `cutoff` (degrees)")
-            })?;
-            let spot = Light::spot(
-                &name,
-                need(d.position, "position")?,
-                need(d.axis, "axis")?,
-                cutoff,
-                d.exponent.unwrap_or(1.0),
-                color,
-                attenuation()?,
-            )?;
-            match d.falloff.as_deref() {
-                None | Some("textbook") => {
-                    reject(d.inner_cutoff.is_some(), "inner_cutoff")?;
-                    Ok(spot)
-                }
-                Some("smooth") => {
-                    reject(d.exponent.is_some(), "exponent")?;
-                    let inner = d.inner_cutoff.ok_or_else(|| {
-                        LightingError::new(
-                            "inner_cutoff",
-                            "a smooth falloff needs `inner_cutoff` (degrees)",
-                        )
-                    })?;
-                    spot.with_falloff(SpotFalloff::Smooth {
-                        inner_degrees: inner,
-                    })
-                }
-                Some(other) => Err(LightingError::new(
-                    "falloff",
-                    format!("expected \"textbook\" or \"smooth\", found \"{other}\""),
-                )),
-            }
-        }
-        other => Err(LightingError::new(
-            "type",
-            format!("expected \"point\", \"directional\" or \"spot\", found \"{other}\""),
-        )),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    const BASE: &str = "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n\
-        [[lights]]\ntype = \"point\"\nname = \"lamp\"\nposition = [0, 2, 0]\n";
-
-    #[test]
-    fn a_light_name_given_twice_is_refused_where_the_second_stands() {
-        let second = "[[lights]]\ntype = \"point\"\nname = \"lamp\"\nposition = [1, 2, 0]\n";
-        let glowing = "[materials.glow]\nke = [1, 1, 1]\nemitter = true\n\
-            [[objects]]\nname = \"lamp\"\nshape = \"quad\"\nmaterial = \"glow\"\n";
-        for (extra, key) in [(second, "lights[1].name"), (glowing, "objects[0].name")] {
-            let text = format!("{BASE}{extra}");
-            let e = Scene::from_text(&text, Path::new("s.toml"), BuildPreset::Fastest)
-                .err()
-                .expect("refused")
-                .to_string();
-            assert!(e.contains(key) && e.contains("already named `lamp`"), "{e}");
-        }
-        let other = BASE.replace("\"lamp\"", "\"sun\"");
-        let text = format!("{other}{glowing}");
-        assert!(Scene::from_text(&text, Path::new("s.toml"), BuildPreset::Fastest).is_ok());
-    }
 }
