@@ -227,13 +227,7 @@ pub(crate) fn trilinear(
     let p = placement(t, st, level, wrap, mask, t.texel_count());
     if let Some(texels) = t.floats() {
         // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
-        let (va, _) = unsafe { level_rows(texels, &p.a, f32x16::ONE - p.frac) };
-        if p.second == 0 {
-            return two_level_sum(&p, &va, None, mask);
-        }
-        // SAFETY: as above.
-        let (vb, _) = unsafe { level_rows(texels, &p.b, p.frac) };
-        return two_level_sum(&p, &va, Some(&vb), mask);
+        return unsafe { float_levels(texels, &p, mask) }.0;
     }
     let mut v = [[0.0f32; 16]; 4];
     each_lane(&p, mask, |k, first, second| {
@@ -375,16 +369,31 @@ pub(crate) fn trilinear_rgbh(
     let texels = t.floats().expect("heights in the alpha of float texels");
     let p = placement(t, st, level, wrap, mask, texels.len());
     // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
+    let (v, ra, rb) = unsafe { float_levels(texels, &p, mask) };
+    let cb = rb.map_or([[0.0; 16]; 4], |rb| corner_heights(&rb, p.second));
+    (v, blend_slopes(&p, &corner_heights(&ra, mask), &cb))
+}
+
+/// A placement's lookups in a pyramid of float texels: the lanes' values (0 outside `mask`,
+/// [`two_level_sum`]) and each level's tap rows, the second level read only if some lane
+/// reads it.
+///
+/// # Safety
+/// Every lane's taps of both levels must be texels of `texels`.
+#[inline(always)]
+unsafe fn float_levels(
+    texels: &[[f32; 4]],
+    p: &Placement,
+    mask: u32,
+) -> (Rows4, TapRows, Option<TapRows>) {
+    // SAFETY: the caller's.
     let (va, ra) = unsafe { level_rows(texels, &p.a, f32x16::ONE - p.frac) };
-    let ca = corner_heights(&ra, mask);
     if p.second == 0 {
-        let v = two_level_sum(&p, &va, None, mask);
-        return (v, blend_slopes(&p, &ca, &[[0.0; 16]; 4]));
+        return (two_level_sum(p, &va, None, mask), ra, None);
     }
-    // SAFETY: as above.
+    // SAFETY: the caller's.
     let (vb, rb) = unsafe { level_rows(texels, &p.b, p.frac) };
-    let v = two_level_sum(&p, &va, Some(&vb), mask);
-    (v, blend_slopes(&p, &ca, &corner_heights(&rb, p.second)))
+    (two_level_sum(p, &va, Some(&vb), mask), ra, Some(rb))
 }
 
 /// One level's blend of the taps at `place`, its bilinear weights times `scale` (in the order
