@@ -137,14 +137,11 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<(Film, RenderSta
     }
     let mut rays = RayCounts::default();
     counts.into_iter().for_each(|c| rays += c);
-    (rays.primary_nanos, rays.secondary_nanos) = (
-        clock.nanos(rays.primary_ticks),
-        clock.nanos(rays.secondary_ticks),
-    );
     let stats = RenderStats {
         rays,
         render_time,
         threads: pool.current_num_threads(),
+        nanos_per_tick: clock.nanos_per_tick(),
     };
     Ok((film, stats))
 }

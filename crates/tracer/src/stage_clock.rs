@@ -1,9 +1,9 @@
 //! A cheap clock for the render statistics' per-batch closest-hit times: the CPU's time-stamp
 //! counter where there is one (x86-64's `rdtsc`, a few cycles a read, where asking the OS for
-//! the time costs a call a read, two calls a sixteen-ray batch), read in ticks; a render turns
-//! its ticks into nanoseconds by how many ticks its wall-clock span took
-//! ([`Calibration::nanos`]). Elsewhere the ticks are nanoseconds since the first read. Only
-//! statistics read it, never a pixel.
+//! the time costs a call a read, two calls a sixteen-ray batch), read in ticks; a render
+//! measures how many nanoseconds a tick took over its wall-clock span
+//! ([`Calibration::nanos_per_tick`]). Elsewhere the ticks are nanoseconds since the first read.
+//! Only statistics read it, never a pixel.
 
 use std::time::Instant;
 
@@ -37,14 +37,12 @@ impl Calibration {
         }
     }
 
-    /// `ticks` of the stage clock in nanoseconds, at the rate the span since the start ran.
-    pub(crate) fn nanos(&self, ticks: u64) -> u64 {
+    /// Nanoseconds per tick of the stage clock, at the rate the span since the start ran (0
+    /// for a span too short to tell).
+    pub(crate) fn nanos_per_tick(&self) -> f64 {
         let wall = self.wall.elapsed().as_nanos() as f64;
         let span = now().saturating_sub(self.ticks) as f64;
-        if span <= 0.0 {
-            return 0;
-        }
-        (ticks as f64 * wall / span).round() as u64
+        if span > 0.0 { wall / span } else { 0.0 }
     }
 }
 
@@ -60,7 +58,7 @@ mod tests {
             std::hint::black_box(0);
         }
         let ticks = now() - t0;
-        let nanos = c.nanos(ticks) as f64;
+        let nanos = ticks as f64 * c.nanos_per_tick();
         let want = wall.elapsed().as_nanos() as f64;
         // The span measured is the whole of the calibration's but for a few reads.
         assert!((nanos / want - 1.0).abs() < 0.2, "{nanos} ns for {want} ns");

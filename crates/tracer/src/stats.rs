@@ -29,13 +29,9 @@ pub struct RayCounts {
     /// Mirror and refracted rays not traced because their camera sample had followed its
     /// budget of them.
     pub stopped_budget: u64,
-    /// Nanoseconds spent finding camera rays' closest hits (measured only in scenes with
-    /// mirrors or glass; 0 elsewhere).
-    pub primary_nanos: u64,
-    /// Nanoseconds spent finding mirror and refracted rays' closest hits.
-    pub secondary_nanos: u64,
-    /// The camera rays' closest-hit time in the stage clock's ticks, as the tiles count it
-    /// (the render turns it into `primary_nanos`).
+    /// Time spent finding camera rays' closest hits, in the stage clock's ticks
+    /// ([`RenderStats::nanos_per_tick`]; measured only in scenes with mirrors or glass, 0
+    /// elsewhere).
     pub primary_ticks: u64,
     /// The same for mirror and refracted rays.
     pub secondary_ticks: u64,
@@ -60,8 +56,6 @@ impl AddAssign for RayCounts {
         self.stopped_depth += o.stopped_depth;
         self.stopped_bailout += o.stopped_bailout;
         self.stopped_budget += o.stopped_budget;
-        self.primary_nanos += o.primary_nanos;
-        self.secondary_nanos += o.secondary_nanos;
         self.primary_ticks += o.primary_ticks;
         self.secondary_ticks += o.secondary_ticks;
     }
@@ -76,6 +70,8 @@ pub struct RenderStats {
     pub render_time: Duration,
     /// Threads used.
     pub threads: usize,
+    /// Nanoseconds a tick of the stage clock took during the render (the closest-hit times').
+    pub nanos_per_tick: f64,
 }
 
 impl RenderStats {
@@ -91,11 +87,12 @@ impl RenderStats {
     /// in millions (summed over threads, so per thread), when that time was measured.
     pub fn closest_hit_mrays(&self) -> Option<(f64, f64)> {
         let r = &self.rays;
-        let rate = |n: u64, ns: u64| n as f64 / ns.max(1) as f64 * 1e3;
-        (r.primary_nanos > 0 && r.secondary_nanos > 0).then(|| {
+        let rate = |n: u64, ticks: u64| n as f64 / (ticks as f64 * self.nanos_per_tick) * 1e3;
+        let measured = r.primary_ticks > 0 && r.secondary_ticks > 0 && self.nanos_per_tick > 0.0;
+        measured.then(|| {
             (
-                rate(r.primary, r.primary_nanos),
-                rate(r.secondary(), r.secondary_nanos),
+                rate(r.primary, r.primary_ticks),
+                rate(r.secondary(), r.secondary_ticks),
             )
         })
     }
