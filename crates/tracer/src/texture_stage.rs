@@ -34,7 +34,7 @@ pub(crate) struct TexturedLanes {
     pub colours: [Rows3; 4],
     /// ns.
     pub ns: [f32; PACKET],
-    /// The shading normals, bumped where a bump map says.
+    /// The shading normals, bumped where a bump map says (meaningful only when `mask` is not 0).
     pub normal: Rows3,
 }
 
