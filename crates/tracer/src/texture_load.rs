@@ -1,5 +1,6 @@
 //! Image files decoded into [`Texture`]s, each file loaded once per encoding and shared by every
-//! material that names it. PNG, JPEG, TGA and BMP, through the `image` crate's decoders.
+//! material that names it. PNG, JPEG, TGA and BMP, through the `image` crate's decoders, the
+//! format known from the file's first bytes or, for TGA, which has no signature, its extension.
 //!
 //! Colour maps (Kd, Ka, Ks, Ke) are sRGB-encoded and decoded to linear exactly:
 //! c ≤ 0.04045: c/12.92; else ((c + 0.055)/1.055)^2.4, with c the stored value / (2^bits − 1).
@@ -94,16 +95,21 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
         std::io::ErrorKind::NotFound => LoadFailure::Missing,
         _ => LoadFailure::Bad(format!("cannot read {}: {e}", path.display())),
     })?;
-    let image = image::ImageReader::new(std::io::Cursor::new(&bytes))
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
         .with_guessed_format()
-        .map_err(|e| LoadFailure::Bad(format!("cannot read {}: {e}", path.display())))?
-        .decode()
-        .map_err(|e| {
-            LoadFailure::Bad(format!(
-                "{} is not a readable image (PNG, JPEG, TGA or BMP): {e}",
-                path.display()
-            ))
-        })?;
+        .map_err(|e| LoadFailure::Bad(format!("cannot read {}: {e}", path.display())))?;
+    if reader.format().is_none() {
+        // TGA files carry no signature: their extension names them.
+        if let Ok(format) = image::ImageFormat::from_path(path) {
+            reader.set_format(format);
+        }
+    }
+    let image = reader.decode().map_err(|e| {
+        LoadFailure::Bad(format!(
+            "{} is not a readable image (PNG, JPEG, TGA or BMP): {e}",
+            path.display()
+        ))
+    })?;
     let has_alpha = image.color().has_alpha();
     let (w, h) = (image.width() as usize, image.height() as usize);
     let deep = image.color().bytes_per_pixel() / image.color().channel_count() > 1;
@@ -179,6 +185,51 @@ mod tests {
         assert!((srgb_to_linear(knee) - (knee / 12.92) as f32).abs() < 1e-9);
         // Mid-grey 188/255 is about 0.5 linear.
         assert!((srgb_to_linear(188.0 / 255.0) - 0.5029).abs() < 1e-3);
+    }
+
+    #[test]
+    fn every_format_decodes_to_the_same_texels() {
+        let dir = tempfile::tempdir().unwrap();
+        let picture = image::RgbImage::from_fn(3, 2, |x, y| {
+            image::Rgb([(40 * x + 10) as u8, (90 * y + 20) as u8, (x * y * 60) as u8])
+        });
+        let read = |name: &str| {
+            let path = dir.path().join(name);
+            picture.save(&path).unwrap();
+            let t = load(&path, Encoding::Linear).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+            assert_eq!(t.size(), (3, 2), "{name}");
+            // Texel centres, row 0 at the top of the image (t = 1 − (y + ½)/h).
+            let at = |x: u32, y: u32| {
+                let (s, tt) = ((x as f32 + 0.5) / 3.0, 1.0 - (y as f32 + 0.5) / 2.0);
+                t.bilinear(s, tt, crate::texture::Wrap::Clamp)
+            };
+            (0..2)
+                .flat_map(|y| (0..3).map(move |x| (x, y)))
+                .map(|(x, y)| at(x, y))
+                .collect::<Vec<_>>()
+        };
+        let png = read("a.png");
+        let want: Vec<[f32; 4]> = (0..2)
+            .flat_map(|y| (0..3).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let [r, g, b] = picture.get_pixel(x, y).0.map(|c| c as f32 / 255.0);
+                [r, g, b, 1.0]
+            })
+            .collect();
+        assert_eq!(png, want);
+        // Lossless formats give the same texels; TGA is known by its extension alone.
+        assert_eq!(read("a.tga"), want, "tga");
+        assert_eq!(read("a.bmp"), want, "bmp");
+        // JPEG is lossy (and halves the chroma): one colour, read back within a few levels.
+        let jpg = dir.path().join("a.jpg");
+        image::RgbImage::from_pixel(8, 8, image::Rgb([200, 120, 40]))
+            .save(&jpg)
+            .unwrap();
+        let got = load(&jpg, Encoding::Linear).unwrap();
+        let got = got.bilinear(0.5, 0.5, crate::texture::Wrap::Clamp);
+        for (g, w) in got.iter().zip([200.0, 120.0, 40.0]) {
+            assert!((g - w / 255.0).abs() < 0.02, "jpeg {got:?}");
+        }
     }
 
     #[test]
