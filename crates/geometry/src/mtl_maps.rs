@@ -1,9 +1,10 @@
-//! MTL texture statements (`map_Kd [options] file`, …) as plain data: the file, resolved against
-//! the OBJ's folder, and the options a renderer applies to the lookup. A map at texture
-//! coordinates (u, v) is read at (u·s + o) with `-s` the scale and `-o` the offset (first two
-//! numbers of each); `-clamp on` clamps to [0, 1]² instead of repeating; `-bm` scales a bump
-//! map's heights. Options that do not change a lookup here (`-blendu`, `-blendv`, `-cc`, `-mm`,
-//! `-t`, `-texres`, `-imfchan`, `-type`, `-boost`) are read past and ignored.
+//! MTL texture statements (`map_Kd [options] file`, …) as plain data: the file (unquoted, `\`
+//! read as `/`), resolved against the MTL file's folder, and the options a renderer applies to
+//! the lookup. A map at texture coordinates (u, v) is read at (u·s + o) with `-s` the scale and
+//! `-o` the offset (first two numbers of each); `-clamp on` clamps to [0, 1]² instead of
+//! repeating; `-bm` scales a bump map's heights. Options that do not change a lookup here
+//! (`-blendu`, `-blendv`, `-cc`, `-mm`, `-t`, `-texres`, `-imfchan`, `-type`, `-boost`) are read
+//! past and ignored.
 
 use std::path::{Path, PathBuf};
 
@@ -114,12 +115,23 @@ pub fn parse_map(text: &str, dir: &Path) -> Result<TextureRef, String> {
             _ => {}
         }
     }
-    let name = words[i..].join(" ");
+    let name = file_name(&words[i..].join(" "));
     if name.is_empty() {
         return Err("expected an image file name after the options".into());
     }
     map.path = dir.join(name);
     Ok(map)
+}
+
+/// A statement's file name (a map's, or `mtllib`'s) as a path here: one pair of surrounding
+/// double quotes taken off, and Windows' separators (`textures\wood.png`, as assets made there
+/// have them) read as `/`.
+pub(crate) fn file_name(text: &str) -> String {
+    let unquoted = text
+        .strip_prefix('"')
+        .and_then(|t| t.strip_suffix('"'))
+        .unwrap_or(text);
+    unquoted.replace('\\', "/")
 }
 
 #[cfg(test)]
@@ -146,6 +158,18 @@ mod tests {
         );
         let one = parse_map("-s 4 a.png", Path::new("")).unwrap();
         assert_eq!(one.scale, [4.0, 4.0]);
+    }
+
+    #[test]
+    fn windows_separators_and_quotes_are_read_as_a_path_here() {
+        let m = parse_map("-bm 0.5 textures\\stone wall.png", Path::new("d")).unwrap();
+        assert_eq!(m.path, Path::new("d/textures/stone wall.png"));
+        assert_eq!(m.bump_multiplier, 0.5);
+        let quoted = parse_map("\"my maps/a b.png\"", Path::new("d")).unwrap();
+        assert_eq!(quoted.path, Path::new("d/my maps/a b.png"));
+        // A lone quote is part of the name.
+        let lone = parse_map("\"a.png", Path::new("")).unwrap();
+        assert_eq!(lone.path, Path::new("\"a.png"));
     }
 
     #[test]

@@ -273,7 +273,7 @@ impl MtlReading {
     /// Reads the library `name` names at `line`; its materials, unless it is missing or broken.
     pub fn library(&mut self, name: &str, line: usize, path: &Path, dir: &Path) -> Option<Library> {
         self.statements.push((name.to_string(), line));
-        let file = dir.join(name);
+        let file = dir.join(crate::mtl_maps::file_name(name));
         let (result, text) = load_mtl(&file, line, path, &mut self.warnings);
         self.texts.push((file, text));
         result
