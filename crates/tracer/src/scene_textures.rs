@@ -54,7 +54,11 @@ pub(crate) fn mtl_maps(
             .as_ref()
             .map_err(|e| format!("{}: {e}", at(keyword)))?;
         let place = at(keyword);
-        let loaded = cache.load_or_warn(&r.path, encoding, &place, warnings);
+        let folder = match &m.source {
+            Some(src) => src.path.parent().unwrap_or(std::path::Path::new("")),
+            None => r.path.parent().unwrap_or(std::path::Path::new("")),
+        };
+        let loaded = cache.load_or_warn(&r.path, folder, encoding, &place, warnings);
         if let Some(texture) = loaded.map_err(|e| format!("{place}: {e}"))? {
             *slot = Some(MapRef {
                 texture,
@@ -136,7 +140,9 @@ pub(crate) fn scene_maps(
             return Err(error(key, m));
         }
         let place = format!("{}: `{table}.{key}`", ctx.path.display());
-        let loaded = cache.load_or_warn(&dir.join(file), encoding, &place, warnings);
+        // Windows' separators read as `/`, as in MTL files.
+        let path = dir.join(file.replace('\\', "/"));
+        let loaded = cache.load_or_warn(&path, dir, encoding, &place, warnings);
         if let Some(texture) = loaded.map_err(|e| error(key, e))? {
             *slot = Some(MapRef {
                 texture,

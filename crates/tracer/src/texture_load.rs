@@ -65,28 +65,87 @@ impl TextureCache {
         Ok(t)
     }
 
-    /// [`TextureCache::get`] for a map named at `place` (a scene key, or an MTL file and line):
-    /// `None` with a warning where the file is missing (the material keeps its constant), the
-    /// reason where it cannot be read.
+    /// [`TextureCache::get`] for a map named at `place` (a scene key, or an MTL file and line),
+    /// its file resolved against `folder` (the MTL file's or the scene file's). A file that is
+    /// not there is looked for where assets made elsewhere have it ([`found_instead`]), with a
+    /// warning saying which file is used; if it is nowhere, `None` with a warning (the material
+    /// keeps its constant). The reason where it cannot be read.
     pub fn load_or_warn(
         &mut self,
         path: &Path,
+        folder: &Path,
         encoding: Encoding,
         place: &str,
         warnings: &mut Vec<String>,
     ) -> Result<Option<Arc<Texture>>, String> {
-        match self.get(path, encoding) {
+        let failure = match self.get(path, encoding) {
+            Ok(texture) => return Ok(Some(texture)),
+            Err(LoadFailure::Bad(e)) => return Err(e),
+            Err(LoadFailure::Missing) => found_instead(path, folder),
+        };
+        let Some(other) = failure else {
+            warnings.push(format!(
+                "{place}: texture {} not found; the material's constant is used",
+                path.display()
+            ));
+            return Ok(None);
+        };
+        warnings.push(format!(
+            "{place}: texture {} not found; {} is used instead",
+            path.display(),
+            other.display()
+        ));
+        match self.get(&other, encoding) {
             Ok(texture) => Ok(Some(texture)),
-            Err(LoadFailure::Missing) => {
-                warnings.push(format!(
-                    "{place}: texture {} not found; the material's constant is used",
-                    path.display()
-                ));
-                Ok(None)
-            }
             Err(LoadFailure::Bad(e)) => Err(e),
+            Err(LoadFailure::Missing) => Ok(None),
         }
     }
+}
+
+/// Where a map's file that is not at `path` may be, as assets made on another machine name
+/// them (Blender looks for them the same way): the path's components after `folder` (the MTL
+/// or scene file's), each folder and the file matched in any case (names written on Windows or
+/// macOS, whose file systems ignore case); else fewer of its last components, longest first
+/// (an absolute path from the author's machine, `C:/Users/…/textures/wood.png`, found as
+/// `textures/wood.png` or `wood.png` beside the MTL file). `None` when no such file is there.
+pub(crate) fn found_instead(path: &Path, folder: &Path) -> Option<PathBuf> {
+    use std::path::Component;
+    let relative = path.strip_prefix(folder).unwrap_or(path);
+    let parts: Vec<Component> = relative
+        .components()
+        .filter(|c| matches!(c, Component::Normal(_) | Component::ParentDir))
+        .collect();
+    (1..=parts.len()).rev().find_map(|kept| {
+        let mut at = folder.to_path_buf();
+        for part in &parts[parts.len() - kept..] {
+            at = in_any_case(&at, part.as_os_str())?;
+        }
+        (at.is_file() && at != path).then_some(at)
+    })
+}
+
+/// `dir`'s entry `name`, else the one whose name is `name` in another case (the first by byte
+/// order if several); `None` if there is neither.
+fn in_any_case(dir: &Path, name: &std::ffi::OsStr) -> Option<PathBuf> {
+    let exact = dir.join(name);
+    if exact.exists() || name == ".." {
+        return Some(exact);
+    }
+    let lower = name.to_string_lossy().to_lowercase();
+    let listed = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let mut found: Vec<_> = std::fs::read_dir(listed)
+        .ok()?
+        .flatten()
+        .map(|e| e.file_name())
+        .filter(|n| n.to_string_lossy().to_lowercase() == lower)
+        .collect();
+    found.sort();
+    found.first().map(|n| dir.join(n))
 }
 
 /// Reads and decodes one image file.

@@ -187,6 +187,78 @@ fn a_cut_outs_shadow_has_its_holes_and_camera_rays_pass_through_them() {
 }
 
 #[test]
+fn maps_named_as_on_another_machine_are_found_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("Textures")).unwrap();
+    image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0]))
+        .save(d.join("Textures/Red.png"))
+        .unwrap();
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let scene_text = "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n\
+        [[objects]]\nmesh = \"m.obj\"\n";
+    for (statement, warned) in [
+        // Windows' separators: the file itself, no warning.
+        ("map_Kd Textures\\Red.png", false),
+        ("map_Kd \"Textures/Red.png\"", false),
+        // Another case, from a file system that ignores it.
+        ("map_Kd textures/red.PNG", true),
+        // The author's absolute path: its last components beside the MTL file.
+        ("map_Kd C:\\Users\\me\\project\\Textures\\Red.png", true),
+        ("map_Kd /home/me/project/textures/red.png", true),
+    ] {
+        std::fs::write(
+            d.join("m.mtl"),
+            format!("newmtl a\nKd 1 1 1\n{statement}\n"),
+        )
+        .unwrap();
+        let scene = scene_in(d, scene_text).expect("a scene");
+        let kd = scene.maps[0].as_ref().and_then(|m| m.kd.as_ref());
+        assert!(kd.is_some(), "{statement}: the map is found");
+        let w = scene.warnings.join("\n");
+        assert_eq!(w.contains("is used instead"), warned, "{statement}: {w}");
+        if warned {
+            assert!(w.contains("m.mtl:3") && w.contains("Red.png"), "{w}");
+        }
+    }
+    // The scene file's keys alike (a TOML literal string keeps its backslashes).
+    for (key, warned) in [
+        ("'Textures\\Red.png'", false),
+        ("'textures\\RED.png'", true),
+    ] {
+        let text = format!(
+            "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n[materials.m]\nkd_map = {key}\n\
+             [[objects]]\nshape = \"quad\"\nmaterial = \"m\"\n"
+        );
+        let scene = scene_in(d, &text).expect("a scene");
+        assert!(
+            scene.maps[0].as_ref().is_some_and(|m| m.kd.is_some()),
+            "{key}"
+        );
+        let w = scene.warnings.join("\n");
+        assert_eq!(w.contains("is used instead"), warned, "{key}: {w}");
+    }
+    // A name found nowhere is still a warning and the constant.
+    std::fs::write(
+        d.join("m.mtl"),
+        "newmtl a\nKd 1 1 1\nmap_Kd C:\\x\\Blue.png\n",
+    )
+    .unwrap();
+    let scene = scene_in(d, scene_text).expect("a scene");
+    assert!(scene.maps.iter().all(|m| m.is_none()));
+    assert!(
+        scene
+            .warnings
+            .join("\n")
+            .contains("the material's constant is used")
+    );
+}
+
+#[test]
 fn bad_textures_are_errors_at_their_mtl_line_and_missing_ones_warnings() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
