@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
-/// The layout's version: bump it when a section changes (3: the OBJ recipe's unknown `usemtl`).
-const FORMAT: u32 = 3;
+/// The layout's version: bump it when a section changes (3: the OBJ recipe's unknown `usemtl`;
+/// 4: meshes without normals split at their creases).
+const FORMAT: u32 = 4;
 /// The first eight bytes of every cache file.
 const MAGIC: &[u8; 8] = b"PNMBRCAC";
 /// Header bytes.

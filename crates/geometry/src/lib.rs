@@ -10,6 +10,7 @@ mod bvh_cache;
 mod cache;
 mod collapse;
 mod collapse_plan;
+mod creases;
 mod error;
 mod filtered;
 mod filtered_closest;
@@ -53,6 +54,7 @@ mod wide;
 
 pub use bvh::{Bvh, MAX_TRAVERSAL_DEPTH};
 pub use cache::Cache;
+pub use creases::{CREASE_DEGREES, keep_creases};
 pub use error::{BvhError, ObjError};
 pub use filtered::Candidate;
 pub use hit::{Hit, Ray, RayHit};

@@ -7,6 +7,7 @@
 //! when every vertex has one, else angle-weighted; its texture coordinates the `vt`s when every
 //! vertex has one, else zeros.
 
+use crate::creases::keep_creases;
 use crate::mesh::{Group, Mesh};
 use crate::normals::angle_weighted_normals_into;
 use crate::obj_chunk::{Chunk, Event, EventKind, MISSING};
@@ -257,16 +258,31 @@ impl Builder<'_> {
         let count = end - base;
         let first = self.first_triangle;
         let last = self.mesh.triangles.len();
-        if let Some(normals) = self.mesh.normals.as_mut() {
+        let Mesh {
+            positions,
+            normals,
+            uvs,
+            triangles,
+            ..
+        } = &mut self.mesh;
+        if let Some(normals) = normals.as_mut() {
             if self.real_normals == count {
                 normals[base..]
                     .iter_mut()
                     .for_each(|n| *n = n.normalize_or_zero());
             } else {
                 angle_weighted_normals_into(
-                    &self.mesh.positions,
-                    &self.mesh.triangles[first..],
+                    positions,
+                    &triangles[first..],
                     &mut normals[base..],
+                    base,
+                );
+                // Edges sharper than the crease angle kept: vertices split, appended.
+                keep_creases(
+                    positions,
+                    normals,
+                    uvs.as_mut(),
+                    &mut triangles[first..],
                     base,
                 );
             }
@@ -300,7 +316,7 @@ impl Builder<'_> {
             self.slot[key[0] as usize] = u32::MAX;
         }
         self.next.clear();
-        self.base = end;
+        self.base = self.mesh.positions.len();
         self.first_triangle = last;
         self.real_uvs = 0;
         self.real_normals = 0;

@@ -3,8 +3,10 @@
 //! `vertex` element gives x, y, z and, where present, nx, ny, nz (made unit) and u, v (or s, t);
 //! the `face` element's `vertex_indices` (or `vertex_index`) lists are fan-triangulated as OBJ
 //! polygons are. Other elements are read past. One group, the default material; meshes without
-//! normals get angle-weighted smooth ones. Bad input is an error naming the file.
+//! normals get angle-weighted smooth ones, their edges sharper than the crease angle kept
+//! ([`crate::creases`]). Bad input is an error naming the file.
 
+use crate::creases::keep_creases;
 use crate::error::ObjError;
 use crate::mesh::{Group, Mesh};
 use crate::mtl::MtlMaterial;
@@ -193,8 +195,8 @@ fn mesh_of(
     if triangles.is_empty() {
         return Err("it has no faces: expected a `face` element with `vertex_indices`".into());
     }
-    let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.p)).collect();
-    let normals = if !vertex_normals {
+    let mut positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.p)).collect();
+    let mut normals = if !vertex_normals {
         None
     } else if vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
         Some(
@@ -206,7 +208,7 @@ fn mesh_of(
     } else {
         Some(angle_weighted_normals(&positions, &triangles))
     };
-    let uvs = vertices
+    let mut uvs: Option<Vec<Vec2>> = vertices
         .iter()
         .all(|v| v.uv.iter().all(Option::is_some))
         .then(|| {
@@ -215,6 +217,11 @@ fn mesh_of(
                 .map(|v| Vec2::from_array(v.uv.map(|x| x.unwrap_or(0.0))))
                 .collect()
         });
+    let made = vertex_normals && !vertices.iter().all(|v| v.n.iter().all(Option::is_some));
+    if let (true, Some(normals)) = (made, normals.as_mut()) {
+        // Edges sharper than the crease angle kept: vertices split, appended.
+        keep_creases(&mut positions, normals, uvs.as_mut(), &mut triangles, 0);
+    }
     let count = triangles.len();
     Ok(Mesh {
         positions,

@@ -148,6 +148,26 @@ fn a_damaged_or_foreign_tree_file_is_rebuilt_with_a_warning() {
 }
 
 /// Asserts two meshes are the same, bit for bit.
+/// Whether two meshes have the same triangles, groups and materials, and the same positions
+/// and texture coordinates at every triangle's corners, to the bit.
+fn same_corners(a: &Mesh, b: &Mesh) -> bool {
+    let corners = |m: &Mesh| {
+        m.triangles
+            .iter()
+            .flatten()
+            .map(|&i| {
+                let p = m.positions[i as usize].to_array().map(f32::to_bits);
+                let uv = m
+                    .uvs
+                    .as_ref()
+                    .map(|u| u[i as usize].to_array().map(f32::to_bits));
+                (p, uv)
+            })
+            .collect::<Vec<_>>()
+    };
+    corners(a) == corners(b) && a.material_ids == b.material_ids && a.groups == b.groups
+}
+
 fn same_mesh(a: &Mesh, b: &Mesh) -> bool {
     let bits = |m: &Mesh| {
         (
@@ -279,11 +299,12 @@ fn a_mesh_loaded_for_flat_shading_is_the_mesh_without_normals_and_cached_apart()
     ] {
         let smooth = load_obj(data(rel)).unwrap();
         assert!(smooth.mesh.normals.is_some(), "{rel}");
-        let mut without = smooth.mesh.clone();
-        without.normals = None;
         for cached in [None, Some(&cache), Some(&cache)] {
             let flat = load_mesh_for(data(rel), cached, false).unwrap();
-            assert!(same_mesh(&flat.mesh, &without), "{rel}");
+            assert!(flat.mesh.normals.is_none(), "{rel}");
+            // The same triangles, corner by corner (a smooth mesh made its normals splits the
+            // vertices at its creases, so its vertex arrays may be longer).
+            assert!(same_corners(&flat.mesh, &smooth.mesh), "{rel}");
             assert_eq!(flat.materials, smooth.materials, "{rel}");
             // The flat entry does not answer a smooth load.
             let back = load_mesh_for(data(rel), cached, true).unwrap();

@@ -318,3 +318,40 @@ fn a_usemtl_naming_no_material_of_the_library_is_a_warning_at_its_line() {
     assert_eq!(names[ids[0] as usize], "a");
     assert_eq!(names[ids[1] as usize], "default");
 }
+
+#[test]
+fn a_box_without_normals_is_shaded_flat_and_a_smooth_one_stays_smooth() {
+    // A cube of 8 shared corners, as simple exporters write it (no `vn`).
+    let cube = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+        f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    let mesh = load_obj_str(cube, Path::new("cube.obj"), Path::new(""))
+        .unwrap()
+        .mesh;
+    let normals = mesh.normals.as_ref().unwrap();
+    // Each corner shows its own face's normal: 3 vertices at each of the 8 corners.
+    assert_eq!(mesh.positions.len(), 24);
+    for t in &mesh.triangles {
+        let p = t.map(|i| mesh.positions[i as usize]);
+        let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        for &i in t {
+            assert!((normals[i as usize] - face).length() < 1e-6);
+        }
+    }
+    // A sphere of 32 segments and 16 rings (neighbouring faces within about 11°) is not split.
+    let sphere = geometry::primitives::uv_sphere(1.0, 3);
+    let mut text = String::new();
+    for p in &sphere.positions {
+        text += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for t in &sphere.triangles {
+        text += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    let loaded = load_obj_str(&text, Path::new("sphere.obj"), Path::new(""))
+        .unwrap()
+        .mesh;
+    assert_eq!(
+        loaded.positions.len(),
+        sphere.positions.len(),
+        "no vertex split"
+    );
+}

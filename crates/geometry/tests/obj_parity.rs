@@ -1,12 +1,14 @@
 //! The parallel OBJ reader against tobj's line loop (`single_index`, `triangulate`) merged as
-//! penumbra merged it before: the same positions, normals, texture coordinates, triangles,
-//! materials and groups, bit for bit, on every mesh in `../shared/data` and on generated files
+//! penumbra merged it before (with made normals' creases kept, [`geometry::keep_creases`]): the
+//! same positions, normals, texture coordinates, triangles, materials and groups, bit for bit, on every mesh in `../shared/data` and on generated files
 //! mixing polygons, relative indices, partial `vt`/`vn`, groups and material switches.
 
 mod common;
 
 use common::data;
-use geometry::{Group, Mesh, Vec2, Vec3, angle_weighted_normals, load_obj, load_obj_str};
+use geometry::{
+    Group, Mesh, Vec2, Vec3, angle_weighted_normals, keep_creases, load_obj, load_obj_str,
+};
 use proptest::prelude::*;
 use std::io::Read;
 use std::path::Path;
@@ -37,26 +39,30 @@ fn reference(text: &str, dir: &Path) -> (Mesh, Vec<String>) {
     for model in &models {
         let m = &model.mesh;
         let base = mesh.positions.len() as u32;
-        let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
-        let triangles: Vec<[u32; 3]> = m
+        let mut positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
+        let mut triangles: Vec<[u32; 3]> = m
             .indices
             .chunks_exact(3)
             .map(|t| [t[0], t[1], t[2]])
             .collect();
+        let mut uvs: Vec<Vec2> = if m.texcoords.len() / 2 == positions.len() {
+            m.texcoords.chunks_exact(2).map(Vec2::from_slice).collect()
+        } else {
+            vec![Vec2::ZERO; positions.len()]
+        };
         let normals = if m.normals.len() == m.positions.len() {
             m.normals
                 .chunks_exact(3)
                 .map(|n| Vec3::from_slice(n).normalize_or_zero())
                 .collect()
         } else {
-            angle_weighted_normals(&positions, &triangles)
+            // Made normals keep the model's creases (vertices split, appended).
+            let mut n = angle_weighted_normals(&positions, &triangles);
+            keep_creases(&mut positions, &mut n, Some(&mut uvs), &mut triangles, 0);
+            n
         };
-        if let Some(uvs) = &mut mesh.uvs {
-            if m.texcoords.len() / 2 == positions.len() {
-                uvs.extend(m.texcoords.chunks_exact(2).map(Vec2::from_slice));
-            } else {
-                uvs.extend(std::iter::repeat_n(Vec2::ZERO, positions.len()));
-            }
+        if let Some(all) = &mut mesh.uvs {
+            all.extend(uvs);
         }
         let material = match m.material_id.filter(|&i| i < names.len()) {
             Some(i) => i as u32,

@@ -58,9 +58,13 @@ fn bits(v: &[Vec3]) -> Vec<[u32; 3]> {
 #[test]
 fn the_bunny_as_ply_is_the_bunny_as_obj() {
     let obj = load_obj(data("bunny/stanford-bunny.obj.gz")).unwrap().mesh;
+    // The file's own vertices (a smooth load splits some at the creases it keeps).
+    let file = load_mesh_for(data("bunny/stanford-bunny.obj.gz"), None, false)
+        .unwrap()
+        .mesh;
     let dir = tempfile::tempdir().unwrap();
     for format in ["binary_little_endian", "binary_big_endian", "ascii"] {
-        let bytes = ply_bytes(&obj, format);
+        let bytes = ply_bytes(&file, format);
         let path = dir.path().join(format!("bunny-{format}.ply"));
         std::fs::write(&path, &bytes).unwrap();
         let gz = dir.path().join(format!("bunny-{format}.ply.gz"));
@@ -81,8 +85,8 @@ fn the_bunny_as_ply_is_the_bunny_as_obj() {
             // Loaded to be shaded flat: the same mesh, without normals.
             let flat = load_mesh_for(p, None, false).unwrap().mesh;
             assert_eq!(flat.normals, None, "{format}");
-            assert_eq!(flat.triangles, obj.triangles, "{format}");
-            assert_eq!(bits(&flat.positions), bits(&obj.positions), "{format}");
+            assert_eq!(flat.triangles, file.triangles, "{format}");
+            assert_eq!(bits(&flat.positions), bits(&file.positions), "{format}");
         }
     }
 }
