@@ -3,8 +3,9 @@
 //! the crease angle θc ([`CREASE_DEGREES`]); at a vertex where two of them meet at more (the
 //! edges of a box), each corner takes the angle-weighted sum over the triangles around the
 //! vertex whose normals lie within θc of its own triangle's (3ds Max's and three.js's rule),
-//! and the vertex is split into one vertex per distinct corner normal. A cube is shaded flat, a
-//! scan or a finely tessellated sphere as smooth as before, bit for bit.
+//! and the vertex is split into one vertex per distinct corner normal. A cube is shaded flat; a
+//! finely tessellated sphere keeps its normals to the bit, and a scan changes only at its few
+//! folds sharper than θc (the Stanford bunny's dark specks there are gone).
 //!
 //! A vertex needs the per-corner sums only if some triangle's normal lies more than θc/2 from
 //! its vertex normal (otherwise every two lie within θc of each other): that test, over all
