@@ -147,5 +147,10 @@ fn maps(m: &tobj::Material, dir: &std::path::Path) -> MtlMaps {
         ke: parse(m.unknown_param.get("map_Ke")),
         d: parse(m.dissolve_texture.as_ref()),
         bump: parse(m.normal_texture.as_ref()),
+        normal: parse(
+            m.unknown_param
+                .get("norm")
+                .or_else(|| m.unknown_param.get("map_Kn")),
+        ),
     }
 }

@@ -1,10 +1,10 @@
-//! MTL texture statements (`map_Kd [options] file`, …) as plain data: the file (unquoted, `\`
-//! read as `/`), resolved against the MTL file's folder, and the options a renderer applies to
-//! the lookup. A map at texture coordinates (u, v) is read at (u·s + o) with `-s` the scale and
-//! `-o` the offset (first two numbers of each); `-clamp on` clamps to [0, 1]² instead of
-//! repeating; `-bm` scales a bump map's heights. Options that do not change a lookup here
-//! (`-blendu`, `-blendv`, `-cc`, `-mm`, `-t`, `-texres`, `-imfchan`, `-type`, `-boost`) are read
-//! past and ignored.
+//! MTL texture statements (`map_Kd [options] file`, …, `norm` or `map_Kn` for a normal map) as
+//! plain data: the file (unquoted, `\` read as `/`), resolved against the MTL file's folder,
+//! and the options a renderer applies to the lookup. A map at texture coordinates (u, v) is
+//! read at (u·s + o) with `-s` the scale and `-o` the offset (first two numbers of each);
+//! `-clamp on` clamps to [0, 1]² instead of repeating; `-bm` scales a bump map's heights.
+//! Options that do not change a lookup here (`-blendu`, `-blendv`, `-cc`, `-mm`, `-t`,
+//! `-texres`, `-imfchan`, `-type`, `-boost`) are read past and ignored.
 
 use std::path::{Path, PathBuf};
 
@@ -40,6 +40,8 @@ pub struct MtlMaps {
     pub d: Option<Result<TextureRef, String>>,
     /// `bump` or `map_Bump` (heights).
     pub bump: Option<Result<TextureRef, String>>,
+    /// `norm` or `map_Kn` (a tangent-space normal map).
+    pub normal: Option<Result<TextureRef, String>>,
 }
 
 /// How many numbers each known option takes (at most; `-s`, `-o` and `-t` take one to three).

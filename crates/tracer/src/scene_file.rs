@@ -179,6 +179,9 @@ pub struct MaterialDesc {
     pub bump_map: Option<String>,
     /// Heights are the bump map's values times this (default 1).
     pub bump_scale: Option<f32>,
+    /// Tangent-space normal map (linear RGB, OpenGL's convention: green along +v) giving the
+    /// shading normal.
+    pub normal_map: Option<String>,
     /// Texture coordinates are multiplied by this: one number, or [u, v] (default 1).
     pub uv_scale: Option<UvScale>,
     /// How the maps read outside [0, 1]: "repeat" (the default) or "clamp".

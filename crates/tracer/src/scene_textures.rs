@@ -25,6 +25,7 @@ pub(crate) fn mtl_maps(
         Some(src) => {
             let synonyms: &[&str] = match keyword {
                 "bump" => &["bump", "map_Bump"],
+                "norm" => &["norm", "map_Kn"],
                 k => &[k],
             };
             let line = src.line_of_any(synonyms);
@@ -46,6 +47,7 @@ pub(crate) fn mtl_maps(
         ("map_Ns", &m.maps.ns, Encoding::Linear, &mut maps.ns),
         ("map_d", &m.maps.d, Encoding::Linear, &mut maps.alpha),
         ("bump", &m.maps.bump, Encoding::Height, &mut maps.bump),
+        ("norm", &m.maps.normal, Encoding::Linear, &mut maps.normal),
     ];
     let mut any = false;
     for (keyword, statement, encoding, slot) in slots {
@@ -131,6 +133,12 @@ pub(crate) fn scene_maps(
         ("ke_map", &d.ke_map, Encoding::Srgb, &mut maps.ke),
         ("alpha_map", &d.alpha_map, Encoding::Linear, &mut maps.alpha),
         ("bump_map", &d.bump_map, Encoding::Height, &mut maps.bump),
+        (
+            "normal_map",
+            &d.normal_map,
+            Encoding::Linear,
+            &mut maps.normal,
+        ),
     ];
     let mut any = false;
     for (key, file, encoding, slot) in slots {
@@ -153,7 +161,14 @@ pub(crate) fn scene_maps(
             any = true;
         }
     }
-    let named = [&d.kd_map, &d.ks_map, &d.ke_map, &d.alpha_map, &d.bump_map];
+    let named = [
+        &d.kd_map,
+        &d.ks_map,
+        &d.ke_map,
+        &d.alpha_map,
+        &d.bump_map,
+        &d.normal_map,
+    ];
     let modifiers = [
         (d.uv_scale.is_some(), "uv_scale"),
         (d.bump_scale.is_some(), "bump_scale"),

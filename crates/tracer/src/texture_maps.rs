@@ -15,6 +15,11 @@
 //!   bump_scale · scale_u · ∂h/∂s, the slope read with the height at the footprint's level
 //!   ([`crate::texture::Texture::height`]). A ramp h = k·u
 //!   on a flat quad tilts N by atan(k/|∂p/∂u|);
+//! - normal map (tangent space, OpenGL's convention, as Blender bakes them): n = 2·rgb − 1
+//!   read linear at the footprint, N' = normalize(n_x·T + n_y·B + n_z·N) turned to N's side,
+//!   with T = ∂p/∂u in N's tangent plane and B = ∂p/∂v in that plane made orthogonal to T
+//!   (each unit), so green points along +v; it takes the place of a bump map where both are
+//!   given;
 //! - alpha (cut-outs): where map_d reads below ½ (its alpha channel if it has one, else its RGB
 //!   mean, bilinearly in the full image) the surface is not there.
 
@@ -95,6 +100,8 @@ pub struct MaterialMaps {
     pub bump: Option<MapRef>,
     /// Heights are the map's values times this.
     pub bump_scale: f32,
+    /// A tangent-space normal map (it takes the place of the bump map where both are given).
+    pub normal: Option<MapRef>,
     /// True when ka follows kd (the material gave neither ka nor an ambient map).
     pub ka_follows_kd: bool,
 }
@@ -103,9 +110,17 @@ impl MaterialMaps {
     /// True when the maps change the shading (colour, shininess or normal); a cut-out alone does
     /// not.
     pub fn shade(&self) -> bool {
-        [&self.ka, &self.kd, &self.ks, &self.ke, &self.ns, &self.bump]
-            .iter()
-            .any(|m| m.is_some())
+        [
+            &self.ka,
+            &self.kd,
+            &self.ks,
+            &self.ke,
+            &self.ns,
+            &self.bump,
+            &self.normal,
+        ]
+        .iter()
+        .any(|m| m.is_some())
     }
 
     /// Whether the surface is there at (u, v): false in a cut-out's holes.
@@ -159,7 +174,9 @@ pub(crate) fn texture_bytes(maps: &[Option<Arc<MaterialMaps>>]) -> (usize, usize
     let mut seen = std::collections::HashSet::new();
     let mut bytes = 0;
     for m in maps.iter().flatten() {
-        let all = [&m.ka, &m.kd, &m.ks, &m.ke, &m.ns, &m.alpha, &m.bump];
+        let all = [
+            &m.ka, &m.kd, &m.ks, &m.ke, &m.ns, &m.alpha, &m.bump, &m.normal,
+        ];
         for t in all.into_iter().flatten() {
             if seen.insert(Arc::as_ptr(&t.texture)) {
                 bytes += t.texture.bytes();
@@ -282,15 +299,16 @@ pub(crate) fn textured16(
         }
         None => f32x16::splat(m.ns),
     };
-    let normal = match &maps.bump {
-        Some(b) => {
+    let normal = match (&maps.normal, &maps.bump) {
+        (Some(map), _) => normal_mapped16(map.rgb16(at, mode, mask), at),
+        (None, Some(b)) => {
             let [_, ds, dt] = slopes.unwrap_or_else(|| {
                 let (s, t, level) = b.place16(at, mode);
                 texture_simd::trilinear_heights(&b.texture, (s, t), level, b.wrap, mask)
             });
             bumped16(b, maps.bump_scale, at, (ds, dt))
         }
-        None => at.shading,
+        (None, None) => at.shading,
     };
     LaneMaterial {
         ka,
@@ -309,6 +327,30 @@ fn cross(a: &V3<f32x16>, b: &V3<f32x16>) -> V3<f32x16> {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
+}
+
+/// The shading normals a tangent-space normal map gives, from its RGB `rgb` (the module's
+/// formula).
+fn normal_mapped16(rgb: V3<f32x16>, at: &LaneLookup) -> V3<f32x16> {
+    let n = &at.shading;
+    let (one, two) = (f32x16::ONE, f32x16::splat(2.0));
+    let [x, y, z] = rgb.map(|c| c * two - one);
+    // T: ∂p/∂u in N's plane, made unit; B: ∂p/∂v in the plane of N and T's normal, made unit.
+    let flat = |d: &V3<f32x16>| v3::sub(d, &v3::scale(n, v3::dot(n, d)));
+    let t = v3::normalize_or(&flat(&at.dpdu), &[f32x16::ZERO; 3]);
+    let side = flat(&at.dpdv);
+    let b = v3::normalize_or(
+        &v3::sub(&side, &v3::scale(&t, v3::dot(&t, &side))),
+        &[f32x16::ZERO; 3],
+    );
+    let c = v3::add(
+        &v3::add(&v3::scale(&t, x), &v3::scale(&b, y)),
+        &v3::scale(n, z),
+    );
+    let unit = v3::normalize_or(&c, n);
+    // A normal turned behind the surface (a map's z below 0) is turned back to N's side.
+    let behind = v3::dot(&unit, n).lt(f32x16::ZERO);
+    v3::select(behind, &v3::neg(&unit), &unit)
 }
 
 /// The shading normals after the bump map `b`, whose slopes along s and t are `(ds, dt)` (the

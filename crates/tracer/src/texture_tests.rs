@@ -185,3 +185,63 @@ fn a_colour_map_paired_with_its_bump_map_shades_as_the_two_apart() {
         assert!(a.normal != Vec3::Y, "the bump map tilts the normal");
     }
 }
+
+#[test]
+fn a_normal_map_turns_the_normal_along_the_tangent_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    // One colour each: the unit tangent-space normal n, stored as 8-bit (n + 1)/2.
+    let stored = |n: Vec3| ((n + Vec3::ONE) * 0.5 * 255.0).round();
+    let a = 30f32.to_radians();
+    let cases = [
+        ("flat.png", Vec3::Z),
+        ("u.png", Vec3::new(a.sin(), 0.0, a.cos())),
+        ("v.png", Vec3::new(0.0, a.sin(), a.cos())),
+    ];
+    for (name, n) in cases {
+        let c = stored(n);
+        image::RgbImage::from_pixel(4, 4, image::Rgb([c.x as u8, c.y as u8, c.z as u8]))
+            .save(dir.path().join(name))
+            .unwrap();
+    }
+    for (name, n) in cases {
+        let scene = scene_in(
+            dir.path(),
+            &format!(
+                "[camera]\neye = [0, 3, 0.1]\ntarget = [0, 0, 0]\n\
+                 [materials.m]\nnormal_map = \"{name}\"\n\
+                 [[objects]]\nshape = \"quad\"\nsize = [2, 1, 1]\nmaterial = \"m\"\n"
+            ),
+        );
+        let hit_at = |x: f32, z: f32| {
+            let ray = Ray::new(Vec3::new(x, 1.0, z), -Vec3::Y);
+            let hit = scene.bvh.closest_hit(&ray, 0.0, f32::INFINITY).unwrap();
+            (ray, hit)
+        };
+        // The quad's +u and +v directions, from the texture coordinates of nearby hits.
+        let uv = |x: f32, z: f32| {
+            let (_, h) = hit_at(x, z);
+            scene.bvh.geometry().uv_at(h.triangle, h.barycentrics)
+        };
+        let (du, dv) = (uv(0.11, 0.1) - uv(0.1, 0.1), uv(0.1, 0.11) - uv(0.1, 0.1));
+        // u runs along x and v along z on this quad, each one way or the other.
+        assert!(du.x.abs() > 0.0 && du.y == 0.0 && dv.x == 0.0 && dv.y.abs() > 0.0);
+        let (along_u, along_v) = (Vec3::X * du.x.signum(), Vec3::Z * dv.y.signum());
+        let (ray, hit) = hit_at(0.2, -0.1);
+        let h = TextureHit {
+            material: hit.material,
+            triangle: hit.triangle,
+            barycentrics: hit.barycentrics,
+            cone_width: 0.0,
+            direction: ray.direction,
+            geometric: hit.geometric_normal,
+            shading: hit.shading_normal,
+        };
+        let got = texture_hit(&scene, TextureMode::Mipmap, &h).unwrap().normal;
+        let want = (along_u * n.x + along_v * n.y + Vec3::Y * n.z).normalize();
+        // Within the 8-bit storage's rounding (half a level a channel).
+        assert!(
+            got.angle_between(want) < 0.01,
+            "{name}: {got} against {want}"
+        );
+    }
+}

@@ -386,3 +386,38 @@ fn the_shared_assets_maps_colour_spot_and_the_cathedral() {
         );
     }
 }
+
+#[test]
+fn mtl_normal_maps_are_read_from_norm_and_map_kn() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    image::RgbImage::from_pixel(2, 2, image::Rgb([128, 128, 255]))
+        .save(d.join("n.png"))
+        .unwrap();
+    std::fs::write(d.join("junk.png"), b"not an image").unwrap();
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let scene_text = "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n\
+        [[objects]]\nmesh = \"m.obj\"\n";
+    for keyword in ["norm", "map_Kn"] {
+        std::fs::write(
+            d.join("m.mtl"),
+            format!("newmtl a\nKd 1 1 1\n{keyword} n.png\n"),
+        )
+        .unwrap();
+        let scene = scene_in(d, scene_text).expect("a scene");
+        let maps = scene.maps[0].as_ref().expect("maps");
+        assert!(maps.normal.is_some() && maps.shade(), "{keyword}");
+        // A corrupt one is an error at its line.
+        std::fs::write(
+            d.join("m.mtl"),
+            format!("newmtl a\nKd 1 1 1\n\n{keyword} junk.png\n"),
+        )
+        .unwrap();
+        let e = scene_in(d, scene_text).err().expect("refused");
+        assert!(e.contains("m.mtl:4") && e.contains("junk.png"), "{e}");
+    }
+}
