@@ -43,7 +43,7 @@ fn corner_angle(positions: &[Vec3], tri: &[u32; 3], k: usize) -> f32 {
 pub fn keep_creases(
     positions: &mut Vec<Vec3>,
     normals: &mut Vec<Vec3>,
-    mut uvs: Option<&mut Vec<Vec2>>,
+    uvs: Option<&mut Vec<Vec2>>,
     triangles: &mut [[u32; 3]],
     base: usize,
 ) {
@@ -57,9 +57,16 @@ pub fn keep_creases(
         .map(|run| {
             let mut out = Vec::new();
             for tri in run {
-                let n = normal(positions, tri);
-                if n != Vec3::ZERO {
-                    out.extend(tri.iter().filter(|&&v| n.dot(normals[v as usize]) < half));
+                // n·N < cos(θc/2) for the unnormalised normal c = |c|·n, without the root:
+                // c·N < 0, or (c·N)² < cos²(θc/2)·|c|².
+                let p = tri.map(|i| positions[i as usize]);
+                let c = (p[1] - p[0]).cross(p[2] - p[0]);
+                let bound = half * half * c.length_squared();
+                if bound > 0.0 {
+                    out.extend(tri.iter().filter(|&&v| {
+                        let d = c.dot(normals[v as usize]);
+                        d < 0.0 || d * d < bound
+                    }));
                 }
             }
             out
@@ -139,6 +146,10 @@ pub fn keep_creases(
         })
         .collect();
     let bits = |a: Vec3| a.to_array().map(f32::to_bits);
+    // The split copies (the vertex they copy, their normal), numbered from the arrays' end and
+    // appended at once, so the arrays grow by exactly them.
+    let first = positions.len() as u32;
+    let mut copies: Vec<(u32, Vec3)> = Vec::new();
     // A vertex's distinct normals met so far and their vertices: the first keeps the vertex.
     let mut made: Vec<(Vec3, u32)> = Vec::new();
     for (r, &v) in picked.iter().enumerate() {
@@ -152,18 +163,26 @@ pub fn keep_creases(
                         normals[v as usize] = normal;
                         v
                     } else {
-                        positions.push(positions[v as usize]);
-                        normals.push(normal);
-                        if let Some(uvs) = uvs.as_deref_mut() {
-                            uvs.push(uvs[v as usize]);
-                        }
-                        positions.len() as u32 - 1
+                        copies.push((v, normal));
+                        first + copies.len() as u32 - 1
                     };
                     made.push((normal, at));
                     at
                 }
             };
             triangles[t as usize][k as usize] = at;
+        }
+    }
+    positions.reserve_exact(copies.len());
+    normals.reserve_exact(copies.len());
+    for &(v, normal) in &copies {
+        positions.push(positions[v as usize]);
+        normals.push(normal);
+    }
+    if let Some(uvs) = uvs {
+        uvs.reserve_exact(copies.len());
+        for &(v, _) in &copies {
+            uvs.push(uvs[v as usize]);
         }
     }
 }
