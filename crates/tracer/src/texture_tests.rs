@@ -15,6 +15,19 @@ fn scene_in(dir: &Path, text: &str) -> Scene {
     Scene::from_text(text, &dir.join("s.toml"), BuildPreset::Medium).expect("scene")
 }
 
+/// The hit of `ray` as the oracle reads its maps, at a cone of zero width.
+fn texture_hit_of(ray: &Ray, hit: &geometry::Hit) -> TextureHit {
+    TextureHit {
+        material: hit.material,
+        triangle: hit.triangle,
+        barycentrics: hit.barycentrics,
+        cone_width: 0.0,
+        direction: ray.direction,
+        geometric: hit.geometric_normal,
+        shading: hit.shading_normal,
+    }
+}
+
 /// A grey 8-bit PNG of `w` × `h` whose texel (i, j) (row j from the top) is `value(i, j)`.
 fn grey_png(path: &Path, (w, h): (u32, u32), value: impl Fn(u32, u32) -> u8) {
     image::GrayImage::from_fn(w, h, |i, j| image::Luma([value(i, j)]))
@@ -104,15 +117,7 @@ fn a_bump_ramp_tilts_the_normal_by_the_closed_form_angle() {
             .bvh
             .closest_hit(&ray, 0.0, f32::INFINITY)
             .expect("the quad");
-        let h = TextureHit {
-            material: hit.material,
-            triangle: hit.triangle,
-            barycentrics: hit.barycentrics,
-            cone_width: 0.0,
-            direction: ray.direction,
-            geometric: hit.geometric_normal,
-            shading: hit.shading_normal,
-        };
+        let h = texture_hit_of(&ray, &hit);
         let n = texture_hit(&scene, TextureMode::Mipmap, &h)
             .expect("bumped")
             .normal;
@@ -227,15 +232,7 @@ fn a_normal_map_turns_the_normal_along_the_tangent_frame() {
         assert!(du.x.abs() > 0.0 && du.y == 0.0 && dv.x == 0.0 && dv.y.abs() > 0.0);
         let (along_u, along_v) = (Vec3::X * du.x.signum(), Vec3::Z * dv.y.signum());
         let (ray, hit) = hit_at(0.2, -0.1);
-        let h = TextureHit {
-            material: hit.material,
-            triangle: hit.triangle,
-            barycentrics: hit.barycentrics,
-            cone_width: 0.0,
-            direction: ray.direction,
-            geometric: hit.geometric_normal,
-            shading: hit.shading_normal,
-        };
+        let h = texture_hit_of(&ray, &hit);
         let got = texture_hit(&scene, TextureMode::Mipmap, &h).unwrap().normal;
         let want = (along_u * n.x + along_v * n.y + Vec3::Y * n.z).normalize();
         // Within the 8-bit storage's rounding (half a level a channel).

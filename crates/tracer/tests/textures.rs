@@ -16,6 +16,17 @@ fn scene_in(dir: &Path, text: &str) -> Result<Scene, String> {
 }
 
 /// The exact sRGB decoding of an 8-bit value, in f64.
+/// Writes `m.obj` into `d`, one textured triangle of material `a` from `m.mtl`, and gives the
+/// text of a scene showing it.
+fn one_triangle_obj(d: &Path) -> &'static str {
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n[[objects]]\nmesh = \"m.obj\"\n"
+}
+
 fn srgb(c: u8) -> f64 {
     let c = c as f64 / 255.0;
     if c <= 0.04045 {
@@ -194,13 +205,7 @@ fn maps_named_as_on_another_machine_are_found_with_a_warning() {
     image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0]))
         .save(d.join("Textures/Red.png"))
         .unwrap();
-    std::fs::write(
-        d.join("m.obj"),
-        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n",
-    )
-    .unwrap();
-    let scene_text = "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n\
-        [[objects]]\nmesh = \"m.obj\"\n";
+    let scene_text = one_triangle_obj(d);
     for (statement, warned) in [
         // Windows' separators: the file itself, no warning.
         ("map_Kd Textures\\Red.png", false),
@@ -262,14 +267,8 @@ fn maps_named_as_on_another_machine_are_found_with_a_warning() {
 fn bad_textures_are_errors_at_their_mtl_line_and_missing_ones_warnings() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(
-        d.join("m.obj"),
-        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n",
-    )
-    .unwrap();
+    let scene_text = one_triangle_obj(d);
     std::fs::write(d.join("junk.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
-    let scene_text = "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n\
-        [[objects]]\nmesh = \"m.obj\"\n";
     let mtl = |map: &str| format!("newmtl a\nKd 0.5 0.25 1\n{map}\n");
     // Corrupt: an error naming the MTL file, the line and the statement.
     std::fs::write(d.join("m.mtl"), mtl("map_Kd junk.png")).unwrap();
@@ -395,13 +394,7 @@ fn mtl_normal_maps_are_read_from_norm_and_map_kn() {
         .save(d.join("n.png"))
         .unwrap();
     std::fs::write(d.join("junk.png"), b"not an image").unwrap();
-    std::fs::write(
-        d.join("m.obj"),
-        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\n",
-    )
-    .unwrap();
-    let scene_text = "[camera]\neye = [0, 2, 0.1]\ntarget = [0, 0, 0]\n\
-        [[objects]]\nmesh = \"m.obj\"\n";
+    let scene_text = one_triangle_obj(d);
     for keyword in ["norm", "map_Kn"] {
         std::fs::write(
             d.join("m.mtl"),
