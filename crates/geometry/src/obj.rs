@@ -270,15 +270,32 @@ pub(crate) struct MtlReading {
 }
 
 impl MtlReading {
-    /// Reads the library `name` names at `line`; its materials, unless it is missing or broken.
+    /// Reads the libraries an `mtllib` statement names at `line`: one file, or, where its text
+    /// is no file and holds spaces, each word a file (`mtllib a.mtl b.mtl`, as the OBJ format
+    /// allows); their materials, later names overriding earlier ones as later statements do,
+    /// unless every one is missing or broken.
     pub fn library(&mut self, name: &str, line: usize, path: &Path, dir: &Path) -> Option<Library> {
+        use crate::mtl_maps::file_name;
         self.statements.push((name.to_string(), line));
-        let file = dir.join(crate::mtl_maps::file_name(name));
-        let (result, text) = load_mtl(&file, line, path, &mut self.warnings);
-        self.texts.push((file, text));
-        result
-            .ok()
-            .map(|(m, names)| (m, names.into_iter().collect()))
+        let whole = dir.join(file_name(name));
+        let words: Vec<&str> = name.split_whitespace().collect();
+        let files = if words.len() > 1 && !whole.is_file() {
+            words.iter().map(|w| dir.join(file_name(w))).collect()
+        } else {
+            vec![whole]
+        };
+        let mut read: Option<Library> = None;
+        for file in files {
+            let (result, text) = load_mtl(&file, line, path, &mut self.warnings);
+            self.texts.push((file, text));
+            if let Ok((materials, names)) = result {
+                let (all, by_name) = read.get_or_insert_with(Default::default);
+                let offset = all.len();
+                all.extend(materials);
+                by_name.extend(names.into_iter().map(|(k, v)| (k, v + offset)));
+            }
+        }
+        read
     }
 
     /// A hash of every library's text (or its absence), in order.

@@ -355,3 +355,30 @@ fn a_box_without_normals_is_shaded_flat_and_a_smooth_one_stays_smooth() {
         "no vertex split"
     );
 }
+
+#[test]
+fn one_mtllib_may_name_several_libraries_or_one_with_spaces() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("a.mtl"), "newmtl g\nKd 0 1 0\n").unwrap();
+    std::fs::write(d.join("b.mtl"), "newmtl b\nKd 0 0 1\n").unwrap();
+    std::fs::write(d.join("my mats.mtl"), "newmtl r\nKd 1 0 0\n").unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    for (library, faces, want) in [
+        (
+            "a.mtl b.mtl",
+            "usemtl g\nf 1 2 3\nusemtl b\nf 1 3 2\n",
+            vec![("g", 1), ("b", 2)],
+        ),
+        ("my mats.mtl", "usemtl r\nf 1 2 3\n", vec![("r", 0)]),
+    ] {
+        std::fs::write(d.join("m.obj"), format!("mtllib {library}\n{tri}{faces}")).unwrap();
+        let obj = load_obj(d.join("m.obj")).unwrap();
+        assert!(obj.warnings.is_empty(), "{library}: {:?}", obj.warnings);
+        for (t, (name, channel)) in want.iter().enumerate() {
+            let m = &obj.materials[obj.mesh.material_ids[t] as usize];
+            assert_eq!(&m.name, name, "{library}");
+            assert_eq!(m.kd.map(|kd| kd[*channel]), Some(1.0), "{library}: {name}");
+        }
+    }
+}
