@@ -1,10 +1,12 @@
 //! Image files decoded into [`Texture`]s, each file loaded once per encoding and shared by every
-//! material that names it. PNG, JPEG, TGA and BMP, through the `image` crate's decoders, the
-//! format known from the file's first bytes or, for TGA, which has no signature, its extension.
+//! material that names it. PNG, JPEG, TGA, BMP, TIFF, WebP, Radiance HDR and OpenEXR, through
+//! the `image` crate's decoders, the format known from the file's first bytes or, for TGA,
+//! which has no signature, its extension.
 //!
 //! Colour maps (Kd, Ka, Ks, Ke) are sRGB-encoded and decoded to linear exactly:
 //! c ≤ 0.04045: c/12.92; else ((c + 0.055)/1.055)^2.4, with c the stored value / (2^bits − 1).
 //! Scalar maps (Ns, alpha, bump) and every alpha channel are linear: the stored value / (2^bits − 1).
+//! Floating-point images (HDR, EXR, float TIFF) are linear as stored, for every map.
 //! Colour maps are stored decoded (linear floats); 8-bit data maps keep their bytes.
 
 use crate::texture::Texture;
@@ -165,14 +167,28 @@ fn load(path: &Path, encoding: Encoding) -> Result<Texture, LoadFailure> {
     }
     let image = reader.decode().map_err(|e| {
         LoadFailure::Bad(format!(
-            "{} is not a readable image (PNG, JPEG, TGA or BMP): {e}",
+            "{} is not a readable image (PNG, JPEG, TGA, BMP, TIFF, WebP, HDR or EXR): {e}",
             path.display()
         ))
     })?;
     let has_alpha = image.color().has_alpha();
     let (w, h) = (image.width() as usize, image.height() as usize);
     let deep = image.color().bytes_per_pixel() / image.color().channel_count() > 1;
-    let texture = if deep {
+    let float = matches!(
+        image.color(),
+        image::ColorType::Rgb32F | image::ColorType::Rgba32F
+    );
+    let texture = if float {
+        // HDR and EXR images hold linear values already (above 1 where bright, as an emission
+        // map may be); NaN, infinities and negatives are read as 0.
+        let clean = |x: f32| if x.is_finite() { x.max(0.0) } else { 0.0 };
+        let texels = image
+            .into_rgba32f()
+            .pixels()
+            .map(|p| p.0.map(clean))
+            .collect();
+        Texture::new(w, h, texels, has_alpha)
+    } else if deep {
         let lut: Vec<f32> = (0..=u16::MAX)
             .map(|c| decode(c as f64 / 65535.0, encoding))
             .collect();
@@ -277,8 +293,25 @@ mod tests {
             .collect();
         assert_eq!(png, want);
         // Lossless formats give the same texels; TGA is known by its extension alone.
-        assert_eq!(read("a.tga"), want, "tga");
-        assert_eq!(read("a.bmp"), want, "bmp");
+        for name in ["a.tga", "a.bmp", "a.tif", "a.webp"] {
+            assert_eq!(read(name), want, "{name}");
+        }
+        // Float images are linear as stored, above 1 too, for colour maps as for data maps.
+        let bright = image::Rgb32FImage::from_pixel(2, 2, image::Rgb([4.5, 0.25, 0.0]));
+        for name in ["f.exr", "f.hdr"] {
+            let path = dir.path().join(name);
+            image::DynamicImage::ImageRgb32F(bright.clone())
+                .save(&path)
+                .unwrap();
+            for encoding in [Encoding::Srgb, Encoding::Linear] {
+                let t = load(&path, encoding).unwrap();
+                let got = t.bilinear(0.5, 0.5, crate::texture::Wrap::Clamp);
+                // HDR stores a shared exponent: 8 bits of mantissa a channel.
+                for (g, w) in got.iter().zip([4.5, 0.25, 0.0, 1.0]) {
+                    assert!((g - w).abs() <= w * 0.01, "{name}: {got:?}");
+                }
+            }
+        }
         // JPEG is lossy (and halves the chroma): one colour, read back within a few levels.
         let jpg = dir.path().join("a.jpg");
         image::RgbImage::from_pixel(8, 8, image::Rgb([200, 120, 40]))
