@@ -3,8 +3,8 @@
 //! written, made 0-based: an absolute index i becomes i − 1; a relative one −k (k back from the
 //! last vertex so far) becomes "this chunk's count so far − k", marked relative, and is made
 //! absolute once the counts before the chunk are known ([`Chunk::resolve`]). Statements that
-//! split the file into models (`o`, `g`, `usemtl`, `mtllib`) are kept as events at the face count
-//! where they stand. A line ending in `\` continues on the next; the logical line is numbered by
+//! split the file into models (`o`, `g`, `usemtl`, `mtllib`), and smoothing groups (`s`), are
+//! kept as events at the face count where they stand. A line ending in `\` continues on the next; the logical line is numbered by
 //! its first physical line.
 
 /// A missing corner index (`1//3` has no texture coordinate).
@@ -19,6 +19,8 @@ pub(crate) enum EventKind {
     UseMaterial,
     /// `mtllib`: a material library file.
     Library,
+    /// `s`: a smoothing group (`off` or 0: none).
+    Smoothing,
 }
 
 /// A model-splitting statement and where it stands.
@@ -206,6 +208,10 @@ impl Chunk {
             "mtllib" => {
                 let rest = line.split_once(' ').unwrap_or_default().1.trim();
                 self.event(EventKind::Library, at, rest);
+            }
+            "s" => {
+                let rest = line.split_once(' ').unwrap_or_default().1.trim();
+                self.event(EventKind::Smoothing, at, rest);
             }
             "usemtl" => {
                 let rest = line.split_once(' ').unwrap_or_default().1.trim();

@@ -2,7 +2,9 @@
 //! `triangulate`) and as penumbra has always merged them. A model ends where an `o` or `g`
 //! follows faces, where `usemtl` changes the material after faces, and at the end of the file.
 //! Within a model, each distinct (v, vt, vn) triple of indices is one vertex, numbered in the
-//! order first used; a face of n corners becomes the fan (a, b, c), (a, c, d), …, and a point or
+//! order first used (for corners without a `vn`, also by smoothing group: a vertex is not
+//! shared between groups, nor between two faces of `s off` or `s 0`, so made normals are smooth
+//! only within a group; faces before any `s` are group 1); a face of n corners becomes the fan (a, b, c), (a, c, d), …, and a point or
 //! a two-corner line (`l`) a degenerate triangle. A model's normals are its `vn`s (made unit)
 //! when every vertex has one, else angle-weighted; its texture coordinates the `vt`s when every
 //! vertex has one, else zeros.
@@ -75,6 +77,8 @@ pub(crate) fn assemble(
         unmaterialed: None,
         asked: None,
         unknown_material: None,
+        smoothing: 1,
+        faces: 0,
     };
     let mut materials = Vec::new();
     let mut names: HashMap<String, usize> = HashMap::new();
@@ -129,8 +133,8 @@ struct Builder<'a> {
     normals: &'a [Vec3],
     /// Per `v`: the model's last vertex made from it, or `u32::MAX`.
     slot: Vec<u32>,
-    /// The (v, vt, vn) indices of each of the model's vertices.
-    keys: Vec<[i32; 3]>,
+    /// The (v, vt, vn, smoothing tag) of each of the model's vertices.
+    keys: Vec<[i32; 4]>,
     /// Per model vertex: the one made before it from the same `v`, or `u32::MAX`.
     next: Vec<u32>,
     /// The merged mesh.
@@ -155,6 +159,10 @@ struct Builder<'a> {
     asked: Option<(String, usize, usize)>,
     /// The first such `usemtl` that faces followed.
     unknown_material: Option<(String, usize, usize)>,
+    /// The smoothing group in force (0: none; 1 before any `s`).
+    smoothing: i32,
+    /// Faces so far (a face without a smoothing group shares no vertex with another).
+    faces: u32,
 }
 
 impl Builder<'_> {
@@ -188,6 +196,13 @@ impl Builder<'_> {
                 self.asked = (wanted.is_none() && !e.text.is_empty())
                     .then(|| (e.text.clone(), chunk, e.line));
             }
+            EventKind::Smoothing => {
+                // `s off` and `s 0` end smoothing; any other group number (or word) starts one.
+                self.smoothing = match e.text.as_str() {
+                    "off" | "0" => 0,
+                    t => t.parse::<i32>().ok().filter(|&g| g > 0).unwrap_or(1),
+                };
+            }
             EventKind::Library => {
                 if let Some((mut more, map)) = library(&e.text, chunk, e.line) {
                     let offset = materials.len();
@@ -200,17 +215,25 @@ impl Builder<'_> {
 
     /// Adds one face's triangles.
     fn face(&mut self, corners: &[[i32; 3]]) {
-        let a = self.vertex(corners[0]);
+        self.faces = self.faces.wrapping_add(1);
+        // The smoothing tag of a corner without a normal: its group, or, without one, this
+        // face alone (its corners shared only within it).
+        let tag = match self.smoothing {
+            0 => -1 - (self.faces & 0x7fff_ffff) as i32,
+            g => g,
+        };
+        let key = |c: &[i32; 3]| [c[0], c[1], c[2], if c[2] == MISSING { tag } else { 0 }];
+        let a = self.vertex(key(&corners[0]));
         match corners {
             [_] => self.triangle([a; 3]),
             [_, b] => {
-                let b = self.vertex(*b);
+                let b = self.vertex(key(b));
                 self.triangle([a, b, b]);
             }
             [_, b, rest @ ..] => {
-                let mut previous = self.vertex(*b);
+                let mut previous = self.vertex(key(b));
                 for c in rest {
-                    let c = self.vertex(*c);
+                    let c = self.vertex(key(c));
                     self.triangle([a, previous, c]);
                     previous = c;
                 }
@@ -226,7 +249,7 @@ impl Builder<'_> {
     }
 
     /// The model vertex of a corner, made on its first use.
-    fn vertex(&mut self, key: [i32; 3]) -> u32 {
+    fn vertex(&mut self, key: [i32; 4]) -> u32 {
         let v = key[0] as usize;
         let mut i = self.slot[v];
         while i != u32::MAX {

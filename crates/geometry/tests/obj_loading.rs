@@ -382,3 +382,38 @@ fn one_mtllib_may_name_several_libraries_or_one_with_spaces() {
         }
     }
 }
+
+#[test]
+fn smoothing_groups_decide_where_made_normals_are_shared() {
+    // A low pyramid: its faces meet at about 24°, within the crease angle.
+    let pyramid = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 0.3 0\n";
+    let faces = ["f 1 5 2\n", "f 2 5 3\n", "f 3 5 4\n", "f 4 5 1\n"];
+    let load = |groups: [&str; 4]| {
+        let mut text = pyramid.to_string();
+        for (g, f) in groups.iter().zip(faces) {
+            text += g;
+            text += f;
+        }
+        let mesh = load_obj_str(&text, Path::new("p.obj"), Path::new(""))
+            .unwrap()
+            .mesh;
+        // How many normals the apex has.
+        let apex = geometry::Vec3::new(0.0, 0.3, 0.0);
+        let normals = mesh.normals.as_ref().unwrap();
+        let mut at_apex: Vec<_> = (0..mesh.positions.len())
+            .filter(|&i| mesh.positions[i] == apex)
+            .map(|i| normals[i].to_array().map(f32::to_bits))
+            .collect();
+        at_apex.sort();
+        at_apex.dedup();
+        at_apex.len()
+    };
+    // No `s` at all, or one group for all: one smooth normal at the apex.
+    assert_eq!(load(["", "", "", ""]), 1);
+    assert_eq!(load(["s 1\n", "", "", ""]), 1);
+    // `s off`: each face its own (flat); two groups: one each.
+    assert_eq!(load(["s off\n", "", "", ""]), 4);
+    assert_eq!(load(["s 1\n", "", "s 2\n", ""]), 2);
+    assert_eq!(load(["s 1\n", "s 0\n", "s 1\n", ""]), 2);
+    assert_eq!(load(["s 1\n", "s 0\n", "s 2\n", ""]), 3);
+}
