@@ -5,12 +5,13 @@
 //! vertex whose normals lie within θc of its own triangle's (3ds Max's and three.js's rule),
 //! and the vertex is split into one vertex per distinct corner normal. A cube is shaded flat; a
 //! finely tessellated sphere keeps its normals to the bit, and a scan changes only at its few
-//! folds sharper than θc (the Stanford bunny's dark specks there are gone).
+//! folds sharper than θc.
 //!
 //! A vertex needs the per-corner sums only if some triangle's normal lies more than θc/2 from
 //! its vertex normal (otherwise every two lie within θc of each other): that test, over all
 //! triangles in parallel, picks the few vertices worked out corner by corner.
 
+use crate::normals::{corner_angle, face_normal};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -19,21 +20,6 @@ pub const CREASE_DEGREES: f32 = 60.0;
 
 /// Triangles tested per parallel task.
 const TASK: usize = 1 << 14;
-
-/// A triangle's unit normal, as [`crate::normals`] works it out (zero for a triangle without
-/// area).
-fn normal(positions: &[Vec3], tri: &[u32; 3]) -> Vec3 {
-    let p = tri.map(|i| positions[i as usize]);
-    (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
-}
-
-/// A triangle's interior angle at corner k, as [`crate::normals`] works it out.
-fn corner_angle(positions: &[Vec3], tri: &[u32; 3], k: usize) -> f32 {
-    let p = tri.map(|i| positions[i as usize]);
-    let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
-    let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
-    a.dot(b).clamp(-1.0, 1.0).acos()
-}
 
 /// Splits the vertices of `triangles` (which refer to vertices `base..` only, whose angle-weighted
 /// normals `normals` holds) where the triangles around them meet at more than the crease angle:
@@ -118,12 +104,13 @@ pub fn keep_creases(
     let faces: Vec<(Vec3, f32)> = corners
         .par_iter()
         .map(|&(t, k, _)| {
-            let tri = &triangles[t as usize];
-            let n = normal(positions, tri);
+            // The vertex normal's own terms ([`crate::normals`]), so the sums match its bits.
+            let p = triangles[t as usize].map(|i| positions[i as usize]);
+            let n = face_normal(&p);
             let angle = if n == Vec3::ZERO {
                 0.0
             } else {
-                corner_angle(positions, tri, k as usize)
+                corner_angle(&p, k as usize)
             };
             (n, angle)
         })

@@ -1,5 +1,5 @@
 //! MTL texture statements (`map_Kd [options] file`, …, `norm` or `map_Kn` for a normal map) as
-//! plain data: the file (unquoted, `\` read as `/`), resolved against the MTL file's folder,
+//! plain data: the file (unquoted, `\` read as `/`), resolved against the OBJ's folder,
 //! and the options a renderer applies to the lookup. A map at texture coordinates (u, v) is
 //! read at (u·s + o) with `-s` the scale and `-o` the offset (first two numbers of each);
 //! `-clamp on` clamps to [0, 1]² instead of repeating; `-bm` scales a bump map's heights.
@@ -11,8 +11,11 @@ use std::path::{Path, PathBuf};
 /// One MTL map statement's file and options.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TextureRef {
-    /// The image file, resolved against the OBJ's folder.
+    /// The image file, resolved against [`TextureRef::folder`].
     pub path: PathBuf,
+    /// The folder the file name was resolved against (the OBJ's), where a file not at `path`
+    /// is looked for.
+    pub folder: PathBuf,
     /// `-s`: the scale of (u, v).
     pub scale: [f32; 2],
     /// `-o`: the offset of (u, v), after scaling.
@@ -60,6 +63,7 @@ pub fn parse_map(text: &str, dir: &Path) -> Result<TextureRef, String> {
     let words: Vec<&str> = text.split_whitespace().collect();
     let mut map = TextureRef {
         path: PathBuf::new(),
+        folder: dir.to_path_buf(),
         scale: [1.0; 2],
         offset: [0.0; 2],
         clamp: false,

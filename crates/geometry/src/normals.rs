@@ -34,6 +34,21 @@ pub(crate) fn angle_weighted_normals_into(
     });
 }
 
+/// The unit normal of the triangle with corners `p` (zero for one without area).
+#[inline]
+pub(crate) fn face_normal(p: &[Vec3; 3]) -> Vec3 {
+    (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
+}
+
+/// The interior angle at corner k of the triangle with corners `p`: the weight of its normal
+/// at that corner.
+#[inline]
+pub(crate) fn corner_angle(p: &[Vec3; 3], k: usize) -> f32 {
+    let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
+    let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
+    a.dot(b).clamp(-1.0, 1.0).acos()
+}
+
 /// Adds what each triangle gives its corners among the vertices `lo..lo + out.len()`, then
 /// makes each sum unit.
 fn accumulate(positions: &[Vec3], triangles: &[[u32; 3]], out: &mut [Vec3], lo: usize) {
@@ -45,18 +60,14 @@ fn accumulate(positions: &[Vec3], triangles: &[[u32; 3]], out: &mut [Vec3], lo: 
             continue;
         }
         let p = tri.map(|i| positions[i as usize]);
-        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        let n = face_normal(&p);
         if n == Vec3::ZERO {
             continue;
         }
         for k in 0..3 {
-            if !inside(tri[k]) {
-                continue;
+            if inside(tri[k]) {
+                out[tri[k] as usize - lo] += n * corner_angle(&p, k);
             }
-            let a = (p[(k + 1) % 3] - p[k]).normalize_or_zero();
-            let b = (p[(k + 2) % 3] - p[k]).normalize_or_zero();
-            let angle = a.dot(b).clamp(-1.0, 1.0).acos();
-            out[tri[k] as usize - lo] += n * angle;
         }
     }
     out.iter_mut().for_each(|n| *n = n.normalize_or_zero());

@@ -4,10 +4,11 @@
 //! Within a model, each distinct (v, vt, vn) triple of indices is one vertex, numbered in the
 //! order first used (for corners without a `vn`, also by smoothing group: a vertex is not
 //! shared between groups, nor between two faces of `s off` or `s 0`, so made normals are smooth
-//! only within a group; faces before any `s` are group 1); a face of n corners becomes the fan (a, b, c), (a, c, d), …, and a point or
-//! a two-corner line (`l`) a degenerate triangle. A model's normals are its `vn`s (made unit)
-//! when every vertex has one, else angle-weighted; its texture coordinates the `vt`s when every
-//! vertex has one, else zeros.
+//! only within a group; faces before any `s` are group 1); a face of n corners becomes the fan
+//! (a, b, c), (a, c, d), …, and a point or a two-corner line (`l`) a degenerate triangle. A
+//! model's normals are its `vn`s (made unit) when every vertex has one, else angle-weighted with
+//! the edges sharper than the crease angle kept ([`crate::creases`], which appends the vertices
+//! it splits); its texture coordinates the `vt`s when every vertex has one, else zeros.
 
 use crate::creases::keep_creases;
 use crate::mesh::{Group, Mesh};

@@ -196,18 +196,6 @@ fn mesh_of(
         return Err("it has no faces: expected a `face` element with `vertex_indices`".into());
     }
     let mut positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.p)).collect();
-    let mut normals = if !vertex_normals {
-        None
-    } else if vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
-        Some(
-            vertices
-                .iter()
-                .map(|v| Vec3::from_array(v.n.map(|x| x.unwrap_or(0.0))).normalize_or_zero())
-                .collect(),
-        )
-    } else {
-        Some(angle_weighted_normals(&positions, &triangles))
-    };
     let mut uvs: Option<Vec<Vec2>> = vertices
         .iter()
         .all(|v| v.uv.iter().all(Option::is_some))
@@ -217,11 +205,21 @@ fn mesh_of(
                 .map(|v| Vec2::from_array(v.uv.map(|x| x.unwrap_or(0.0))))
                 .collect()
         });
-    let made = vertex_normals && !vertices.iter().all(|v| v.n.iter().all(Option::is_some));
-    if let (true, Some(normals)) = (made, normals.as_mut()) {
+    let normals = if !vertex_normals {
+        None
+    } else if vertices.iter().all(|v| v.n.iter().all(Option::is_some)) {
+        Some(
+            vertices
+                .iter()
+                .map(|v| Vec3::from_array(v.n.map(|x| x.unwrap_or(0.0))).normalize_or_zero())
+                .collect(),
+        )
+    } else {
+        let mut made = angle_weighted_normals(&positions, &triangles);
         // Edges sharper than the crease angle kept: vertices split, appended.
-        keep_creases(&mut positions, normals, uvs.as_mut(), &mut triangles, 0);
-    }
+        keep_creases(&mut positions, &mut made, uvs.as_mut(), &mut triangles, 0);
+        Some(made)
+    };
     let count = triangles.len();
     Ok(Mesh {
         positions,

@@ -56,11 +56,7 @@ pub(crate) fn mtl_maps(
             .as_ref()
             .map_err(|e| format!("{}: {e}", at(keyword)))?;
         let place = at(keyword);
-        let folder = match &m.source {
-            Some(src) => src.path.parent().unwrap_or(std::path::Path::new("")),
-            None => r.path.parent().unwrap_or(std::path::Path::new("")),
-        };
-        let loaded = cache.load_or_warn(&r.path, folder, encoding, &place, warnings);
+        let loaded = cache.load_or_warn(&r.path, &r.folder, encoding, &place, warnings);
         if let Some(texture) = loaded.map_err(|e| format!("{place}: {e}"))? {
             *slot = Some(MapRef {
                 texture,

@@ -68,7 +68,7 @@ impl TextureCache {
     }
 
     /// [`TextureCache::get`] for a map named at `place` (a scene key, or an MTL file and line),
-    /// its file resolved against `folder` (the MTL file's or the scene file's). A file that is
+    /// its file resolved against `folder` (the OBJ's or the scene file's). A file that is
     /// not there is looked for where assets made elsewhere have it ([`found_instead`]), with a
     /// warning saying which file is used; if it is nowhere, `None` with a warning (the material
     /// keeps its constant). The reason where it cannot be read.
@@ -106,11 +106,11 @@ impl TextureCache {
 }
 
 /// Where a map's file that is not at `path` may be, as assets made on another machine name
-/// them (Blender looks for them the same way): the path's components after `folder` (the MTL
-/// or scene file's), each folder and the file matched in any case (names written on Windows or
-/// macOS, whose file systems ignore case); else fewer of its last components, longest first
-/// (an absolute path from the author's machine, `C:/Users/…/textures/wood.png`, found as
-/// `textures/wood.png` or `wood.png` beside the MTL file). `None` when no such file is there.
+/// them (Blender looks for them the same way): the path's components after `folder` (the OBJ's
+/// or scene file's, which names were resolved against), each folder and the file matched in
+/// any case (names written on Windows or macOS, whose file systems ignore case); else fewer of
+/// its last components, longest first (an absolute path from the author's machine,
+/// `C:/Users/…/textures/wood.png`, found as `textures/wood.png` or `wood.png` there). `None` when no such file is there.
 pub(crate) fn found_instead(path: &Path, folder: &Path) -> Option<PathBuf> {
     use std::path::Component;
     let relative = path.strip_prefix(folder).unwrap_or(path);

@@ -329,6 +329,20 @@ fn cross(a: &V3<f32x16>, b: &V3<f32x16>) -> V3<f32x16> {
     ]
 }
 
+/// `d` less its part along `n`: brought into the plane `n` is normal to, lane by lane.
+#[inline(always)]
+fn in_plane(n: &V3<f32x16>, d: &V3<f32x16>) -> V3<f32x16> {
+    v3::sub(d, &v3::scale(n, v3::dot(n, d)))
+}
+
+/// `c` made unit (`n` where it has no length) and turned to `n`'s side.
+#[inline(always)]
+fn unit_beside(c: &V3<f32x16>, n: &V3<f32x16>) -> V3<f32x16> {
+    let unit = v3::normalize_or(c, n);
+    let behind = v3::dot(&unit, n).lt(f32x16::ZERO);
+    v3::select(behind, &v3::neg(&unit), &unit)
+}
+
 /// The shading normals a tangent-space normal map gives, from its RGB `rgb` (the module's
 /// formula).
 fn normal_mapped16(rgb: V3<f32x16>, at: &LaneLookup) -> V3<f32x16> {
@@ -336,21 +350,15 @@ fn normal_mapped16(rgb: V3<f32x16>, at: &LaneLookup) -> V3<f32x16> {
     let (one, two) = (f32x16::ONE, f32x16::splat(2.0));
     let [x, y, z] = rgb.map(|c| c * two - one);
     // T: ∂p/∂u in N's plane, made unit; B: ∂p/∂v in the plane of N and T's normal, made unit.
-    let flat = |d: &V3<f32x16>| v3::sub(d, &v3::scale(n, v3::dot(n, d)));
-    let t = v3::normalize_or(&flat(&at.dpdu), &[f32x16::ZERO; 3]);
-    let side = flat(&at.dpdv);
-    let b = v3::normalize_or(
-        &v3::sub(&side, &v3::scale(&t, v3::dot(&t, &side))),
-        &[f32x16::ZERO; 3],
-    );
+    let none = [f32x16::ZERO; 3];
+    let t = v3::normalize_or(&in_plane(n, &at.dpdu), &none);
+    let b = v3::normalize_or(&in_plane(&t, &in_plane(n, &at.dpdv)), &none);
     let c = v3::add(
         &v3::add(&v3::scale(&t, x), &v3::scale(&b, y)),
         &v3::scale(n, z),
     );
-    let unit = v3::normalize_or(&c, n);
     // A normal turned behind the surface (a map's z below 0) is turned back to N's side.
-    let behind = v3::dot(&unit, n).lt(f32x16::ZERO);
-    v3::select(behind, &v3::neg(&unit), &unit)
+    unit_beside(&c, n)
 }
 
 /// The shading normals after the bump map `b`, whose slopes along s and t are `(ds, dt)` (the
@@ -360,12 +368,7 @@ fn bumped16(b: &MapRef, scale: f32, at: &LaneLookup, (ds, dt): (f32x16, f32x16))
     let dhdv = f32x16::splat(scale * b.scale.y) * dt;
     let n = &at.shading;
     // The frame turned into the shading normal's plane, so that a flat map leaves N as it is.
-    let tangent = |d: &V3<f32x16>, dh: f32x16| {
-        let along = v3::dot(n, d);
-        v3::add(&v3::sub(d, &v3::scale(n, along)), &v3::scale(n, dh))
-    };
+    let tangent = |d: &V3<f32x16>, dh: f32x16| v3::add(&in_plane(n, d), &v3::scale(n, dh));
     let c = cross(&tangent(&at.dpdu, dhdu), &tangent(&at.dpdv, dhdv));
-    let unit = v3::normalize_or(&c, n);
-    let behind = v3::dot(&unit, n).lt(f32x16::ZERO);
-    v3::select(behind, &v3::neg(&unit), &unit)
+    unit_beside(&c, n)
 }
