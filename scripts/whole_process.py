@@ -45,7 +45,8 @@ def povray(mesh, threads, work):
 
 
 def penumbra_scene(mesh, scene, path):
-    """Writes the penumbra scene of POV-Ray's: white, ambient 0.1, diffuse 0.7, Phong 0.3."""
+    """Writes the penumbra scene of POV-Ray's: white, ambient 0.1, diffuse 0.7, Phong 0.3
+    (POV-Ray's ambient is ambient × pigment, so ka = 1 under Ia = 0.1; its phong is V·R)."""
     v = lambda xs: "[" + ", ".join(repr(float(x)) for x in xs) + "]"
     with open(path, "w") as f:
         f.write(f"""ambient = [0.1, 0.1, 0.1]
@@ -59,9 +60,11 @@ width = {scene['width']}
 height = {scene['height']}
 spp = 1
 [materials.white]
+ka = [1, 1, 1]
 kd = [0.7, 0.7, 0.7]
 ks = [0.3, 0.3, 0.3]
 ns = 40
+specular = "phong"
 [[objects]]
 mesh = "{os.path.abspath(mesh)}"
 shading = "flat"

@@ -1,0 +1,397 @@
+//! Another renderer's pictures: POV-Ray 3.7 renders the same triangles, camera, materials and
+//! lights, and its PNG must be penumbra's, pixel for pixel, but for the few pixels where the two
+//! shadow tests disagree on a grazing edge. The models coincide term by term:
+//!
+//! - POV-Ray's `ambient a`, `diffuse d` and `phong p phong_size n` on a pigment C give
+//!   a·C·Ia + d·C·(N·L)·I + p·(V·R)^n·I, the textbook's ka·Ia + kd·(N·L)·I + ks·(V·R)^ns·I
+//!   with ka = a·C, kd = d·C, ks = p (`specular = "phong"`);
+//! - `fade_distance f fade_power 2` is 2 / (1 + (d/f)²), the textbook's 1 / (a0 + a1·d + a2·d²)
+//!   with (a0, a1, a2) = (0.5, 0, 0.5/f²);
+//! - a `spotlight` whose `radius` equals its `falloff` θ, with `tightness` t, is (V_light·V_obj)^t
+//!   inside the cone of half-angle θ and 0 outside: the textbook's spotlight;
+//! - a `parallel` light far away is a directional light.
+//!
+//! POV-Ray is left-handed, so every point is mirrored z → −z in its scene (as
+//! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
+//! installs POV-Ray (`.ci/run`); elsewhere the test runs where `povray` is on the path.
+
+mod common;
+
+use common::{penumbra, stderr};
+use std::fmt::Write;
+use std::path::Path;
+use std::process::Command;
+
+/// A triangle mesh: its vertices and its triangles' vertex indices.
+struct Mesh {
+    v: Vec<[f64; 3]>,
+    f: Vec<[usize; 3]>,
+}
+
+/// A square floor of side 4 at y = 0, facing up.
+fn floor() -> Mesh {
+    Mesh {
+        v: vec![
+            [-2.0, 0.0, -2.0],
+            [2.0, 0.0, -2.0],
+            [2.0, 0.0, 2.0],
+            [-2.0, 0.0, 2.0],
+        ],
+        f: vec![[0, 2, 1], [0, 3, 2]],
+    }
+}
+
+/// A box from `lo` to `hi`.
+fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let v = (0..8)
+        .map(|i| {
+            let pick = |axis: usize| {
+                if i >> axis & 1 == 0 {
+                    lo[axis]
+                } else {
+                    hi[axis]
+                }
+            };
+            [pick(0), pick(1), pick(2)]
+        })
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let f = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    Mesh { v, f }
+}
+
+/// A latitude-longitude sphere of `radius` around `c`: 24 segments, 12 rings.
+fn sphere(c: [f64; 3], radius: f64) -> Mesh {
+    let (segments, rings) = (24, 12);
+    let mut v = vec![[c[0], c[1] + radius, c[2]]];
+    for r in 1..rings {
+        let theta = std::f64::consts::PI * r as f64 / rings as f64;
+        for s in 0..segments {
+            let phi = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
+            v.push([
+                c[0] + radius * theta.sin() * phi.cos(),
+                c[1] + radius * theta.cos(),
+                c[2] + radius * theta.sin() * phi.sin(),
+            ]);
+        }
+    }
+    v.push([c[0], c[1] - radius, c[2]]);
+    let ring = |r: usize, s: usize| 1 + (r - 1) * segments + s % segments;
+    let mut f = Vec::new();
+    for s in 0..segments {
+        f.push([0, ring(1, s + 1), ring(1, s)]);
+        for r in 1..rings - 1 {
+            let (a, b, c2, d) = (
+                ring(r, s),
+                ring(r, s + 1),
+                ring(r + 1, s + 1),
+                ring(r + 1, s),
+            );
+            f.push([a, b, c2]);
+            f.push([a, c2, d]);
+        }
+        f.push([v.len() - 1, ring(rings - 1, s), ring(rings - 1, s + 1)]);
+    }
+    Mesh { v, f }
+}
+
+/// The mesh as an OBJ file.
+fn obj(m: &Mesh) -> String {
+    let mut s = String::new();
+    for p in &m.v {
+        writeln!(s, "v {} {} {}", p[0], p[1], p[2]).unwrap();
+    }
+    for t in &m.f {
+        writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).unwrap();
+    }
+    s
+}
+
+/// A point in POV-Ray's left-handed frame.
+fn pov(p: [f64; 3]) -> String {
+    format!("<{}, {}, {}>", p[0], p[1], -p[2])
+}
+
+/// The mesh as a POV-Ray `mesh2` with `texture` and then any object modifiers (no normals:
+/// flat, as `shading = "flat"`).
+fn mesh2(m: &Mesh, texture: &str) -> String {
+    let points: Vec<String> = m.v.iter().map(|&p| pov(p)).collect();
+    let faces: Vec<String> =
+        m.f.iter()
+            .map(|t| format!("<{}, {}, {}>", t[0], t[1], t[2]))
+            .collect();
+    format!(
+        "mesh2 {{ vertex_vectors {{ {}, {} }} face_indices {{ {}, {} }} {texture} }}\n",
+        points.len(),
+        points.join(", "),
+        faces.len(),
+        faces.join(", ")
+    )
+}
+
+/// One surface: its pigment, and POV-Ray's ambient, diffuse, phong and phong_size.
+struct Finish {
+    pigment: [f64; 3],
+    ambient: f64,
+    diffuse: f64,
+    phong: f64,
+    size: f64,
+}
+
+impl Finish {
+    /// POV-Ray's texture.
+    fn pov(&self) -> String {
+        let c = self.pigment;
+        format!(
+            "texture {{ pigment {{ color rgb <{}, {}, {}> }} finish {{ ambient {} diffuse {} phong {} phong_size {} }} }}",
+            c[0], c[1], c[2], self.ambient, self.diffuse, self.phong, self.size
+        )
+    }
+
+    /// penumbra's material of the same terms.
+    fn toml(&self, name: &str) -> String {
+        let scaled = |k: f64| {
+            let c = self.pigment.map(|x| x * k);
+            format!("[{}, {}, {}]", c[0], c[1], c[2])
+        };
+        format!(
+            "[materials.{name}]\nka = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"phong\"\n",
+            scaled(self.ambient),
+            scaled(self.diffuse),
+            self.size,
+            p = self.phong
+        )
+    }
+}
+
+/// The camera, 160 × 120 with a vertical field of view of 40°.
+const EYE: [f64; 3] = [0.4, 2.2, 5.5];
+const TARGET: [f64; 3] = [0.0, 0.4, 0.0];
+const WIDTH: u32 = 160;
+const HEIGHT: u32 = 120;
+const FOV: f64 = 40.0;
+
+/// The lights: a point light faded with distance, a spotlight, a parallel light.
+const POINT: ([f64; 3], [f64; 3], f64) = ([1.5, 3.0, 2.0], [1.0, 0.9, 0.8], 3.0);
+const SPOT: ([f64; 3], [f64; 3], [f64; 3], f64, f64) = (
+    [-2.0, 3.0, 1.0],
+    [-0.6, 0.0, 0.2],
+    [0.6, 0.8, 1.0],
+    25.0,
+    10.0,
+);
+const SUN: ([f64; 3], [f64; 3]) = ([-0.3, -1.0, -0.5], [0.25, 0.25, 0.2]);
+
+/// Both scene files for `meshes` (each with its surface) in `dir`, casting shadows or not.
+fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool) -> (String, String) {
+    let aspect = f64::from(WIDTH) / f64::from(HEIGHT);
+    let horizontal = 2.0
+        * ((FOV / 2.0).to_radians().tan() * aspect)
+            .atan()
+            .to_degrees();
+    // Objects that cast no shadows: POV-Ray's `shadowless` lights would also drop a spotlight's
+    // cone and the fading (it makes them fill lights), so every object takes `no_shadow`.
+    let no_shadow = if shadows { "" } else { " no_shadow" };
+    let mut p = format!(
+        "#version 3.7;\nglobal_settings {{ assumed_gamma 1.0 ambient_light rgb 1 }}\n\
+         background {{ color rgb 0 }}\n\
+         camera {{ perspective location {} up y right x*{aspect} sky <0, 1, 0> angle {horizontal} look_at {} }}\n",
+        pov(EYE),
+        pov(TARGET)
+    );
+    let (pos, colour, fade) = POINT;
+    writeln!(
+        p,
+        "light_source {{ {} color rgb <{}, {}, {}> fade_distance {fade} fade_power 2 }}",
+        pov(pos),
+        colour[0],
+        colour[1],
+        colour[2]
+    )
+    .unwrap();
+    let (at, aim, colour, angle, tightness) = SPOT;
+    writeln!(
+        p,
+        "light_source {{ {} color rgb <{}, {}, {}> spotlight point_at {} radius {angle} falloff {angle} tightness {tightness} }}",
+        pov(at),
+        colour[0],
+        colour[1],
+        colour[2],
+        pov(aim)
+    )
+    .unwrap();
+    let (dir_, colour) = SUN;
+    let far = dir_.map(|x| -100.0 * x);
+    writeln!(
+        p,
+        "light_source {{ {} color rgb <{}, {}, {}> parallel point_at <0, 0, 0> }}",
+        pov(far),
+        colour[0],
+        colour[1],
+        colour[2]
+    )
+    .unwrap();
+    let v = |x: [f64; 3]| format!("[{}, {}, {}]", x[0], x[1], x[2]);
+    let mut t = format!(
+        "ambient = [1, 1, 1]\n[camera]\neye = {}\ntarget = {}\nup = [0, 1, 0]\nfov = {FOV}\n\
+         [image]\nwidth = {WIDTH}\nheight = {HEIGHT}\nspp = 1\n",
+        v(EYE),
+        v(TARGET)
+    );
+    for (i, (m, finish)) in meshes.iter().enumerate() {
+        let file = dir.join(format!("mesh{i}.obj"));
+        std::fs::write(&file, obj(m)).unwrap();
+        p.push_str(&mesh2(m, &format!("{}{no_shadow}", finish.pov())));
+        t.push_str(&finish.toml(&format!("m{i}")));
+        writeln!(
+            t,
+            "[[objects]]\nmesh = \"{}\"\nshading = \"flat\"\nmaterial = \"m{i}\"",
+            file.display()
+        )
+        .unwrap();
+    }
+    writeln!(
+        t,
+        "[[lights]]\ntype = \"point\"\nposition = {}\ncolor = {}\nattenuation = [0.5, 0, {}]",
+        v(POINT.0),
+        v(POINT.1),
+        0.5 / (POINT.2 * POINT.2)
+    )
+    .unwrap();
+    let axis = [0, 1, 2].map(|k| SPOT.1[k] - SPOT.0[k]);
+    writeln!(
+        t,
+        "[[lights]]\ntype = \"spot\"\nposition = {}\naxis = {}\ncolor = {}\ncutoff = {}\nexponent = {}",
+        v(SPOT.0),
+        v(axis),
+        v(SPOT.2),
+        SPOT.3,
+        SPOT.4
+    )
+    .unwrap();
+    writeln!(
+        t,
+        "[[lights]]\ntype = \"directional\"\ndirection = {}\ncolor = {}",
+        v(SUN.0),
+        v(SUN.1)
+    )
+    .unwrap();
+    (p, t)
+}
+
+/// The scene's surfaces: a grey floor, a red box and a blue ball.
+fn surfaces() -> Vec<(Mesh, Finish)> {
+    let finish = |pigment, ambient, diffuse, phong, size| Finish {
+        pigment,
+        ambient,
+        diffuse,
+        phong,
+        size,
+    };
+    vec![
+        (floor(), finish([0.8, 0.8, 0.8], 0.1, 0.6, 0.0, 40.0)),
+        (
+            cuboid([-1.2, 0.0, -0.6], [-0.4, 0.9, 0.2]),
+            finish([0.9, 0.3, 0.2], 0.1, 0.7, 0.4, 30.0),
+        ),
+        (
+            sphere([0.7, 0.55, 0.3], 0.55),
+            finish([0.2, 0.5, 0.9], 0.1, 0.6, 0.5, 80.0),
+        ),
+    ]
+}
+
+/// Whether POV-Ray is on the path (CI installs it).
+fn povray_found() -> bool {
+    let found = Command::new("povray").arg("--version").output().is_ok();
+    assert!(
+        found || std::env::var_os("CI").is_none(),
+        "CI installs povray"
+    );
+    found
+}
+
+/// The two pictures of the scene, penumbra's and POV-Ray's, as 8-bit RGB.
+fn both(shadows: bool) -> (image::RgbImage, image::RgbImage) {
+    let dir = tempfile::tempdir().unwrap();
+    let (p, t) = scenes(dir.path(), &surfaces(), shadows);
+    let (pov_file, toml) = (dir.path().join("s.pov"), dir.path().join("s.toml"));
+    std::fs::write(&pov_file, p).unwrap();
+    std::fs::write(&toml, t).unwrap();
+    let ours = dir.path().join("penumbra.png");
+    let mut args = vec![
+        "render",
+        toml.to_str().unwrap(),
+        "-q",
+        "-o",
+        ours.to_str().unwrap(),
+    ];
+    if !shadows {
+        args.push("--no-shadows");
+    }
+    let o = penumbra(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = Command::new("povray")
+        .current_dir(dir.path())
+        .args([
+            &format!("+W{WIDTH}"),
+            &format!("+H{HEIGHT}"),
+            "-A",
+            "-D",
+            "+FN",
+            "+WT1",
+            "+Opov.png",
+            "+Is.pov",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read = |f: &str| image::open(dir.path().join(f)).unwrap().to_rgb8();
+    (read("penumbra.png"), read("pov.png"))
+}
+
+/// The pixels whose channels differ by more than one level, the largest difference, and the
+/// pixels lit above the ambient (by some light) in POV-Ray's picture.
+fn differences(a: &image::RgbImage, b: &image::RgbImage) -> (usize, u8, usize) {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (mut off, mut largest, mut bright) = (0, 0, 0);
+    for (x, y) in a.pixels().zip(b.pixels()) {
+        let d = (0..3).map(|c| x[c].abs_diff(y[c])).max().unwrap();
+        off += usize::from(d > 1);
+        largest = largest.max(d);
+        bright += usize::from(y.0.iter().any(|&c| c > 120));
+    }
+    (off, largest, bright)
+}
+
+#[test]
+fn penumbra_paints_povrays_picture_of_the_same_scene() {
+    if !povray_found() {
+        eprintln!("povray not found: skipped");
+        return;
+    }
+    let pixels = (WIDTH * HEIGHT) as usize;
+    for shadows in [true, false] {
+        let (ours, theirs) = both(shadows);
+        let (off, largest, bright) = differences(&ours, &theirs);
+        eprintln!(
+            "shadows {shadows}: {off} of {pixels} pixels off by more than 1, largest {largest}"
+        );
+        // Something is lit: the picture is not a black or ambient frame.
+        assert!(bright > pixels / 4, "{bright} bright pixels");
+        // Without shadows, no pixel may differ by more than a rounding; with them, only the
+        // few where the two shadow tests part on a grazing edge (one such pixel here).
+        let allowed = if shadows { pixels / 1000 } else { 0 };
+        assert!(off <= allowed, "{off} pixels differ (largest {largest})");
+    }
+}
