@@ -425,9 +425,13 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
     }
     let pixels = (WIDTH * HEIGHT) as usize;
     let mut matte = None;
-    // Glass of ior 1.5 is compared at one bounce: with more, about 0.5 % of the pixels (on the
-    // ball's upper rim, where rays inside meet the surface at grazing angles) come out up to
-    // 55 levels darker than POV-Ray's; at ior 1 (no bending) every depth agrees.
+    // Glass of ior 1.5 is compared at one bounce: past it, rays entering the faceted ball's
+    // upper rim are totally reflected inside, and there the two part on purpose. penumbra sends
+    // the transmitted share kt along the mirror direction (the rule: what would have
+    // passed is reflected), POV-Ray the whole light (its `transmit` filters only light that
+    // passes), so its rim is brighter: with only the ball's ambient, 2.40 against 2.19 times
+    // one hit's ambient at two bounces (1 + 0.7·(1 + 1) against 1 + 0.7 + 0.7²), on about
+    // 0.5 % of the pixels. At ior 1 (no bending, no total reflection) every depth agrees.
     let cases = [
         (true, Look::Matte, 5),
         (false, Look::Matte, 5),
