@@ -13,7 +13,10 @@
 //! - `reflection r` is kr = r; a pigment's `transmit t` with `interior { ior n }` is kt = t and
 //!   ior = n, its ambient and diffuse scaled by 1 − t, its shadow filtered by t (as penumbra's
 //!   shadows through glass are by kt);
-//! - `max_trace_level` counts the camera ray as the first level: N is `max_depth` = N − 1.
+//! - `max_trace_level` counts the camera ray as the first level: N is `max_depth` = N − 1;
+//! - a pigment's `image_map` with `interpolate 2` under `uv_mapping` is an MTL material's
+//!   `map_Ka` and `map_Kd` read bilinearly (`textures = "bilinear"`: POV-Ray has no mip-maps),
+//!   sRGB decoded, texel centres at (i + ½)/n, v up the image, repeating.
 //!
 //! POV-Ray is left-handed, so every point is mirrored z → −z in its scene (as
 //! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
@@ -29,6 +32,8 @@ use std::process::Command;
 /// A triangle mesh: its vertices and its triangles' vertex indices.
 struct Mesh {
     v: Vec<[f64; 3]>,
+    /// Texture coordinates per vertex, or none.
+    uv: Vec<[f64; 2]>,
     f: Vec<[usize; 3]>,
 }
 
@@ -41,6 +46,8 @@ fn floor() -> Mesh {
             [2.0, 0.0, 2.0],
             [-2.0, 0.0, 2.0],
         ],
+        // The texture twice across each way (repeating).
+        uv: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]],
         f: vec![[0, 2, 1], [0, 3, 2]],
     }
 }
@@ -71,7 +78,7 @@ fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
         .iter()
         .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
         .collect();
-    Mesh { v, f }
+    Mesh { v, uv: vec![], f }
 }
 
 /// A latitude-longitude sphere of `radius` around `c`: 24 segments, 12 rings.
@@ -106,7 +113,7 @@ fn sphere(c: [f64; 3], radius: f64) -> Mesh {
         }
         f.push([v.len() - 1, ring(rings - 1, s), ring(rings - 1, s + 1)]);
     }
-    Mesh { v, f }
+    Mesh { v, uv: vec![], f }
 }
 
 /// The mesh as an OBJ file.
@@ -115,8 +122,15 @@ fn obj(m: &Mesh) -> String {
     for p in &m.v {
         writeln!(s, "v {} {} {}", p[0], p[1], p[2]).unwrap();
     }
+    for t in &m.uv {
+        writeln!(s, "vt {} {}", t[0], t[1]).unwrap();
+    }
+    let corner = |i: usize| match m.uv.is_empty() {
+        true => format!("{}", i + 1),
+        false => format!("{0}/{0}", i + 1),
+    };
     for t in &m.f {
-        writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).unwrap();
+        writeln!(s, "f {} {} {}", corner(t[0]), corner(t[1]), corner(t[2])).unwrap();
     }
     s
 }
@@ -134,8 +148,26 @@ fn mesh2(m: &Mesh, texture: &str) -> String {
         m.f.iter()
             .map(|t| format!("<{}, {}, {}>", t[0], t[1], t[2]))
             .collect();
+    let uv = match m.uv.is_empty() {
+        true => String::new(),
+        false => {
+            let uv: Vec<String> =
+                m.uv.iter()
+                    .map(|t| format!("<{}, {}>", t[0], t[1]))
+                    .collect();
+            format!("uv_vectors {{ {}, {} }} ", uv.len(), uv.join(", "))
+        }
+    };
+    let uv_indices = match m.uv.is_empty() {
+        true => String::new(),
+        false => format!(
+            "uv_indices {{ {}, {} }} uv_mapping ",
+            faces.len(),
+            faces.join(", ")
+        ),
+    };
     format!(
-        "mesh2 {{ vertex_vectors {{ {}, {} }} face_indices {{ {}, {} }} {texture} }}\n",
+        "mesh2 {{ vertex_vectors {{ {}, {} }} {uv}face_indices {{ {}, {} }} {uv_indices}{texture} }}\n",
         points.len(),
         points.join(", "),
         faces.len(),
@@ -143,10 +175,12 @@ fn mesh2(m: &Mesh, texture: &str) -> String {
     )
 }
 
-/// One surface: its pigment, and POV-Ray's ambient, diffuse, phong, phong_size, reflection,
-/// transmit (the pigment's `rgbt`) and ior (its `interior`).
+/// One surface: its pigment (or [`MAP`], bilinear, where `mapped`), and POV-Ray's ambient,
+/// diffuse, phong, phong_size, reflection, transmit (the pigment's `rgbt`) and ior (its
+/// `interior`).
 struct Finish {
     pigment: [f64; 3],
+    mapped: bool,
     ambient: f64,
     diffuse: f64,
     phong: f64,
@@ -159,6 +193,12 @@ struct Finish {
 impl Finish {
     /// POV-Ray's texture.
     fn pov(&self) -> String {
+        if self.mapped {
+            return format!(
+                "texture {{ pigment {{ image_map {{ png \"{MAP}\" interpolate 2 }} }} finish {{ ambient {} diffuse {} }} }}",
+                self.ambient, self.diffuse
+            );
+        }
         let c = self.pigment;
         format!(
             "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} diffuse {} phong {} phong_size {} reflection {{ {} }} }} }} interior {{ ior {} }}",
@@ -172,6 +212,14 @@ impl Finish {
             self.size,
             self.reflection,
             self.ior
+        )
+    }
+
+    /// The MTL material of a mapped surface: its ambient and diffuse colours times [`MAP`].
+    fn mtl(&self) -> String {
+        let (a, d) = (self.ambient, self.diffuse);
+        format!(
+            "newmtl mapped\nKa {a} {a} {a}\nKd {d} {d} {d}\nKs 0 0 0\nmap_Ka {MAP}\nmap_Kd {MAP}\n"
         )
     }
 
@@ -266,14 +314,23 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
     let v = |x: [f64; 3]| format!("[{}, {}, {}]", x[0], x[1], x[2]);
     let mut t = format!(
         "ambient = [1, 1, 1]\n[camera]\neye = {}\ntarget = {}\nup = [0, 1, 0]\nfov = {FOV}\n\
-         [image]\nwidth = {WIDTH}\nheight = {HEIGHT}\nspp = 1\nmax_depth = {depth}\n",
+         [image]\nwidth = {WIDTH}\nheight = {HEIGHT}\nspp = 1\nmax_depth = {depth}\ntextures = \"bilinear\"\n",
         v(EYE),
         v(TARGET)
     );
     for (i, (m, finish)) in meshes.iter().enumerate() {
         let file = dir.join(format!("mesh{i}.obj"));
-        std::fs::write(&file, obj(m)).unwrap();
         p.push_str(&mesh2(m, &format!("{}{no_shadow}", finish.pov())));
+        if finish.mapped {
+            // The MTL's own material, its maps read bilinearly (POV-Ray has no mip-maps).
+            let (mtl, text) = (format!("mesh{i}.mtl"), obj(m));
+            std::fs::write(dir.join(&mtl), finish.mtl()).unwrap();
+            std::fs::write(&file, format!("mtllib {mtl}\nusemtl mapped\n{text}")).unwrap();
+            let f = file.display();
+            writeln!(t, "[[objects]]\nmesh = \"{f}\"\nshading = \"flat\"").unwrap();
+            continue;
+        }
+        std::fs::write(&file, obj(m)).unwrap();
         t.push_str(&finish.toml(&format!("m{i}")));
         writeln!(
             t,
@@ -321,6 +378,21 @@ enum Look {
     /// The ball lets 0.7 of the light through, with this ior (POV-Ray's `transmit`, penumbra's
     /// kt), its shadow tinted by it.
     Glass(f64),
+    /// The floor's colour is a texture map (POV-Ray's `image_map` with `interpolate 2`, an MTL
+    /// material's `map_Ka` and `map_Kd` read bilinearly), twice across each way.
+    Textured,
+}
+
+/// The texture map's file, written by [`texture`].
+const MAP: &str = "map.png";
+
+/// A 7 × 5 map of uneven colours, written into `dir`.
+fn texture(dir: &Path) {
+    let map = image::RgbImage::from_fn(7, 5, |x, y| {
+        let h = (x * 73 + y * 151 + x * y * 31) % 256;
+        image::Rgb([h as u8, (255 - h * 3 % 256) as u8, (x * 40 + y * 20) as u8])
+    });
+    map.save(dir.join(MAP)).unwrap();
 }
 
 /// The scene's surfaces: a grey floor, a red box and a blue ball, as `look` has them.
@@ -338,13 +410,16 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
         },
         transmit: 0.0,
         ior: 1.0,
+        mapped: false,
     };
     let mut ball = finish([0.2, 0.5, 0.9], 0.1, 0.6, 0.5, 80.0, 0.25);
     if let Look::Glass(ior) = look {
         (ball.transmit, ball.ior) = (0.7, ior);
     }
+    let mut ground = finish([0.8, 0.8, 0.8], 0.1, 0.6, 0.0, 40.0, 0.35);
+    ground.mapped = look == Look::Textured;
     vec![
-        (floor(), finish([0.8, 0.8, 0.8], 0.1, 0.6, 0.0, 40.0, 0.35)),
+        (floor(), ground),
         (
             cuboid([-1.2, 0.0, -0.6], [-0.4, 0.9, 0.2]),
             finish([0.9, 0.3, 0.2], 0.1, 0.7, 0.4, 30.0, 0.0),
@@ -367,6 +442,7 @@ fn povray_found() -> bool {
 /// (POV-Ray counts the camera ray as its first trace level).
 fn both(shadows: bool, look: Look, depth: u32) -> (image::RgbImage, image::RgbImage) {
     let dir = tempfile::tempdir().unwrap();
+    texture(dir.path());
     let (p, t) = scenes(dir.path(), &surfaces(look), shadows, depth);
     let (pov_file, toml) = (dir.path().join("s.pov"), dir.path().join("s.toml"));
     std::fs::write(&pov_file, p).unwrap();
@@ -438,6 +514,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Mirrors, 5),
         (true, Look::Glass(1.0), 5),
         (true, Look::Glass(1.5), 1),
+        (true, Look::Textured, 5),
     ];
     for (shadows, look, depth) in cases {
         let (ours, theirs) = both(shadows, look, depth);
