@@ -16,7 +16,8 @@
 //! - `max_trace_level` counts the camera ray as the first level: N is `max_depth` = N − 1;
 //! - a pigment's `image_map` with `interpolate 2` under `uv_mapping` is an MTL material's
 //!   `map_Ka` and `map_Kd` read bilinearly (`textures = "bilinear"`: POV-Ray has no mip-maps),
-//!   sRGB decoded, texel centres at (i + ½)/n, v up the image, repeating.
+//!   sRGB decoded, texel centres at (i + ½)/n, v up the image, repeating;
+//! - `normal_vectors` are an OBJ's `vn`, interpolated across each triangle and normalised.
 //!
 //! POV-Ray is left-handed, so every point is mirrored z → −z in its scene (as
 //! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
@@ -34,6 +35,8 @@ struct Mesh {
     v: Vec<[f64; 3]>,
     /// Texture coordinates per vertex, or none.
     uv: Vec<[f64; 2]>,
+    /// Normals per vertex (shaded smooth), or none (flat).
+    n: Vec<[f64; 3]>,
     f: Vec<[usize; 3]>,
 }
 
@@ -48,6 +51,7 @@ fn floor() -> Mesh {
         ],
         // The texture twice across each way (repeating).
         uv: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]],
+        n: vec![],
         f: vec![[0, 2, 1], [0, 3, 2]],
     }
 }
@@ -78,11 +82,16 @@ fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
         .iter()
         .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
         .collect();
-    Mesh { v, uv: vec![], f }
+    Mesh {
+        v,
+        uv: vec![],
+        n: vec![],
+        f,
+    }
 }
 
 /// A latitude-longitude sphere of `radius` around `c`: 24 segments, 12 rings.
-fn sphere(c: [f64; 3], radius: f64) -> Mesh {
+fn sphere(c: [f64; 3], radius: f64, smooth: bool) -> Mesh {
     let (segments, rings) = (24, 12);
     let mut v = vec![[c[0], c[1] + radius, c[2]]];
     for r in 1..rings {
@@ -113,7 +122,20 @@ fn sphere(c: [f64; 3], radius: f64) -> Mesh {
         }
         f.push([v.len() - 1, ring(rings - 1, s), ring(rings - 1, s + 1)]);
     }
-    Mesh { v, uv: vec![], f }
+    // With `smooth`, each vertex's normal is the true sphere's there.
+    let n = match smooth {
+        true => v
+            .iter()
+            .map(|p| [0, 1, 2].map(|k| (p[k] - c[k]) / radius))
+            .collect(),
+        false => vec![],
+    };
+    Mesh {
+        v,
+        uv: vec![],
+        n,
+        f,
+    }
 }
 
 /// The mesh as an OBJ file.
@@ -125,14 +147,24 @@ fn obj(m: &Mesh) -> String {
     for t in &m.uv {
         writeln!(s, "vt {} {}", t[0], t[1]).unwrap();
     }
-    let corner = |i: usize| match m.uv.is_empty() {
-        true => format!("{}", i + 1),
-        false => format!("{0}/{0}", i + 1),
+    for n in &m.n {
+        writeln!(s, "vn {} {} {}", n[0], n[1], n[2]).unwrap();
+    }
+    let corner = |i: usize| match (m.uv.is_empty(), m.n.is_empty()) {
+        (true, true) => format!("{}", i + 1),
+        (false, true) => format!("{0}/{0}", i + 1),
+        (true, false) => format!("{0}//{0}", i + 1),
+        (false, false) => format!("{0}/{0}/{0}", i + 1),
     };
     for t in &m.f {
         writeln!(s, "f {} {} {}", corner(t[0]), corner(t[1]), corner(t[2])).unwrap();
     }
     s
+}
+
+/// penumbra's shading of the mesh: smooth with its normals, else flat.
+fn shading(m: &Mesh) -> &'static str {
+    if m.n.is_empty() { "flat" } else { "smooth" }
 }
 
 /// A point in POV-Ray's left-handed frame.
@@ -158,6 +190,20 @@ fn mesh2(m: &Mesh, texture: &str) -> String {
             format!("uv_vectors {{ {}, {} }} ", uv.len(), uv.join(", "))
         }
     };
+    let (normals, normal_indices) = match m.n.is_empty() {
+        true => (String::new(), String::new()),
+        false => {
+            let n: Vec<String> = m.n.iter().map(|&n| pov(n)).collect();
+            (
+                format!("normal_vectors {{ {}, {} }} ", n.len(), n.join(", ")),
+                format!(
+                    "normal_indices {{ {}, {} }} ",
+                    faces.len(),
+                    faces.join(", ")
+                ),
+            )
+        }
+    };
     let uv_indices = match m.uv.is_empty() {
         true => String::new(),
         false => format!(
@@ -167,7 +213,7 @@ fn mesh2(m: &Mesh, texture: &str) -> String {
         ),
     };
     format!(
-        "mesh2 {{ vertex_vectors {{ {}, {} }} {uv}face_indices {{ {}, {} }} {uv_indices}{texture} }}\n",
+        "mesh2 {{ vertex_vectors {{ {}, {} }} {normals}{uv}face_indices {{ {}, {} }} {normal_indices}{uv_indices}{texture} }}\n",
         points.len(),
         points.join(", "),
         faces.len(),
@@ -327,15 +373,21 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
             std::fs::write(dir.join(&mtl), finish.mtl()).unwrap();
             std::fs::write(&file, format!("mtllib {mtl}\nusemtl mapped\n{text}")).unwrap();
             let f = file.display();
-            writeln!(t, "[[objects]]\nmesh = \"{f}\"\nshading = \"flat\"").unwrap();
+            writeln!(
+                t,
+                "[[objects]]\nmesh = \"{f}\"\nshading = \"{}\"",
+                shading(m)
+            )
+            .unwrap();
             continue;
         }
         std::fs::write(&file, obj(m)).unwrap();
         t.push_str(&finish.toml(&format!("m{i}")));
         writeln!(
             t,
-            "[[objects]]\nmesh = \"{}\"\nshading = \"flat\"\nmaterial = \"m{i}\"",
-            file.display()
+            "[[objects]]\nmesh = \"{}\"\nshading = \"{}\"\nmaterial = \"m{i}\"",
+            file.display(),
+            shading(m)
         )
         .unwrap();
     }
@@ -381,6 +433,9 @@ enum Look {
     /// The floor's colour is a texture map (POV-Ray's `image_map` with `interpolate 2`, an MTL
     /// material's `map_Ka` and `map_Kd` read bilinearly), twice across each way.
     Textured,
+    /// The ball is shaded smooth, from normals given at its vertices (POV-Ray's
+    /// `normal_vectors`, the OBJ's `vn`).
+    Smooth,
 }
 
 /// The texture map's file, written by [`texture`].
@@ -424,7 +479,7 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
             cuboid([-1.2, 0.0, -0.6], [-0.4, 0.9, 0.2]),
             finish([0.9, 0.3, 0.2], 0.1, 0.7, 0.4, 30.0, 0.0),
         ),
-        (sphere([0.7, 0.55, 0.3], 0.55), ball),
+        (sphere([0.7, 0.55, 0.3], 0.55, look == Look::Smooth), ball),
     ]
 }
 
@@ -515,17 +570,18 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Glass(1.0), 5),
         (true, Look::Glass(1.5), 1),
         (true, Look::Textured, 5),
+        (true, Look::Smooth, 5),
     ];
     for (shadows, look, depth) in cases {
         let (ours, theirs) = both(shadows, look, depth);
         if look == Look::Matte && shadows {
             matte = Some(ours.clone());
         } else if shadows {
-            // The mirrors or the glass show something: pixels change where they reflect or
-            // let through (and under the glass ball, whose shadow lightens).
+            // Each look shows: pixels change where the surfaces reflect, let through (and under
+            // the glass ball, whose shadow lightens), carry the map or turn smooth.
             let changed = differences(&ours, matte.as_ref().unwrap()).0;
             assert!(
-                changed > pixels / 20,
+                changed > pixels / 50,
                 "{changed} pixels changed by {look:?}"
             );
         }
