@@ -26,6 +26,8 @@
 mod common;
 
 use common::{penumbra, stderr};
+use geometry::primitives;
+use glam::Vec3;
 use std::fmt::Write;
 use std::path::Path;
 use std::process::Command;
@@ -40,101 +42,30 @@ struct Mesh {
     f: Vec<[usize; 3]>,
 }
 
-/// A square floor of side 4 at y = 0, facing up.
-fn floor() -> Mesh {
-    Mesh {
-        v: vec![
-            [-2.0, 0.0, -2.0],
-            [2.0, 0.0, -2.0],
-            [2.0, 0.0, 2.0],
-            [-2.0, 0.0, 2.0],
-        ],
-        // The texture twice across each way (repeating).
-        uv: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]],
-        n: vec![],
-        f: vec![[0, 2, 1], [0, 3, 2]],
-    }
-}
-
-/// A box from `lo` to `hi`.
-fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
-    let v = (0..8)
-        .map(|i| {
-            let pick = |axis: usize| {
-                if i >> axis & 1 == 0 {
-                    lo[axis]
-                } else {
-                    hi[axis]
-                }
-            };
-            [pick(0), pick(1), pick(2)]
-        })
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let f = quads
+/// A generated shape moved to `at`, its texture coordinates (if `uv_scale` is given) scaled,
+/// its normals kept if `smooth`.
+fn placed(m: geometry::Mesh, at: [f64; 3], uv_scale: Option<f64>, smooth: bool) -> Mesh {
+    let v = m
+        .positions
         .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect();
-    Mesh {
-        v,
-        uv: vec![],
-        n: vec![],
-        f,
-    }
-}
-
-/// A latitude-longitude sphere of `radius` around `c`: 24 segments, 12 rings.
-fn sphere(c: [f64; 3], radius: f64, smooth: bool) -> Mesh {
-    let (segments, rings) = (24, 12);
-    let mut v = vec![[c[0], c[1] + radius, c[2]]];
-    for r in 1..rings {
-        let theta = std::f64::consts::PI * r as f64 / rings as f64;
-        for s in 0..segments {
-            let phi = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
-            v.push([
-                c[0] + radius * theta.sin() * phi.cos(),
-                c[1] + radius * theta.cos(),
-                c[2] + radius * theta.sin() * phi.sin(),
-            ]);
-        }
-    }
-    v.push([c[0], c[1] - radius, c[2]]);
-    let ring = |r: usize, s: usize| 1 + (r - 1) * segments + s % segments;
-    let mut f = Vec::new();
-    for s in 0..segments {
-        f.push([0, ring(1, s + 1), ring(1, s)]);
-        for r in 1..rings - 1 {
-            let (a, b, c2, d) = (
-                ring(r, s),
-                ring(r, s + 1),
-                ring(r + 1, s + 1),
-                ring(r + 1, s),
-            );
-            f.push([a, b, c2]);
-            f.push([a, c2, d]);
-        }
-        f.push([v.len() - 1, ring(rings - 1, s), ring(rings - 1, s + 1)]);
-    }
-    // With `smooth`, each vertex's normal is the true sphere's there.
-    let n = match smooth {
-        true => v
-            .iter()
-            .map(|p| [0, 1, 2].map(|k| (p[k] - c[k]) / radius))
-            .collect(),
-        false => vec![],
+        .map(|p| [0, 1, 2].map(|k| f64::from(p[k]) + at[k]));
+    let uv = uv_scale.and_then(|k| {
+        let uvs = m.uvs.as_ref()?;
+        Some(
+            uvs.iter()
+                .map(|t| [f64::from(t.x) * k, f64::from(t.y) * k])
+                .collect(),
+        )
+    });
+    let n = match (smooth, &m.normals) {
+        (true, Some(n)) => n.iter().map(|n| n.to_array().map(f64::from)).collect(),
+        _ => vec![],
     };
     Mesh {
-        v,
-        uv: vec![],
+        v: v.collect(),
+        uv: uv.unwrap_or_default(),
         n,
-        f,
+        f: m.triangles.iter().map(|t| t.map(|i| i as usize)).collect(),
     }
 }
 
@@ -434,7 +365,7 @@ enum Look {
     /// material's `map_Ka` and `map_Kd` read bilinearly), twice across each way.
     Textured,
     /// The ball is shaded smooth, from normals given at its vertices (POV-Ray's
-    /// `normal_vectors`, the OBJ's `vn`).
+    /// `normal_vectors`, the OBJ's `vn`), the true sphere's.
     Smooth,
 }
 
@@ -473,13 +404,25 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
     }
     let mut ground = finish([0.8, 0.8, 0.8], 0.1, 0.6, 0.0, 40.0, 0.35);
     ground.mapped = look == Look::Textured;
+    let ball_mesh = primitives::uv_sphere(0.55, 3);
     vec![
-        (floor(), ground),
         (
-            cuboid([-1.2, 0.0, -0.6], [-0.4, 0.9, 0.2]),
+            placed(primitives::quad(4.0, 4.0), [0.0; 3], Some(2.0), false),
+            ground,
+        ),
+        (
+            placed(
+                primitives::cuboid(Vec3::new(0.8, 0.9, 0.8)),
+                [-0.8, 0.45, -0.2],
+                None,
+                false,
+            ),
             finish([0.9, 0.3, 0.2], 0.1, 0.7, 0.4, 30.0, 0.0),
         ),
-        (sphere([0.7, 0.55, 0.3], 0.55, look == Look::Smooth), ball),
+        (
+            placed(ball_mesh, [0.7, 0.55, 0.3], None, look == Look::Smooth),
+            ball,
+        ),
     ]
 }
 
@@ -556,13 +499,13 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
     }
     let pixels = (WIDTH * HEIGHT) as usize;
     let mut matte = None;
-    // Glass of ior 1.5 is compared at one bounce: past it, rays entering the faceted ball's
+    // Glass of ior 1.5 is compared at one bounce: past it, rays entering the ball's
     // upper rim are totally reflected inside, and there the two part on purpose. penumbra sends
     // the transmitted share kt along the mirror direction (the rule: what would have
     // passed is reflected), POV-Ray the whole light (its `transmit` filters only light that
     // passes), so its rim is brighter: with only the ball's ambient, 2.40 against 2.19 times
     // one hit's ambient at two bounces (1 + 0.7·(1 + 1) against 1 + 0.7 + 0.7²), on about
-    // 0.5 % of the pixels. At ior 1 (no bending, no total reflection) every depth agrees.
+    // 0.3 % of the pixels. At ior 1 (no bending, no total reflection) every depth agrees.
     let cases = [
         (true, Look::Matte, 5),
         (false, Look::Matte, 5),
