@@ -245,8 +245,8 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
         * ((FOV / 2.0).to_radians().tan() * aspect)
             .atan()
             .to_degrees();
-    // Objects that cast no shadows: POV-Ray's `shadowless` lights would also drop a spotlight's
-    // cone and the fading (it makes them fill lights), so every object takes `no_shadow`.
+    // Objects that cast no shadows: a `shadowless` POV-Ray spotlight would also lose its cone
+    // (it lights everywhere, measured; its fading stays), so every object takes `no_shadow`.
     let no_shadow = if shadows { "" } else { " no_shadow" };
     let mut p = format!(
         "#version 3.7;\nglobal_settings {{ assumed_gamma 1.0 ambient_light rgb 1 max_trace_level {} }}\n\
