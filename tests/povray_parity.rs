@@ -6,7 +6,7 @@
 //!   a·C·Ia + d·C·(N·L)·I + p·(V·R)^n·I, the textbook's ka·Ia + kd·(N·L)·I + ks·(V·R)^ns·I
 //!   with ka = a·C, kd = d·C, ks = p (`specular = "phong"`);
 //! - `fade_distance f fade_power 2` is 2 / (1 + (d/f)²), the textbook's 1 / (a0 + a1·d + a2·d²)
-//!   with (a0, a1, a2) = (0.5, 0, 0.5/f²);
+//!   with (a0, a1, a2) = (0.5, 0, 0.5/f²), and `fade_power 1` is (0.5, 0.5/f, 0);
 //! - a `spotlight` whose `radius` equals its `falloff` θ, with `tightness` t, is (V_light·V_obj)^t
 //!   inside the cone of half-angle θ and 0 outside: the textbook's spotlight;
 //! - a `parallel` light far away is a directional light;
@@ -227,14 +227,16 @@ const WIDTH: u32 = 160;
 const HEIGHT: u32 = 120;
 const FOV: f64 = 40.0;
 
-/// The lights: a point light faded with distance, a spotlight, a parallel light.
+/// The lights: a point light faded with the square of distance (its fade distance last), a
+/// spotlight faded linearly (cone half-angle, tightness, fade distance last), a parallel light.
 const POINT: ([f64; 3], [f64; 3], f64) = ([1.5, 3.0, 2.0], [1.0, 0.9, 0.8], 3.0);
-const SPOT: ([f64; 3], [f64; 3], [f64; 3], f64, f64) = (
+const SPOT: ([f64; 3], [f64; 3], [f64; 3], f64, f64, f64) = (
     [-2.0, 3.0, 1.0],
     [-0.6, 0.0, 0.2],
-    [0.6, 0.8, 1.0],
+    [0.9, 1.2, 1.5],
     25.0,
     10.0,
+    2.5,
 );
 const SUN: ([f64; 3], [f64; 3]) = ([-0.3, -1.0, -0.5], [0.25, 0.25, 0.2]);
 
@@ -266,10 +268,10 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
         colour[2]
     )
     .unwrap();
-    let (at, aim, colour, angle, tightness) = SPOT;
+    let (at, aim, colour, angle, tightness, fade) = SPOT;
     writeln!(
         p,
-        "light_source {{ {} color rgb <{}, {}, {}> spotlight point_at {} radius {angle} falloff {angle} tightness {tightness} }}",
+        "light_source {{ {} color rgb <{}, {}, {}> spotlight point_at {} radius {angle} falloff {angle} tightness {tightness} fade_distance {fade} fade_power 1 }}",
         pov(at),
         colour[0],
         colour[1],
@@ -333,12 +335,13 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
     let axis = [0, 1, 2].map(|k| SPOT.1[k] - SPOT.0[k]);
     writeln!(
         t,
-        "[[lights]]\ntype = \"spot\"\nposition = {}\naxis = {}\ncolor = {}\ncutoff = {}\nexponent = {}",
+        "[[lights]]\ntype = \"spot\"\nposition = {}\naxis = {}\ncolor = {}\ncutoff = {}\nexponent = {}\nattenuation = [0.5, {}, 0]",
         v(SPOT.0),
         v(axis),
         v(SPOT.2),
         SPOT.3,
-        SPOT.4
+        SPOT.4,
+        0.5 / SPOT.5
     )
     .unwrap();
     writeln!(
