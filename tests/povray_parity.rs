@@ -4,7 +4,8 @@
 //!
 //! - POV-Ray's `ambient a`, `diffuse d` and `phong p phong_size n` on a pigment C give
 //!   a·C·Ia + d·C·(N·L)·I + p·(V·R)^n·I, the textbook's ka·Ia + kd·(N·L)·I + ks·(V·R)^ns·I
-//!   with ka = a·C, kd = d·C, ks = p (`specular = "phong"`);
+//!   with ka = a·C, kd = d·C, ks = p (`specular = "phong"`); its `specular p roughness 1/n`
+//!   is ks·(N·H)^ns (`"blinn-phong"`);
 //! - `fade_distance f fade_power 2` is 2 / (1 + (d/f)²), the textbook's 1 / (a0 + a1·d + a2·d²)
 //!   with (a0, a1, a2) = (0.5, 0, 0.5/f²), and `fade_power 1` is (0.5, 0.5/f, 0);
 //! - a `spotlight` whose `radius` equals its `falloff` θ, with `tightness` t, is (V_light·V_obj)^t
@@ -162,6 +163,9 @@ struct Finish {
     diffuse: f64,
     phong: f64,
     size: f64,
+    /// The highlight is POV-Ray's `specular` with `roughness` 1/size (Blinn-Phong's
+    /// ks·(N·H)^ns), not its `phong` (ks·(V·R)^ns).
+    blinn: bool,
     reflection: f64,
     transmit: f64,
     ior: f64,
@@ -177,18 +181,13 @@ impl Finish {
             );
         }
         let c = self.pigment;
+        let highlight = match self.blinn {
+            true => format!("specular {} roughness {}", self.phong, 1.0 / self.size),
+            false => format!("phong {} phong_size {}", self.phong, self.size),
+        };
         format!(
-            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} diffuse {} phong {} phong_size {} reflection {{ {} }} }} }} interior {{ ior {} }}",
-            c[0],
-            c[1],
-            c[2],
-            self.transmit,
-            self.ambient,
-            self.diffuse,
-            self.phong,
-            self.size,
-            self.reflection,
-            self.ior
+            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} diffuse {} {highlight} reflection {{ {} }} }} }} interior {{ ior {} }}",
+            c[0], c[1], c[2], self.transmit, self.ambient, self.diffuse, self.reflection, self.ior
         )
     }
 
@@ -208,10 +207,11 @@ impl Finish {
             format!("[{}, {}, {}]", c[0], c[1], c[2])
         };
         format!(
-            "[materials.{name}]\nka = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"phong\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\n",
+            "[materials.{name}]\nka = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\n",
             scaled(self.ambient),
             scaled(self.diffuse),
             self.size,
+            if self.blinn { "blinn-phong" } else { "phong" },
             self.ior,
             p = self.phong,
             r = self.reflection,
@@ -368,7 +368,7 @@ enum Look {
     /// material's `map_Ka` and `map_Kd` read bilinearly), twice across each way.
     Textured,
     /// The ball is shaded smooth, from normals given at its vertices (POV-Ray's
-    /// `normal_vectors`, the OBJ's `vn`), the true sphere's.
+    /// `normal_vectors`, the OBJ's `vn`), the true sphere's, with a Blinn-Phong highlight.
     Smooth,
 }
 
@@ -384,7 +384,8 @@ fn texture(dir: &Path) {
     map.save(dir.join(MAP)).unwrap();
 }
 
-/// The scene's surfaces: a grey floor, a red box and a blue ball, as `look` has them.
+/// The scene's surfaces: a grey floor, a red box (a Blinn-Phong highlight) and a blue ball (a
+/// Phong one), as `look` has them.
 fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
     let finish = |pigment, ambient, diffuse, phong, size, reflection: f64| Finish {
         pigment,
@@ -400,8 +401,10 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
         transmit: 0.0,
         ior: 1.0,
         mapped: false,
+        blinn: false,
     };
     let mut ball = finish([0.2, 0.5, 0.9], 0.1, 0.6, 0.5, 80.0, 0.25);
+    ball.blinn = look == Look::Smooth;
     if let Look::Glass(ior) = look {
         (ball.transmit, ball.ior) = (0.7, ior);
     }
@@ -420,7 +423,10 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
                 None,
                 false,
             ),
-            finish([0.9, 0.3, 0.2], 0.1, 0.7, 0.4, 30.0, 0.0),
+            Finish {
+                blinn: true,
+                ..finish([0.9, 0.3, 0.2], 0.1, 0.7, 0.4, 30.0, 0.0)
+            },
         ),
         (
             placed(ball_mesh, [0.7, 0.55, 0.3], None, look == Look::Smooth),
