@@ -219,6 +219,14 @@ const SHAPES: &[(&str, &str)] = &[
         "size",
     ),
     ("shape = \"rect\"\nsize = [1, 1]\nradius = 1", "radius"),
+    ("shape = \"rect\"\nsize = [1, 1]\ngrid = [0, 3]", "grid"),
+    ("shape = \"rect\"\nsize = [1, 1]\ngrid = [100, 100]", "grid"),
+    (
+        "shape = \"rect\"\nsize = [1, 1]\ngrid = [2, 2]\nsamples = 4",
+        "samples",
+    ),
+    ("shape = \"rect\"\nsize = [1, 1]\ngrid = [2]", "grid"),
+    ("shape = \"sphere\"\nradius = 1\ngrid = [2, 2]", "grid"),
 ];
 
 /// Broken OBJ files, the scene loading each, and the line the message must name.

@@ -18,7 +18,10 @@
 //! - a pigment's `image_map` with `interpolate 2` under `uv_mapping` is an MTL material's
 //!   `map_Ka` and `map_Kd` read bilinearly (`textures = "bilinear"`: POV-Ray has no mip-maps),
 //!   sRGB decoded, texel centres at (i + ½)/n, v up the image, repeating;
-//! - `normal_vectors` are an OBJ's `vn`, interpolated across each triangle and normalised.
+//! - `normal_vectors` are an OBJ's `vn`, interpolated across each triangle and normalised;
+//! - `area_light A, B, 2, 2` without `jitter` is a rect light with `edges = [A, B]` and
+//!   `grid = [2, 2]` (its corners). A larger grid differs by a few levels in the penumbrae:
+//!   POV-Ray weighs its samples by its recursive subdivision, penumbra equally.
 //!
 //! POV-Ray is left-handed, so every point is mirrored z → −z in its scene (as
 //! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
@@ -238,10 +241,19 @@ const SPOT: ([f64; 3], [f64; 3], [f64; 3], f64, f64, f64) = (
     10.0,
     2.5,
 );
+/// The soft light's edges (POV-Ray's `area_light` axes) and samples along each.
+const EDGES: [[f64; 3]; 2] = [[1.6, 0.0, 0.0], [0.0, 0.0, 1.6]];
+const GRID: u32 = 2;
 const SUN: ([f64; 3], [f64; 3]) = ([-0.3, -1.0, -0.5], [0.25, 0.25, 0.2]);
 
 /// Both scene files for `meshes` (each with its surface) in `dir`, casting shadows or not.
-fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (String, String) {
+fn scenes(
+    dir: &Path,
+    meshes: &[(Mesh, Finish)],
+    shadows: bool,
+    depth: u32,
+    soft: bool,
+) -> (String, String) {
     let aspect = f64::from(WIDTH) / f64::from(HEIGHT);
     let horizontal = 2.0
         * ((FOV / 2.0).to_radians().tan() * aspect)
@@ -259,9 +271,18 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
         pov(TARGET)
     );
     let (pos, colour, fade) = POINT;
+    let area = match soft {
+        true => format!(
+            " area_light {}, {}, {n}, {n}",
+            pov(EDGES[0]),
+            pov(EDGES[1]),
+            n = GRID
+        ),
+        false => String::new(),
+    };
     writeln!(
         p,
-        "light_source {{ {} color rgb <{}, {}, {}> fade_distance {fade} fade_power 2 }}",
+        "light_source {{ {} color rgb <{}, {}, {}> fade_distance {fade} fade_power 2{area} }}",
         pov(pos),
         colour[0],
         colour[1],
@@ -332,6 +353,14 @@ fn scenes(dir: &Path, meshes: &[(Mesh, Finish)], shadows: bool, depth: u32) -> (
         0.5 / (POINT.2 * POINT.2)
     )
     .unwrap();
+    if soft {
+        let edges = format!("[{}, {}]", v(EDGES[0]), v(EDGES[1]));
+        writeln!(
+            t,
+            "shape = \"rect\"\nedges = {edges}\ngrid = [{GRID}, {GRID}]"
+        )
+        .unwrap();
+    }
     let axis = [0, 1, 2].map(|k| SPOT.1[k] - SPOT.0[k]);
     writeln!(
         t,
@@ -370,6 +399,9 @@ enum Look {
     /// The ball is shaded smooth, from normals given at its vertices (POV-Ray's
     /// `normal_vectors`, the OBJ's `vn`), the true sphere's, with a Blinn-Phong highlight.
     Smooth,
+    /// The point light is a square of [`GRID`] × [`GRID`] samples along [`EDGES`] (POV-Ray's
+    /// `area_light` without `jitter` or `adaptive`, penumbra's rect with `grid`): soft shadows.
+    Soft,
 }
 
 /// The texture map's file, written by [`texture`].
@@ -450,7 +482,8 @@ fn povray_found() -> bool {
 fn both(shadows: bool, look: Look, depth: u32) -> (image::RgbImage, image::RgbImage) {
     let dir = tempfile::tempdir().unwrap();
     texture(dir.path());
-    let (p, t) = scenes(dir.path(), &surfaces(look), shadows, depth);
+    let soft = look == Look::Soft;
+    let (p, t) = scenes(dir.path(), &surfaces(look), shadows, depth, soft);
     let (pov_file, toml) = (dir.path().join("s.pov"), dir.path().join("s.toml"));
     std::fs::write(&pov_file, p).unwrap();
     std::fs::write(&toml, t).unwrap();
@@ -523,6 +556,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Glass(1.5), 1),
         (true, Look::Textured, 5),
         (true, Look::Smooth, 5),
+        (true, Look::Soft, 5),
     ];
     for (shadows, look, depth) in cases {
         let (ours, theirs) = both(shadows, look, depth);

@@ -11,6 +11,7 @@
 //! | `up` | rect | [0, 1, 0] (or [0, 0, 1] when the normal is vertical) | the direction of the h edge |
 //! | `edges` | rect | | two edge vectors, POV-Ray's `area_light` axes, instead of size, normal and up |
 //! | `samples` | any shape | 16 | shadow rays per point and camera sample |
+//! | `grid` | rect | | [n1, n2] ≥ 1: the samples on a regular grid along the edges, corners included (POV-Ray's `area_light` without `jitter`), instead of `samples` |
 //! | `illumination` | any shape | `"centre"` | `"centre"` or `"shape"` (see `lighting::shape`) |
 
 use crate::scene_file::LightDesc;
@@ -46,6 +47,7 @@ pub(crate) fn area(d: &LightDesc, axis: Option<Vec3>) -> Result<Option<Area>, Li
         (d.up.is_some(), "up"),
         (d.size.is_some(), "size"),
         (d.edges.is_some(), "edges"),
+        (d.grid.is_some(), "grid"),
         (d.samples.is_some(), "samples"),
         (d.illumination.is_some(), "illumination"),
     ];
@@ -63,7 +65,7 @@ pub(crate) fn area(d: &LightDesc, axis: Option<Vec3>) -> Result<Option<Area>, Li
     let allowed: &[&str] = match kind {
         "sphere" => &["radius"],
         "disk" => &["radius", "normal"],
-        "rect" => &["normal", "up", "size", "edges"],
+        "rect" => &["normal", "up", "size", "edges", "grid"],
         other => {
             return Err(err(
                 "shape",
@@ -71,7 +73,7 @@ pub(crate) fn area(d: &LightDesc, axis: Option<Vec3>) -> Result<Option<Area>, Li
             ));
         }
     };
-    for (present, key) in keys.iter().take(5) {
+    for (present, key) in keys.iter().take(6) {
         if *present && !allowed.contains(key) {
             return Err(err(
                 key,
@@ -101,10 +103,36 @@ pub(crate) fn area(d: &LightDesc, axis: Option<Vec3>) -> Result<Option<Area>, Li
             edges: rect_edges(d, normal)?,
         },
     };
+    let samples = match (d.grid, d.samples) {
+        (Some(_), Some(_)) => {
+            return Err(err(
+                "samples",
+                "give a rect either `grid` or `samples`, not both",
+            ));
+        }
+        (Some([n1, n2]), None) if n1 == 0 || n2 == 0 => {
+            return Err(err(
+                "grid",
+                format!("expected [n1, n2] of at least 1 each, found [{n1}, {n2}]"),
+            ));
+        }
+        (Some([n1, n2]), None) if n1.saturating_mul(n2) > lighting::MAX_LIGHT_SAMPLES => {
+            return Err(err(
+                "grid",
+                format!(
+                    "expected at most {} points, found {n1} × {n2}",
+                    lighting::MAX_LIGHT_SAMPLES
+                ),
+            ));
+        }
+        (Some([n1, n2]), None) => n1 * n2,
+        (None, samples) => samples.unwrap_or(DEFAULT_LIGHT_SAMPLES),
+    };
     let area = Area {
         shape,
-        samples: d.samples.unwrap_or(DEFAULT_LIGHT_SAMPLES),
+        samples,
         illumination: illumination(d.illumination.as_deref())?,
+        grid: d.grid,
     };
     area.validated().map(Some)
 }

@@ -67,8 +67,10 @@ impl Hits<'_> {
         index: u32,
         mask: u32,
     ) -> V3<f32x16> {
-        let run = self.sample * area.samples + index;
-        let [u, v] = scrambles.points(run);
+        let [u, v] = match area.grid {
+            Some(grid) => Area::grid_point(grid, index).map(f32x16::splat),
+            None => scrambles.points(self.sample * area.samples + index),
+        };
         let (on, half) = (lane_mask(mask), f32x16::splat(0.5));
         let uv = [on.bitselect(u, half), on.bitselect(v, half)];
         area.points(position, &self.surface.position, uv, mask)

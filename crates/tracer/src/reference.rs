@@ -329,7 +329,10 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
     let n = area.samples;
     let (pixel, sample) = (at.path.pixel, at.path.sample);
     let point = |i: u32| {
-        let u = light_sample(scene.settings.seed, pixel, l as u32, sample * n + i);
+        let u = match area.grid {
+            Some(grid) => lighting::Area::grid_point(grid, i),
+            None => light_sample(scene.settings.seed, pixel, l as u32, sample * n + i),
+        };
         area.point(position, at.hit.position, u)
     };
     let fraction = |c: Vec3| if n == 1 { c } else { c / n as f32 };
@@ -418,6 +421,18 @@ mod tests {
         scene
     }
 
+    /// Every rect light sampled on a 3 × 2 grid instead of its scrambled samples.
+    fn gridded(mut scene: Scene) -> Scene {
+        for sl in &mut scene.lights {
+            if let Some(area) = sl.light.area.as_mut()
+                && matches!(area.shape, lighting::Shape::Rect { .. })
+            {
+                (area.grid, area.samples) = (Some([3, 2]), 6);
+            }
+        }
+        scene
+    }
+
     /// No bounce followed: every surface blocks shadows, glass too.
     fn local_only(mut scene: Scene) -> Scene {
         scene.settings.max_depth = 0;
@@ -440,6 +455,7 @@ mod tests {
             scene("sibenik.toml", 31, 23, 1),
             deepest(scene("cornell-sphere.toml", 13, 11, 1)),
             local_only(scene("globe.toml", 17, 13, 1)),
+            gridded(scene("cornell-box.toml", 23, 19, 2)),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,

@@ -305,6 +305,9 @@ pub struct LightDesc {
     pub edges: Option<[[f32; 3]; 2]>,
     /// Shadow rays per point and camera sample.
     pub samples: Option<u32>,
+    /// A rect's samples as a regular grid of [n1, n2] points along its edges, corners included
+    /// (POV-Ray's `area_light` counts, without `jitter`), instead of `samples`.
+    pub grid: Option<[u32; 2]>,
     /// "centre" (default) or "shape".
     pub illumination: Option<String>,
 }

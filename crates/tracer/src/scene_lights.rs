@@ -82,6 +82,7 @@ pub(crate) fn glowing_light(
         shape: Shape::Triangles(std::sync::Arc::new(triangles)),
         samples: d.samples.unwrap_or(light_shape_keys::DEFAULT_LIGHT_SAMPLES),
         illumination: light_shape_keys::illumination(d.illumination.as_deref())?,
+        grid: None,
     })
 }
 

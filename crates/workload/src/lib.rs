@@ -292,6 +292,7 @@ impl PeerSetup {
             },
             samples: SOFT_SAMPLES,
             illumination: Illumination::Centre,
+            grid: None,
         }
     }
 
