@@ -159,8 +159,30 @@ impl Area {
         [at(index % n1, n1), at(index / n1 % n2, n2)]
     }
 
-    /// Checks the shape's sizes and directions (naming the key) and normalises the normal.
+    /// Checks the shape's sizes and directions (naming the key) and normalises the normal; a
+    /// grid must have at least one point along each edge, as many as `samples` in all, and
+    /// belong to a rect.
     pub fn validated(mut self) -> Result<Self, LightingError> {
+        if let Some([n1, n2]) = self.grid {
+            let (points, max) = (u64::from(n1) * u64::from(n2), u64::from(MAX_LIGHT_SAMPLES));
+            let problem = if !matches!(self.shape, Shape::Rect { .. }) {
+                Some("a grid applies to a rect light only".to_string())
+            } else if n1 == 0 || n2 == 0 || points > max {
+                Some(format!(
+                    "expected [n1, n2] of at least 1 each and at most {max} points, found [{n1}, {n2}]"
+                ))
+            } else if points != u64::from(self.samples) {
+                Some(format!(
+                    "a {n1} × {n2} grid has {points} samples, not {}",
+                    self.samples
+                ))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return Err(LightingError::new("grid", problem));
+            }
+        }
         if !(1..=MAX_LIGHT_SAMPLES).contains(&self.samples) {
             return Err(LightingError::new(
                 "samples",
@@ -440,6 +462,32 @@ mod tests {
         let n = grid(64).filter(|&[u, v]| t.sample(u, v).x < 5.0).count();
         assert!((n as f32 / 4096.0 - 0.25).abs() < 0.01, "{n}");
         assert!(Triangles::new(vec![[Vec3::ZERO; 3]]).is_err());
+    }
+
+    #[test]
+    fn a_grid_is_checked_against_its_shape_and_samples() {
+        let rect = Shape::Rect {
+            edges: [Vec3::X, Vec3::Z],
+        };
+        let area = |shape, samples, grid| {
+            Area {
+                shape,
+                samples,
+                illumination: Illumination::Centre,
+                grid: Some(grid),
+            }
+            .validated()
+        };
+        assert!(area(rect.clone(), 6, [3, 2]).is_ok());
+        for (shape, samples, grid) in [
+            (rect.clone(), 0, [0, 3]),
+            (rect.clone(), 6, [2, 2]),
+            (rect.clone(), u32::MAX, [100_000, 100_000]),
+            (Shape::Sphere { radius: 1.0 }, 4, [2, 2]),
+        ] {
+            let e = area(shape, samples, grid).unwrap_err();
+            assert_eq!(e.field, "grid", "{e:?}");
+        }
     }
 
     #[test]

@@ -103,6 +103,7 @@ pub(crate) fn area(d: &LightDesc, axis: Option<Vec3>) -> Result<Option<Area>, Li
             edges: rect_edges(d, normal)?,
         },
     };
+    // A grid's points are its samples (`Area::validated` checks the grid itself).
     let samples = match (d.grid, d.samples) {
         (Some(_), Some(_)) => {
             return Err(err(
@@ -110,22 +111,7 @@ pub(crate) fn area(d: &LightDesc, axis: Option<Vec3>) -> Result<Option<Area>, Li
                 "give a rect either `grid` or `samples`, not both",
             ));
         }
-        (Some([n1, n2]), None) if n1 == 0 || n2 == 0 => {
-            return Err(err(
-                "grid",
-                format!("expected [n1, n2] of at least 1 each, found [{n1}, {n2}]"),
-            ));
-        }
-        (Some([n1, n2]), None) if n1.saturating_mul(n2) > lighting::MAX_LIGHT_SAMPLES => {
-            return Err(err(
-                "grid",
-                format!(
-                    "expected at most {} points, found {n1} × {n2}",
-                    lighting::MAX_LIGHT_SAMPLES
-                ),
-            ));
-        }
-        (Some([n1, n2]), None) => n1 * n2,
+        (Some([n1, n2]), None) => n1.saturating_mul(n2),
         (None, samples) => samples.unwrap_or(DEFAULT_LIGHT_SAMPLES),
     };
     let area = Area {
