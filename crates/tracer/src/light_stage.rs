@@ -39,6 +39,14 @@ pub(crate) struct Hits<'a> {
     pub sample: u32,
 }
 
+/// Where a shaped light's sample points of [0, 1)² come from.
+enum Pattern {
+    /// A rect's grid ([`Area::grid_point`]), the same in every lane.
+    Grid([u32; 2]),
+    /// Each lane's scrambles of the light's sequence.
+    Scrambled(LightScrambles),
+}
+
 impl Hits<'_> {
     /// A light's terms for `incident` at the hits, weighted by the rays' weights.
     #[inline(always)]
@@ -50,26 +58,30 @@ impl Hits<'_> {
         }
     }
 
-    /// Each lane's scrambles of light `l`'s samples, gathered for sixteen points at once.
-    fn scrambles(&self, l: usize) -> LightScrambles {
+    /// Where light `l`'s sample points come from at the hits: its grid, the same for every
+    /// lane, or each lane's scrambles of the light's sequence, gathered for sixteen at once.
+    fn pattern(&self, area: &Area, l: usize) -> Pattern {
+        if let Some(grid) = area.grid {
+            return Pattern::Grid(grid);
+        }
         let each = std::array::from_fn(|k| LightScramble::new(self.seed, self.pixel[k], l as u32));
-        LightScrambles::new(&each)
+        Pattern::Scrambled(LightScrambles::new(&each))
     }
 
     /// Sample `index` of the light's shape around `position`, in the lanes of `mask`: each
-    /// lane's point of [0, 1)² from its scramble (½, ½ in the other lanes), the sixteen shape
-    /// points at once.
+    /// lane's point of [0, 1)² from the light's `pattern` (½, ½ in the other lanes), the
+    /// sixteen shape points at once.
     fn points(
         &self,
         area: &Area,
         position: Vec3,
-        scrambles: &LightScrambles,
+        pattern: &Pattern,
         index: u32,
         mask: u32,
     ) -> V3<f32x16> {
-        let [u, v] = match area.grid {
-            Some(grid) => Area::grid_point(grid, index).map(f32x16::splat),
-            None => scrambles.points(self.sample * area.samples + index),
+        let [u, v] = match pattern {
+            Pattern::Grid(grid) => Area::grid_point(*grid, index).map(f32x16::splat),
+            Pattern::Scrambled(s) => s.points(self.sample * area.samples + index),
         };
         let (on, half) = (lane_mask(mask), f32x16::splat(0.5));
         let uv = [on.bitselect(u, half), on.bitselect(v, half)];
@@ -113,21 +125,21 @@ impl LightWork<'_> {
                 let centre = v3::splat(area.centre(position));
                 let incident = light.incidence_from(&centre, p);
                 let (t, lit, traced) = self.unshadowed::<ALL>(&incident, hits, cast);
-                let scrambles = hits.scrambles(l);
+                let pattern = hits.pattern(area, l);
                 for i in 0..n {
                     let batch = self.shadows.push();
                     fill(batch, (l, i, n, Illumination::Centre), (lit, traced), &t);
                     if traced != 0 {
-                        let q = hits.points(area, position, &scrambles, i, traced);
+                        let q = hits.points(area, position, &pattern, i, traced);
                         aim(batch, hits, &light.incidence_from(&q, p));
                     }
                 }
             }
             Illumination::Shape => {
                 let mut sum = NO_TERMS;
-                let scrambles = hits.scrambles(l);
+                let pattern = hits.pattern(area, l);
                 for i in 0..n {
-                    let q = hits.points(area, position, &scrambles, i, hits.found);
+                    let q = hits.points(area, position, &pattern, i, hits.found);
                     let incident = light.incidence_from(&q, p);
                     let lit = f32x16::bits(incident.arrives) & hits.found;
                     let t = hits.terms(&incident);
