@@ -241,19 +241,16 @@ const SPOT: ([f64; 3], [f64; 3], [f64; 3], f64, f64, f64) = (
     10.0,
     2.5,
 );
+const SUN: ([f64; 3], [f64; 3]) = ([-0.3, -1.0, -0.5], [0.25, 0.25, 0.2]);
+
 /// The soft light's edges (POV-Ray's `area_light` axes) and samples along each.
 const EDGES: [[f64; 3]; 2] = [[1.6, 0.0, 0.0], [0.0, 0.0, 1.6]];
 const GRID: u32 = 2;
-const SUN: ([f64; 3], [f64; 3]) = ([-0.3, -1.0, -0.5], [0.25, 0.25, 0.2]);
 
-/// Both scene files for `meshes` (each with its surface) in `dir`, casting shadows or not.
-fn scenes(
-    dir: &Path,
-    meshes: &[(Mesh, Finish)],
-    shadows: bool,
-    depth: u32,
-    soft: bool,
-) -> (String, String) {
+/// Both scene files of `look`'s surfaces (and, for [`Look::Soft`], its area light) in `dir`,
+/// casting shadows or not, with `depth` bounces.
+fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String) {
+    let (meshes, soft) = (surfaces(look), look == Look::Soft);
     let aspect = f64::from(WIDTH) / f64::from(HEIGHT);
     let horizontal = 2.0
         * ((FOV / 2.0).to_radians().tan() * aspect)
@@ -482,8 +479,7 @@ fn povray_found() -> bool {
 fn both(shadows: bool, look: Look, depth: u32) -> (image::RgbImage, image::RgbImage) {
     let dir = tempfile::tempdir().unwrap();
     texture(dir.path());
-    let soft = look == Look::Soft;
-    let (p, t) = scenes(dir.path(), &surfaces(look), shadows, depth, soft);
+    let (p, t) = scenes(dir.path(), look, shadows, depth);
     let (pov_file, toml) = (dir.path().join("s.pov"), dir.path().join("s.toml"));
     std::fs::write(&pov_file, p).unwrap();
     std::fs::write(&toml, t).unwrap();
@@ -545,9 +541,9 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
     // upper rim are totally reflected inside, and there the two part on purpose. penumbra sends
     // the transmitted share kt along the mirror direction (the rule: what would have
     // passed is reflected), POV-Ray the whole light (its `transmit` filters only light that
-    // passes), so its rim is brighter: with only the ball's ambient, 2.40 against 2.19 times
-    // one hit's ambient at two bounces (1 + 0.7·(1 + 1) against 1 + 0.7 + 0.7²), on about
-    // 0.3 % of the pixels. At ior 1 (no bending, no total reflection) every depth agrees.
+    // passes), so its rim is brighter: with only the ball's ambient at two bounces, its 8-bit
+    // pixels came out 2.40 and 2.20 times one hit's ambient, the rules' 1 + 0.7·(1 + 1) and
+    // 1 + 0.7 + 0.7² = 2.19, on about 0.3 % of the pixels. At ior 1 (no bending, no total reflection) every depth agrees.
     let cases = [
         (true, Look::Matte, 5),
         (false, Look::Matte, 5),
@@ -564,7 +560,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
             matte = Some(ours.clone());
         } else if shadows {
             // Each look shows: pixels change where the surfaces reflect, let through (and under
-            // the glass ball, whose shadow lightens), carry the map or turn smooth.
+            // the glass ball, whose shadow lightens), carry the map, turn smooth or soften.
             let changed = differences(&ours, matte.as_ref().unwrap()).0;
             assert!(
                 changed > pixels / 50,
