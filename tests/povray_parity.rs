@@ -19,9 +19,10 @@
 //!   `map_Ka` and `map_Kd` read bilinearly (`textures = "bilinear"`: POV-Ray has no mip-maps),
 //!   sRGB decoded, texel centres at (i + ½)/n, v up the image, repeating;
 //! - `normal_vectors` are an OBJ's `vn`, interpolated across each triangle and normalised;
-//! - `area_light A, B, 2, 2` without `jitter` is a rect light with `edges = [A, B]` and
-//!   `grid = [2, 2]` (its corners). A larger grid differs by a few levels in the penumbrae:
-//!   POV-Ray weighs its samples by its recursive subdivision, penumbra equally.
+//! - `area_light A, B, n1, n2` without `jitter` or `adaptive` is a rect light with
+//!   `edges = [A, B]` and `grid = [n1, n2]`: the same points, corners included, weighed as
+//!   POV-Ray's recursive quarters weigh them (`lighting::Area::grid_weight`; on a grid of 5 the
+//!   middle points weigh twice the edges').
 //!
 //! POV-Ray is left-handed, so every point is mirrored z → −z in its scene (as
 //! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
@@ -243,14 +244,17 @@ const SPOT: ([f64; 3], [f64; 3], [f64; 3], f64, f64, f64) = (
 );
 const SUN: ([f64; 3], [f64; 3]) = ([-0.3, -1.0, -0.5], [0.25, 0.25, 0.2]);
 
-/// The soft light's edges (POV-Ray's `area_light` axes) and samples along each.
+/// The soft light's edges (POV-Ray's `area_light` axes).
 const EDGES: [[f64; 3]; 2] = [[1.6, 0.0, 0.0], [0.0, 0.0, 1.6]];
-const GRID: u32 = 2;
 
 /// Both scene files of `look`'s surfaces (and, for [`Look::Soft`], its area light) in `dir`,
 /// casting shadows or not, with `depth` bounces.
 fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String) {
-    let (meshes, soft) = (surfaces(look), look == Look::Soft);
+    let meshes = surfaces(look);
+    let soft = match look {
+        Look::Soft(n) => Some(n),
+        _ => None,
+    };
     let aspect = f64::from(WIDTH) / f64::from(HEIGHT);
     let horizontal = 2.0
         * ((FOV / 2.0).to_radians().tan() * aspect)
@@ -269,13 +273,8 @@ fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String)
     );
     let (pos, colour, fade) = POINT;
     let area = match soft {
-        true => format!(
-            " area_light {}, {}, {n}, {n}",
-            pov(EDGES[0]),
-            pov(EDGES[1]),
-            n = GRID
-        ),
-        false => String::new(),
+        Some(n) => format!(" area_light {}, {}, {n}, {n}", pov(EDGES[0]), pov(EDGES[1])),
+        None => String::new(),
     };
     writeln!(
         p,
@@ -350,13 +349,9 @@ fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String)
         0.5 / (POINT.2 * POINT.2)
     )
     .unwrap();
-    if soft {
+    if let Some(n) = soft {
         let edges = format!("[{}, {}]", v(EDGES[0]), v(EDGES[1]));
-        writeln!(
-            t,
-            "shape = \"rect\"\nedges = {edges}\ngrid = [{GRID}, {GRID}]"
-        )
-        .unwrap();
+        writeln!(t, "shape = \"rect\"\nedges = {edges}\ngrid = [{n}, {n}]").unwrap();
     }
     let axis = [0, 1, 2].map(|k| SPOT.1[k] - SPOT.0[k]);
     writeln!(
@@ -396,9 +391,9 @@ enum Look {
     /// The ball is shaded smooth, from normals given at its vertices (POV-Ray's
     /// `normal_vectors`, the OBJ's `vn`), the true sphere's, with a Blinn-Phong highlight.
     Smooth,
-    /// The point light is a square of [`GRID`] × [`GRID`] samples along [`EDGES`] (POV-Ray's
-    /// `area_light` without `jitter` or `adaptive`, penumbra's rect with `grid`): soft shadows.
-    Soft,
+    /// The point light is a square of n × n samples along [`EDGES`] (POV-Ray's `area_light`
+    /// without `jitter` or `adaptive`, penumbra's rect with `grid`): soft shadows.
+    Soft(u32),
 }
 
 /// The texture map's file, written by [`texture`].
@@ -552,7 +547,8 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Glass(1.5), 1),
         (true, Look::Textured, 5),
         (true, Look::Smooth, 5),
-        (true, Look::Soft, 5),
+        (true, Look::Soft(2), 5),
+        (true, Look::Soft(5), 5),
     ];
     for (shadows, look, depth) in cases {
         let (ours, theirs) = both(shadows, look, depth);

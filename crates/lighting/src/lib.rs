@@ -16,6 +16,7 @@
 
 mod attenuation;
 mod error;
+mod grid;
 mod light;
 mod material;
 mod opengl;

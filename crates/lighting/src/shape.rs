@@ -140,25 +140,12 @@ pub struct Area {
     /// Where the terms come from.
     pub illumination: Illumination,
     /// A rect's samples on a regular grid of n1 × n2 points along its edges, corners included
-    /// (POV-Ray's `area_light` without `jitter`), the same for every pixel; `None`: scrambled
-    /// per pixel.
+    /// (POV-Ray's `area_light` without `jitter`), the same for every pixel, weighted as POV-Ray
+    /// weighs them ([`crate::grid`]); `None`: scrambled per pixel.
     pub grid: Option<[u32; 2]>,
 }
 
 impl Area {
-    /// The (u, v) ∈ [0, 1]² of sample `index` on the grid n1 × n2: (i/(n1 − 1), j/(n2 − 1)) for
-    /// index = j·n1 + i, the middle along an edge of one point.
-    pub fn grid_point([n1, n2]: [u32; 2], index: u32) -> [f32; 2] {
-        let at = |k: u32, n: u32| {
-            if n > 1 {
-                k as f32 / (n - 1) as f32
-            } else {
-                0.5
-            }
-        };
-        [at(index % n1, n1), at(index / n1 % n2, n2)]
-    }
-
     /// Checks the shape's sizes and directions (naming the key) and normalises the normal; a
     /// grid must have at least one point along each edge, as many as `samples` in all, and
     /// belong to a rect.
@@ -369,19 +356,6 @@ mod tests {
                 ((i / n) as f32 + 0.5) / n as f32,
             ]
         })
-    }
-
-    #[test]
-    fn a_grid_spans_the_rect_corner_to_corner_row_by_row() {
-        let g = |n, i| Area::grid_point(n, i);
-        assert_eq!(g([2, 2], 0), [0.0, 0.0]);
-        assert_eq!(g([2, 2], 1), [1.0, 0.0]);
-        assert_eq!(g([2, 2], 2), [0.0, 1.0]);
-        assert_eq!(g([2, 2], 3), [1.0, 1.0]);
-        assert_eq!(g([5, 3], 7), [0.5, 0.5]);
-        assert_eq!(g([5, 3], 14), [1.0, 1.0]);
-        // One point along an edge sits in its middle.
-        assert_eq!(g([1, 3], 2), [0.5, 1.0]);
     }
 
     #[test]

@@ -84,6 +84,9 @@ pub(crate) struct ShadowBatch {
     pub index: u32,
     /// The light's samples per point.
     pub samples: u32,
+    /// The sample's weight relative to the samples' mean: 1, or a grid point's
+    /// ([`lighting::Area::grid_weight`]).
+    pub weight: f32,
     /// Where the light's terms come from.
     pub mode: Illumination,
     /// Lanes the light arrives at: their contribution counts, shadowed or not.
@@ -104,6 +107,7 @@ impl ShadowBatch {
         light: 0,
         index: 0,
         samples: 1,
+        weight: 1.0,
         mode: Illumination::Centre,
         lit: 0,
         traced: 0,

@@ -2,7 +2,8 @@
 //! terms at a batch's hits and one [`ShadowBatch`] queued with the contribution each lane adds
 //! if its shadow ray comes back clear. A point light is one sample at its position. A shaped
 //! light ([`lighting::Area`]) takes `samples` points of its shape per lane, placed by
-//! [`crate::sampler::light_sample`]:
+//! [`crate::sampler::light_sample`] (or a rect's grid, its points weighed as POV-Ray weighs
+//! them, [`lighting::Area::grid_weight`]):
 //!
 //! - `centre` illumination: the terms are the point light's at the centre (so the unshadowed
 //!   parts are the same bits as the point light's), every sample's batch carrying them, and the
@@ -45,6 +46,17 @@ enum Pattern {
     Grid([u32; 2]),
     /// Each lane's scrambles of the light's sequence.
     Scrambled(LightScrambles),
+}
+
+impl Pattern {
+    /// Sample `index`'s weight relative to the samples' mean: a grid point's
+    /// ([`Area::grid_weight`]), 1 for scrambled samples.
+    fn weight(&self, index: u32) -> f32 {
+        match self {
+            Pattern::Grid(grid) => Area::grid_weight(*grid, index),
+            Pattern::Scrambled(_) => 1.0,
+        }
+    }
 }
 
 impl Hits<'_> {
@@ -114,7 +126,12 @@ impl LightWork<'_> {
                 let incident = light.incidence(p);
                 let (t, lit, traced) = self.unshadowed::<ALL>(&incident, hits, cast);
                 let batch = self.shadows.push();
-                fill(batch, (l, 0, 1, Illumination::Centre), (lit, traced), &t);
+                fill(
+                    batch,
+                    (l, 0, 1, 1.0, Illumination::Centre),
+                    (lit, traced),
+                    &t,
+                );
                 aim(batch, hits, &incident);
                 return;
             }
@@ -128,7 +145,8 @@ impl LightWork<'_> {
                 let pattern = hits.pattern(area, l);
                 for i in 0..n {
                     let batch = self.shadows.push();
-                    fill(batch, (l, i, n, Illumination::Centre), (lit, traced), &t);
+                    let w = pattern.weight(i);
+                    fill(batch, (l, i, n, w, Illumination::Centre), (lit, traced), &t);
                     if traced != 0 {
                         let q = hits.points(area, position, &pattern, i, traced);
                         aim(batch, hits, &light.incidence_from(&q, p));
@@ -142,11 +160,13 @@ impl LightWork<'_> {
                     let q = hits.points(area, position, &pattern, i, hits.found);
                     let incident = light.incidence_from(&q, p);
                     let lit = f32x16::bits(incident.arrives) & hits.found;
-                    let t = hits.terms(&incident);
+                    // Each sample's terms carry its weight (1 but on some grids).
+                    let w = pattern.weight(i);
+                    let t = weighted(&hits.terms(&incident), w);
                     add_terms(&mut sum, &masked(lit, &t));
                     let traced = traced_lanes(cast, &t, lit);
                     let batch = self.shadows.push();
-                    fill(batch, (l, i, n, Illumination::Shape), (lit, traced), &t);
+                    fill(batch, (l, i, n, w, Illumination::Shape), (lit, traced), &t);
                     aim(batch, hits, &incident);
                 }
                 self.add_unshadowed::<ALL>(&mean_of(&sum, n));
@@ -229,15 +249,25 @@ pub(crate) fn mean_of(sum: &Terms<f32x16>, n: u32) -> Terms<f32x16> {
     }
 }
 
-/// A batch's light, sample index, sample count and mode; its lanes; its contribution.
+/// The terms times a sample's weight `w`.
+#[inline(always)]
+fn weighted(t: &Terms<f32x16>, w: f32) -> Terms<f32x16> {
+    let w = f32x16::splat(w);
+    Terms {
+        diffuse: v3::scale(&t.diffuse, w),
+        specular: v3::scale(&t.specular, w),
+    }
+}
+
+/// A batch's light, sample index, sample count, weight and mode; its lanes; its contribution.
 #[inline(always)]
 fn fill(
     b: &mut ShadowBatch,
-    (light, index, samples, mode): (usize, u32, u32, Illumination),
+    (light, index, samples, weight, mode): (usize, u32, u32, f32, Illumination),
     (lit, traced): (u32, u32),
     t: &Terms<f32x16>,
 ) {
-    (b.light, b.index, b.samples, b.mode) = (light, index, samples, mode);
+    (b.light, b.index, b.samples, b.weight, b.mode) = (light, index, samples, weight, mode);
     (b.lit, b.traced) = (lit, traced);
     (b.diffuse, b.specular) = (t.diffuse, t.specular);
 }

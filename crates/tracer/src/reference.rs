@@ -335,6 +335,8 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
         };
         area.point(position, at.hit.position, u)
     };
+    // Sample i's weight relative to the mean: a grid point's, else 1.
+    let weight = |i: u32| area.grid.map_or(1.0, |g| lighting::Area::grid_weight(g, i));
     let fraction = |c: Vec3| if n == 1 { c } else { c / n as f32 };
     match area.illumination {
         Illumination::Centre => {
@@ -345,7 +347,7 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
             let cast = sl.shadows && (t.diffuse + t.specular).max_element() > 0.0;
             let mut reached = Vec3::ZERO;
             for i in 0..n {
-                reached += if cast {
+                let through = if cast {
                     let q = point(i).to_array();
                     let p = at.hit.position.to_array();
                     let d = sl.light.prepare().incidence_from::<f32>(&q, &p);
@@ -353,6 +355,7 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
                 } else {
                     Vec3::ONE
                 };
+                reached += through * weight(i);
             }
             let f = fraction(reached);
             let shadowed = LightTerms {
@@ -368,14 +371,16 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
         Illumination::Shape => {
             let (mut lit, mut clear, mut reached) = (none, none, Vec3::ZERO);
             for i in 0..n {
+                let w = weight(i);
                 match sample_from(scene, sl, at, point(i)) {
-                    None => reached += Vec3::ONE,
+                    None => reached += Vec3::ONE * w,
                     Some((t, through)) => {
-                        lit.diffuse += t.diffuse;
-                        lit.specular += t.specular;
-                        clear.diffuse += t.diffuse * through;
-                        clear.specular += t.specular * through;
-                        reached += through;
+                        let (d, s) = (t.diffuse * w, t.specular * w);
+                        lit.diffuse += d;
+                        lit.specular += s;
+                        clear.diffuse += d * through;
+                        clear.specular += s * through;
+                        reached += through * w;
                     }
                 }
             }
@@ -421,13 +426,15 @@ mod tests {
         scene
     }
 
-    /// Every rect light sampled on a 3 × 2 grid instead of its scrambled samples.
-    fn gridded(mut scene: Scene) -> Scene {
+    /// Every rect light sampled on an n1 × n2 grid instead of its scrambled samples (weighted
+    /// unless both are powers of two), its terms from `illumination`.
+    fn gridded(mut scene: Scene, [n1, n2]: [u32; 2], illumination: Illumination) -> Scene {
         for sl in &mut scene.lights {
             if let Some(area) = sl.light.area.as_mut()
                 && matches!(area.shape, lighting::Shape::Rect { .. })
             {
-                (area.grid, area.samples) = (Some([3, 2]), 6);
+                (area.grid, area.samples) = (Some([n1, n2]), n1 * n2);
+                area.illumination = illumination;
             }
         }
         scene
@@ -455,7 +462,16 @@ mod tests {
             scene("sibenik.toml", 31, 23, 1),
             deepest(scene("cornell-sphere.toml", 13, 11, 1)),
             local_only(scene("globe.toml", 17, 13, 1)),
-            gridded(scene("cornell-box.toml", 23, 19, 2)),
+            gridded(
+                scene("cornell-box.toml", 23, 19, 2),
+                [3, 2],
+                Illumination::Centre,
+            ),
+            gridded(
+                scene("cornell-box.toml", 17, 13, 1),
+                [5, 3],
+                Illumination::Shape,
+            ),
         ] {
             let options = RenderOptions {
                 settings: &scene.settings,

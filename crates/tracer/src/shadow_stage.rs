@@ -3,13 +3,14 @@
 //! once a light's last sample is in. A shadow ray's transmittance T (per channel) is 1 when it
 //! comes back clear, 0 when an opaque surface blocks it, and the product of the kt of every
 //! surface it passes through otherwise (straight through, as POV-Ray's `filter`: no caustics).
-//! Per lane and light, with n samples whose transmittances sum to c (a lane the light does not
-//! arrive at counts as reached, as with a point light):
+//! Per lane and light, with n samples whose transmittances, each times its sample's weight w
+//! (1, but for the points of some grids: [`lighting::Area::grid_weight`], of mean 1), sum to c
+//! (a lane the light does not arrive at counts as reached, as with a point light):
 //!
 //! - `centre` illumination: shadowed = the centre's terms × c/n (so never above the unshadowed
 //!   terms, and a point light's n = 1 gives the terms or zero);
-//! - `shape` illumination: shadowed = (Σ of each sample's terms × T)·(1/n), the unshadowed
-//!   being (Σ of every sample's terms)·(1/n), added in the same order (so never below);
+//! - `shape` illumination: shadowed = (Σ of each sample's terms × w × T)·(1/n), the unshadowed
+//!   being (Σ of every sample's terms × w)·(1/n), added in the same order (so never below);
 //! - a cut-out's holes ([`crate::texture_stage::in_hole`]) let every shadow ray through;
 //! - the visibility layer takes c/n (the channels' mean where they differ), and the blocked
 //!   layer the luminance of unshadowed − shadowed.
@@ -163,7 +164,9 @@ impl Tile {
             let (through, blocked) = transmittance(frame, b);
             counts.shadow += u64::from(b.traced.count_ones());
             counts.shadow_blocked += u64::from(blocked.count_ones());
-            add(&mut reached, &v3::only(lane_mask(found), &through));
+            // A grid point's weight (1 for other samples: the same bits).
+            let counted = v3::scale(&through, f32x16::splat(b.weight));
+            add(&mut reached, &v3::only(lane_mask(found), &counted));
             let t = Terms {
                 diffuse: b.diffuse,
                 specular: b.specular,
