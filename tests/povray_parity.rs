@@ -22,7 +22,8 @@
 //! - `area_light A, B, n1, n2` without `jitter` or `adaptive` is a rect light with
 //!   `edges = [A, B]` and `grid = [n1, n2]`: the same points, corners included, weighed as
 //!   POV-Ray's recursive quarters weigh them (`lighting::Area::grid_weight`; on a grid of 5 the
-//!   middle points weigh twice the edges').
+//!   middle points weigh twice the edges'), and its `area_illumination on` is
+//!   `illumination = "mean"` (the mean of the samples' terms times the fraction seen).
 //!
 //! POV-Ray is left-handed, so every point is mirrored z → −z in its scene (as
 //! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
@@ -252,7 +253,7 @@ const EDGES: [[f64; 3]; 2] = [[1.6, 0.0, 0.0], [0.0, 0.0, 1.6]];
 fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String) {
     let meshes = surfaces(look);
     let soft = match look {
-        Look::Soft(n) => Some(n),
+        Look::Soft { n, each } => Some((n, each)),
         _ => None,
     };
     let aspect = f64::from(WIDTH) / f64::from(HEIGHT);
@@ -273,7 +274,12 @@ fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String)
     );
     let (pos, colour, fade) = POINT;
     let area = match soft {
-        Some(n) => format!(" area_light {}, {}, {n}, {n}", pov(EDGES[0]), pov(EDGES[1])),
+        Some((n, each)) => format!(
+            " area_light {}, {}, {n}, {n}{}",
+            pov(EDGES[0]),
+            pov(EDGES[1]),
+            if each { " area_illumination on" } else { "" }
+        ),
         None => String::new(),
     };
     writeln!(
@@ -349,9 +355,14 @@ fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String)
         0.5 / (POINT.2 * POINT.2)
     )
     .unwrap();
-    if let Some(n) = soft {
+    if let Some((n, each)) = soft {
         let edges = format!("[{}, {}]", v(EDGES[0]), v(EDGES[1]));
-        writeln!(t, "shape = \"rect\"\nedges = {edges}\ngrid = [{n}, {n}]").unwrap();
+        let mode = if each { "mean" } else { "centre" };
+        writeln!(
+            t,
+            "shape = \"rect\"\nedges = {edges}\ngrid = [{n}, {n}]\nillumination = \"{mode}\""
+        )
+        .unwrap();
     }
     let axis = [0, 1, 2].map(|k| SPOT.1[k] - SPOT.0[k]);
     writeln!(
@@ -392,8 +403,10 @@ enum Look {
     /// `normal_vectors`, the OBJ's `vn`), the true sphere's, with a Blinn-Phong highlight.
     Smooth,
     /// The point light is a square of n × n samples along [`EDGES`] (POV-Ray's `area_light`
-    /// without `jitter` or `adaptive`, penumbra's rect with `grid`): soft shadows.
-    Soft(u32),
+    /// without `jitter` or `adaptive`, penumbra's rect with `grid`): soft shadows; lit from
+    /// each sample if `each` (POV-Ray's `area_illumination on`, penumbra's `"mean"`), else
+    /// from the centre.
+    Soft { n: u32, each: bool },
 }
 
 /// The texture map's file, written by [`texture`].
@@ -547,8 +560,9 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Glass(1.5), 1),
         (true, Look::Textured, 5),
         (true, Look::Smooth, 5),
-        (true, Look::Soft(2), 5),
-        (true, Look::Soft(5), 5),
+        (true, Look::Soft { n: 2, each: false }, 5),
+        (true, Look::Soft { n: 5, each: false }, 5),
+        (true, Look::Soft { n: 5, each: true }, 5),
     ];
     for (shadows, look, depth) in cases {
         let (ours, theirs) = both(shadows, look, depth);

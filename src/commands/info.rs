@@ -51,6 +51,7 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
             let mode = match a.illumination {
                 Illumination::Centre => "centre",
                 Illumination::Shape => "shape",
+                Illumination::Mean => "mean",
             };
             format!(", {shape}, {} samples, {mode} illumination", a.samples)
         });

@@ -19,6 +19,7 @@
 //! |---|---|---|
 //! | `centre` (default) | the point light's at the centre, exactly | the fraction of the shape's samples the point sees |
 //! | `shape` | the mean of the terms from each sample point, each visible or not | (in the terms) |
+//! | `mean` | the mean of the terms from each sample point, as `shape` | the fraction of the shape's samples the point sees (POV-Ray's `area_illumination`) |
 
 use crate::error::LightingError;
 use crate::validate::{direction, finite, finite3};
@@ -126,8 +127,12 @@ pub enum Illumination {
     /// From the centre, exactly the point light's; only the visibility is the shape's.
     #[default]
     Centre,
-    /// Averaged over the samples (wider highlights, light reaching round edges).
+    /// Averaged over the samples (wider highlights, light reaching round edges), each
+    /// sample's terms counted where its own shadow ray comes back clear.
     Shape,
+    /// Averaged over the samples, as `Shape`, but the mean of every sample's terms scaled by
+    /// the fraction of the samples seen (POV-Ray's `area_illumination on`).
+    Mean,
 }
 
 /// A light's shape, how many samples it takes per shaded point, and its illumination mode.

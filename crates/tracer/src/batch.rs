@@ -155,4 +155,10 @@ impl ShadowQueue {
     pub fn batches(&self) -> &[ShadowBatch] {
         &self.batches[..self.len]
     }
+
+    /// The last `n` batches queued, to be finished in place.
+    #[inline]
+    pub fn last_mut(&mut self, n: usize) -> &mut [ShadowBatch] {
+        &mut self.batches[self.len - n..self.len]
+    }
 }

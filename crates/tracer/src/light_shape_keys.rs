@@ -31,9 +31,10 @@ pub(crate) fn illumination(v: Option<&str>) -> Result<Illumination, LightingErro
     match v {
         None | Some("centre") | Some("center") => Ok(Illumination::Centre),
         Some("shape") => Ok(Illumination::Shape),
+        Some("mean") => Ok(Illumination::Mean),
         Some(other) => Err(err(
             "illumination",
-            format!("expected \"centre\" or \"shape\", found \"{other}\""),
+            format!("expected \"centre\", \"shape\" or \"mean\", found \"{other}\""),
         )),
     }
 }

@@ -9,7 +9,10 @@
 //!   parts are the same bits as the point light's), every sample's batch carrying them, and the
 //!   shadow stage scales them by the fraction of samples that came back clear;
 //! - `shape` illumination: each sample's terms from its own point, each batch carrying its own;
-//!   the unshadowed parts take their mean, the shadowed parts the mean of the clear ones.
+//!   the unshadowed parts take their mean, the shadowed parts the mean of the clear ones;
+//! - `mean` illumination (POV-Ray's `area_illumination`): the mean of the samples' terms, every
+//!   sample's batch carrying it as a centre-lit one does, so that the shadow stage scales it by
+//!   the fraction of samples that came back clear.
 
 use crate::batch::ShadowBatch;
 use crate::batch::ShadowQueue;
@@ -170,6 +173,32 @@ impl LightWork<'_> {
                     aim(batch, hits, &incident);
                 }
                 self.add_unshadowed::<ALL>(&mean_of(&sum, n));
+            }
+            Illumination::Mean => {
+                // Each sample's batch aimed at its point now; the terms they carry (the mean
+                // of every sample's) once all are in.
+                let (mut sum, mut lit) = (NO_TERMS, 0);
+                let pattern = hits.pattern(area, l);
+                for i in 0..n {
+                    let q = hits.points(area, position, &pattern, i, hits.found);
+                    let incident = light.incidence_from(&q, p);
+                    let arrives = f32x16::bits(incident.arrives) & hits.found;
+                    add_terms(&mut sum, &masked(arrives, &hits.terms(&incident)));
+                    lit |= arrives;
+                    let batch = self.shadows.push();
+                    batch.traced = arrives;
+                    aim(batch, hits, &incident);
+                }
+                let mean = mean_of(&sum, n);
+                self.add_unshadowed::<ALL>(&mean);
+                let traced = traced_lanes(cast, &mean, lit);
+                for (i, b) in (0..n).zip(self.shadows.last_mut(n as usize)) {
+                    // As a centre-lit sample: the shadow stage scales the terms by the
+                    // fraction seen; a sample that does not arrive counts as seen.
+                    let sample = (l, i, n, pattern.weight(i), Illumination::Centre);
+                    let arrives = b.traced;
+                    fill(b, sample, (lit, traced & arrives), &mean);
+                }
             }
         }
     }

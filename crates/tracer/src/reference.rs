@@ -240,17 +240,23 @@ fn sample_from(
     at: &Point,
     from: Vec3,
 ) -> Option<(LightTerms, Vec3)> {
+    Some(terms_and_shadow(
+        scene,
+        sl,
+        at,
+        &incident_from(sl, at, from)?,
+    ))
+}
+
+/// The light as it arrives at `at` from `from`, if it does.
+fn incident_from(sl: &SceneLight, at: &Point, from: Vec3) -> Option<Incident> {
     let light = sl.light.prepare();
     let i = light.incidence_from::<f32>(&from.to_array(), &at.hit.position.to_array());
-    if !i.arrives {
-        return None;
-    }
-    let incident = Incident {
+    i.arrives.then(|| Incident {
         l: Vec3::from_array(i.l),
         distance: i.distance,
         intensity: Vec3::from_array(i.intensity),
-    };
-    Some(terms_and_shadow(scene, sl, at, &incident))
+    })
 }
 
 /// The transmittance of the shadow ray from `at` along `l` for `distance`: 0 where an opaque
@@ -384,17 +390,51 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
                     }
                 }
             }
-            let inv = 1.0 / n as f32;
-            let mean = |t: LightTerms| LightTerms {
-                diffuse: t.diffuse * inv,
-                specular: t.specular * inv,
-            };
             LightParts {
-                unshadowed: mean(lit),
-                shadowed: mean(clear),
+                unshadowed: mean_of(lit, n),
+                shadowed: mean_of(clear, n),
                 fraction: fraction(reached),
             }
         }
+        Illumination::Mean => {
+            // The mean of every sample's terms, scaled by the fraction of samples seen.
+            let mut sum = none;
+            let incident: Vec<Option<Incident>> =
+                (0..n).map(|i| incident_from(sl, at, point(i))).collect();
+            for i in incident.iter().flatten() {
+                let t = light_terms(at.surface, at.material, i);
+                sum.diffuse += t.diffuse * at.path.weight;
+                sum.specular += t.specular * at.path.weight;
+            }
+            let mean = mean_of(sum, n);
+            let cast = sl.shadows && (mean.diffuse + mean.specular).max_element() > 0.0;
+            let mut reached = Vec3::ZERO;
+            for (i, inc) in (0..n).zip(&incident) {
+                let through = match inc {
+                    Some(inc) if cast => shadow(scene, at, inc.l, inc.distance),
+                    _ => Vec3::ONE,
+                };
+                reached += through * weight(i);
+            }
+            let f = fraction(reached);
+            LightParts {
+                unshadowed: mean,
+                shadowed: LightTerms {
+                    diffuse: mean.diffuse * f,
+                    specular: mean.specular * f,
+                },
+                fraction: f,
+            }
+        }
+    }
+}
+
+/// The mean of `n` samples' summed terms: the sum times 1/n.
+fn mean_of(t: LightTerms, n: u32) -> LightTerms {
+    let inv = 1.0 / n as f32;
+    LightTerms {
+        diffuse: t.diffuse * inv,
+        specular: t.specular * inv,
     }
 }
 
@@ -471,6 +511,11 @@ mod tests {
                 scene("cornell-box.toml", 17, 13, 1),
                 [5, 3],
                 Illumination::Shape,
+            ),
+            gridded(
+                scene("cornell-box.toml", 19, 11, 1),
+                [3, 3],
+                Illumination::Mean,
             ),
         ] {
             let options = RenderOptions {

@@ -189,7 +189,7 @@ impl Tile {
                 n => reached.map(|c| c / f32x16::splat(n as f32)),
             };
             let (unshadowed, shadowed) = match b.mode {
-                Illumination::Centre => {
+                Illumination::Centre | Illumination::Mean => {
                     let on = lane_mask(b.lit);
                     let shadowed = Terms {
                         diffuse: v3::only(on, &v3::mul(&t.diffuse, &fraction)),

@@ -207,28 +207,44 @@ fn in_centre_mode_the_unshadowed_parts_are_the_point_lights_bit_for_bit() {
 }
 
 #[test]
-fn shape_illumination_averages_the_terms_over_the_samples() {
+fn shape_and_mean_illumination_average_the_terms_over_the_samples() {
     let (soft, _) = soft_and_point();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-shadows.toml");
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("radius = 1.0\n", "radius = 1.0\nillumination = \"shape\"\n");
-    let mut shape = Scene::from_text(&text, &path, BuildPreset::Fast).expect("scene");
-    (
-        shape.settings.width,
-        shape.settings.height,
-        shape.settings.spp,
-    ) = (120, 60, 2);
-    let (a, b) = (render(&soft, 2), render(&shape, 2));
+    let lit = |mode: &str| {
+        let text = std::fs::read_to_string(&path).unwrap().replace(
+            "radius = 1.0\n",
+            &format!("radius = 1.0\nillumination = \"{mode}\"\n"),
+        );
+        let mut scene = Scene::from_text(&text, &path, BuildPreset::Fast).expect("scene");
+        (
+            scene.settings.width,
+            scene.settings.height,
+            scene.settings.spp,
+        ) = (120, 60, 2);
+        render(&scene, 2)
+    };
+    let (a, shape, mean) = (render(&soft, 2), lit("shape"), lit("mean"));
     // The last light's terms now come from its samples: its unshadowed light changes, the
     // others' stays, and shadowed still never exceeds unshadowed.
     let moved = (0..a.pixels())
-        .filter(|&i| a.part(Part::UnshadowedSpecular)[i] != b.part(Part::UnshadowedSpecular)[i])
+        .filter(|&i| a.part(Part::UnshadowedSpecular)[i] != shape.part(Part::UnshadowedSpecular)[i])
         .count();
     assert!(moved > 0);
-    for i in 0..b.pixels() {
-        assert!(b.shadowed(i).cmple(b.unshadowed(i)).all(), "pixel {i}");
+    for b in [&shape, &mean] {
+        for i in 0..b.pixels() {
+            assert!(b.shadowed(i).cmple(b.unshadowed(i)).all(), "pixel {i}");
+        }
     }
+    // Both take the same mean of the samples' terms; only the shadowed parts differ, where
+    // some samples are seen and others not (a sample's own terms with its own ray, against the
+    // mean times the fraction seen).
+    for part in [Part::UnshadowedDiffuse, Part::UnshadowedSpecular] {
+        assert_eq!(shape.part(part), mean.part(part), "{part:?}");
+    }
+    let parted = (0..a.pixels())
+        .filter(|&i| shape.shadowed(i) != mean.shadowed(i))
+        .count();
+    assert!(parted > 0);
 }
 
 /// A 1 × 1 quad at height 3 over a floor with a small box between them: lit by the quad itself
