@@ -146,7 +146,7 @@ pub struct Area {
     pub illumination: Illumination,
     /// A rect's samples on a regular grid of n1 × n2 points along its edges, corners included
     /// (POV-Ray's `area_light` without `jitter`), the same for every pixel, weighted as POV-Ray
-    /// weighs them ([`crate::grid`]); `None`: scrambled per pixel.
+    /// weighs them ([`Area::grid_weight`]); `None`: scrambled per pixel.
     pub grid: Option<[u32; 2]>,
 }
 
