@@ -191,8 +191,22 @@ const SCENES: &[(&str, &str)] = &[
     ("[[lights]]|power = 100", "power"),
 ];
 
-/// Scene edits on a shaped light, appended to the spot.
+/// Scene edits on a shaped light (or the spot's falloff), appended to the spot.
 const SHAPES: &[(&str, &str)] = &[
+    ("falloff = \"smoothstep\"", "inner_cutoff"),
+    (
+        "falloff = \"smoothstep\"\ninner_cutoff = 30",
+        "inner_cutoff",
+    ),
+    (
+        "falloff = \"smoothstep\"\ninner_cutoff = -1",
+        "inner_cutoff",
+    ),
+    ("falloff = \"smooth\"\ninner_cutoff = 10", "exponent"),
+    (
+        "shape = \"rect\"\nsize = [1, 1]\ngrid = [2, 2]\nillumination = \"average\"",
+        "illumination",
+    ),
     ("shape = \"sphere\"\nradius = 0", "radius"),
     ("shape = \"sphere\"\nradius = -0.5", "radius"),
     ("shape = \"sphere\"", "radius"),

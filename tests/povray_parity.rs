@@ -9,7 +9,9 @@
 //! - `fade_distance f fade_power 2` is 2 / (1 + (d/f)²), the textbook's 1 / (a0 + a1·d + a2·d²)
 //!   with (a0, a1, a2) = (0.5, 0, 0.5/f²), and `fade_power 1` is (0.5, 0.5/f, 0);
 //! - a `spotlight` whose `radius` equals its `falloff` θ, with `tightness` t, is (V_light·V_obj)^t
-//!   inside the cone of half-angle θ and 0 outside: the textbook's spotlight;
+//!   inside the cone of half-angle θ and 0 outside: the textbook's spotlight; a `radius` r below
+//!   θ multiplies it by POV-Ray's cubic spline between cos θ and cos r, penumbra's
+//!   `"smoothstep"` falloff with `inner_cutoff = r`;
 //! - a `parallel` light far away is a directional light;
 //! - `reflection r` is kr = r; a pigment's `transmit t` with `interior { ior n }` is kt = t and
 //!   ior = n, its ambient and diffuse scaled by 1 − t, its shadow filtered by t (as penumbra's
@@ -292,9 +294,14 @@ fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String)
     )
     .unwrap();
     let (at, aim, colour, angle, tightness, fade) = SPOT;
+    // The hot spot's radius: the cone's own (a hard edge), or the soft spot's inner angle.
+    let radius = match look {
+        Look::SoftSpot(inner) => inner,
+        _ => angle,
+    };
     writeln!(
         p,
-        "light_source {{ {} color rgb <{}, {}, {}> spotlight point_at {} radius {angle} falloff {angle} tightness {tightness} fade_distance {fade} fade_power 1 }}",
+        "light_source {{ {} color rgb <{}, {}, {}> spotlight point_at {} radius {radius} falloff {angle} tightness {tightness} fade_distance {fade} fade_power 1 }}",
         pov(at),
         colour[0],
         colour[1],
@@ -376,6 +383,9 @@ fn scenes(dir: &Path, look: Look, shadows: bool, depth: u32) -> (String, String)
         0.5 / SPOT.5
     )
     .unwrap();
+    if let Look::SoftSpot(inner) = look {
+        writeln!(t, "falloff = \"smoothstep\"\ninner_cutoff = {inner}").unwrap();
+    }
     writeln!(
         t,
         "[[lights]]\ntype = \"directional\"\ndirection = {}\ncolor = {}",
@@ -407,6 +417,9 @@ enum Look {
     /// each sample if `each` (POV-Ray's `area_illumination on`, penumbra's `"mean"`), else
     /// from the centre.
     Soft { n: u32, each: bool },
+    /// The spotlight's edge softened from this inner angle out to its cone's (POV-Ray's
+    /// `radius` below its `falloff`, penumbra's `"smoothstep"` falloff).
+    SoftSpot(f64),
 }
 
 /// The texture map's file, written by [`texture`].
@@ -563,6 +576,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Soft { n: 2, each: false }, 5),
         (true, Look::Soft { n: 5, each: false }, 5),
         (true, Look::Soft { n: 5, each: true }, 5),
+        (true, Look::SoftSpot(12.0), 5),
     ];
     for (shadows, look, depth) in cases {
         let (ours, theirs) = both(shadows, look, depth);

@@ -12,9 +12,11 @@
 //! | V_light·V_obj < cos θ_l (outside the cone) | 0 |
 //! | otherwise | (V_light·V_obj)^a_l |
 //!
-//! A second, explicitly named falloff is glTF's `KHR_lights_punctual`: a smooth step between an
-//! inner and an outer cone angle, t = clamp((cos α − cos θ_outer) / (cos θ_inner − cos θ_outer), 0, 1),
-//! f_ang = t².
+//! Two more, explicitly named, soften the cone's edge between an inner angle θ_inner and the
+//! cutoff, with t = clamp((cos α − cos θ_l) / (cos θ_inner − cos θ_l), 0, 1): glTF's
+//! `KHR_lights_punctual`, f_ang = t², and the cubic smooth step of POV-Ray's `spotlight` (between
+//! its `falloff` and `radius`, times cos^tightness α) and pbrt-v4's (between `coneangle` and
+//! `coneangle − conedelta`, no power), f_ang = cos^a_l α · t²(3 − 2t).
 
 use crate::error::LightingError;
 use crate::validate::finite;
@@ -92,8 +94,9 @@ impl RadialAttenuation {
 /// |---|---|---|
 /// | `Textbook` (default) | cos^a_l α | exponent a_l ≥ 0 |
 /// | `Smooth` (glTF) | t², t = clamp((cos α − cos θ_l)/(cos θ_inner − cos θ_l), 0, 1) | inner angle in [0, θ_l) degrees |
+/// | `Smoothstep` (POV-Ray, pbrt-v4) | cos^a_l α · t²(3 − 2t), t as for `Smooth` | exponent a_l ≥ 0, inner angle in [0, θ_l) degrees |
 ///
-/// Outside the cone both are 0.
+/// Outside the cone all are 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SpotFalloff {
     /// The textbook's (V_light·V_obj)^exponent inside the cutoff cone, 0 outside (the default).
@@ -104,6 +107,14 @@ pub enum SpotFalloff {
     /// glTF's smooth step from 1 inside `inner_degrees` to 0 at the cutoff (outer) angle.
     Smooth {
         /// Half-angle in degrees where the falloff starts, in [0, cutoff).
+        inner_degrees: f32,
+    },
+    /// The textbook's power times the cubic smooth step t²(3 − 2t) from 1 inside
+    /// `inner_degrees` to 0 at the cutoff angle (POV-Ray's `spotlight`, pbrt-v4's `spot`).
+    Smoothstep {
+        /// Angular attenuation exponent a_l ≥ 0 (POV-Ray's `tightness`; 0 for pbrt-v4).
+        exponent: f32,
+        /// Half-angle in degrees where the falloff starts, in [0, cutoff) (POV-Ray's `radius`).
         inner_degrees: f32,
     },
 }
@@ -129,7 +140,8 @@ impl SpotCone {
         let cos_cutoff = cutoff_degrees.to_radians().cos();
         let smooth_span = match falloff {
             SpotFalloff::Textbook { .. } => 1.0,
-            SpotFalloff::Smooth { inner_degrees } => {
+            SpotFalloff::Smooth { inner_degrees }
+            | SpotFalloff::Smoothstep { inner_degrees, .. } => {
                 (inner_degrees.to_radians().cos() - cos_cutoff).max(1e-3)
             }
         };
@@ -150,6 +162,10 @@ impl SpotCone {
             SpotFalloff::Smooth { .. } => {
                 let t = ((cos_alpha - cutoff) / F::splat(self.smooth_span)).clamp(0.0, 1.0);
                 t * t
+            }
+            SpotFalloff::Smoothstep { exponent, .. } => {
+                let t = ((cos_alpha - cutoff) / F::splat(self.smooth_span)).clamp(0.0, 1.0);
+                cos_alpha.powf(F::splat(exponent)) * (t * t * (F::splat(3.0) - F::splat(2.0) * t))
             }
         };
         F::select(inside, f, F::splat(0.0))
@@ -219,5 +235,34 @@ mod tests {
         // Halfway between the two cosines, t = ½ and f_ang = ¼.
         let mid = (inner.to_radians().cos() + cut.to_radians().cos()) / 2.0;
         assert!((angular_attenuation(&f, cut, mid) - 0.25).abs() < 1e-5);
+    }
+
+    #[test]
+    fn smoothstep_falloff_is_the_power_times_the_cubic_step() {
+        let (cut, inner) = (40.0f32, 20.0f32);
+        let (c_cut, c_inner) = (cut.to_radians().cos(), inner.to_radians().cos());
+        for exponent in [0.0f32, 1.0, 7.5] {
+            let f = SpotFalloff::Smoothstep {
+                exponent,
+                inner_degrees: inner,
+            };
+            let at = |c: f32| angular_attenuation(&f, cut, c);
+            // Inside the inner cone the textbook's power alone; outside the cutoff nothing.
+            let c = 15f32.to_radians().cos();
+            assert!((at(c) - c.powf(exponent)).abs() < 1e-6, "{exponent}");
+            assert_eq!(at(c_cut - 1e-4), 0.0);
+            assert!(at(c_cut + 1e-6) < 1e-6);
+            // A quarter of the way up from the cutoff's cosine, t = ¼: 3t² − 2t³ = 5/32.
+            let q = c_cut + (c_inner - c_cut) / 4.0;
+            let want = q.powf(exponent) * 5.0 / 32.0;
+            assert!(
+                (at(q) - want).abs() < 1e-5,
+                "{exponent}: {} vs {want}",
+                at(q)
+            );
+            // Halfway, t = ½: the step is ½.
+            let m = (c_cut + c_inner) / 2.0;
+            assert!((at(m) - m.powf(exponent) / 2.0).abs() < 1e-5, "{exponent}");
+        }
     }
 }

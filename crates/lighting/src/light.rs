@@ -203,7 +203,16 @@ impl Light {
                             ));
                         }
                     }
-                    SpotFalloff::Smooth { inner_degrees } => {
+                    SpotFalloff::Smooth { inner_degrees }
+                    | SpotFalloff::Smoothstep { inner_degrees, .. } => {
+                        if let SpotFalloff::Smoothstep { exponent, .. } = *falloff
+                            && finite("exponent", exponent)? < 0.0
+                        {
+                            return Err(LightingError::new(
+                                "exponent",
+                                format!("expected an angular exponent ≥ 0, found {exponent}"),
+                            ));
+                        }
                         let i = finite("inner_cutoff", inner_degrees)?;
                         if !(0.0..c).contains(&i) {
                             return Err(LightingError::new(

@@ -277,9 +277,9 @@ pub struct LightDesc {
     pub cutoff: Option<f32>,
     /// Spot exponent.
     pub exponent: Option<f32>,
-    /// "textbook" (default) or "smooth".
+    /// "textbook" (default), "smooth" or "smoothstep".
     pub falloff: Option<String>,
-    /// Inner angle of the smooth falloff, degrees.
+    /// Inner angle of the smooth and smoothstep falloffs, degrees.
     pub inner_cutoff: Option<f32>,
     /// [a0, a1, a2].
     #[serde(default, deserialize_with = "crate::exact::option3")]

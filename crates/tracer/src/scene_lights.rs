@@ -163,21 +163,30 @@ fn base_light(d: &LightDesc, index: usize) -> Result<Light, LightingError> {
                     reject(d.inner_cutoff.is_some(), "inner_cutoff")?;
                     Ok(spot)
                 }
-                Some("smooth") => {
-                    reject(d.exponent.is_some(), "exponent")?;
+                Some(kind @ ("smooth" | "smoothstep")) => {
                     let inner = d.inner_cutoff.ok_or_else(|| {
                         LightingError::new(
                             "inner_cutoff",
-                            "a smooth falloff needs `inner_cutoff` (degrees)",
+                            format!("a {kind} falloff needs `inner_cutoff` (degrees)"),
                         )
                     })?;
-                    spot.with_falloff(SpotFalloff::Smooth {
-                        inner_degrees: inner,
-                    })
+                    if kind == "smooth" {
+                        reject(d.exponent.is_some(), "exponent")?;
+                        spot.with_falloff(SpotFalloff::Smooth {
+                            inner_degrees: inner,
+                        })
+                    } else {
+                        spot.with_falloff(SpotFalloff::Smoothstep {
+                            exponent: d.exponent.unwrap_or(1.0),
+                            inner_degrees: inner,
+                        })
+                    }
                 }
                 Some(other) => Err(LightingError::new(
                     "falloff",
-                    format!("expected \"textbook\" or \"smooth\", found \"{other}\""),
+                    format!(
+                        "expected \"textbook\", \"smooth\" or \"smoothstep\", found \"{other}\""
+                    ),
                 )),
             }
         }
