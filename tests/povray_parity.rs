@@ -16,6 +16,9 @@
 //! - `reflection r` is kr = r; a pigment's `transmit t` with `interior { ior n }` is kt = t and
 //!   ior = n, its ambient and diffuse scaled by 1 − t, its shadow filtered by t (as penumbra's
 //!   shadows through glass are by kt);
+//! - `reflection { 0, r fresnel on }` with `conserve_energy` on such glass is kr = r with
+//!   `fresnel = true`: r times the exact dielectric reflectance F, kt times 1 − F (all of it
+//!   mirrored at total internal reflection, where F = 1, so here the two agree at every depth);
 //! - `max_trace_level` counts the camera ray as the first level: N is `max_depth` = N − 1;
 //! - a pigment's `image_map` with `interpolate 2` under `uv_mapping` is an MTL material's
 //!   `map_Ka` and `map_Kd` read bilinearly (`textures = "bilinear"`: POV-Ray has no mip-maps),
@@ -176,6 +179,10 @@ struct Finish {
     reflection: f64,
     transmit: f64,
     ior: f64,
+    /// The reflection is `reflection` times the Fresnel reflectance, and what passes is what it
+    /// leaves (POV-Ray's `reflection { 0, r fresnel on }` with `conserve_energy`, penumbra's
+    /// `fresnel = true`).
+    fresnel: bool,
 }
 
 impl Finish {
@@ -192,9 +199,16 @@ impl Finish {
             true => format!("specular {} roughness {}", self.phong, 1.0 / self.size),
             false => format!("phong {} phong_size {}", self.phong, self.size),
         };
+        let reflection = match self.fresnel {
+            true => format!(
+                "reflection {{ 0, {} fresnel on }} conserve_energy",
+                self.reflection
+            ),
+            false => format!("reflection {{ {} }}", self.reflection),
+        };
         format!(
-            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} diffuse {} {highlight} reflection {{ {} }} }} }} interior {{ ior {} }}",
-            c[0], c[1], c[2], self.transmit, self.ambient, self.diffuse, self.reflection, self.ior
+            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} diffuse {} {highlight} {reflection} }} }} interior {{ ior {} }}",
+            c[0], c[1], c[2], self.transmit, self.ambient, self.diffuse, self.ior
         )
     }
 
@@ -214,12 +228,13 @@ impl Finish {
             format!("[{}, {}, {}]", c[0], c[1], c[2])
         };
         format!(
-            "[materials.{name}]\nka = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\n",
+            "[materials.{name}]\nka = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\nfresnel = {}\n",
             scaled(self.ambient),
             scaled(self.diffuse),
             self.size,
             if self.blinn { "blinn-phong" } else { "phong" },
             self.ior,
+            self.fresnel,
             p = self.phong,
             r = self.reflection,
             t = self.transmit
@@ -406,6 +421,9 @@ enum Look {
     /// The ball lets 0.7 of the light through, with this ior (POV-Ray's `transmit`, penumbra's
     /// kt), its shadow tinted by it.
     Glass(f64),
+    /// Glass of ior 1.5 that reflects and lets through by the Fresnel term: the ball's
+    /// reflection 1 times the reflectance, its 0.7 through times what is not reflected.
+    Fresnel,
     /// The floor's colour is a texture map (POV-Ray's `image_map` with `interpolate 2`, an MTL
     /// material's `map_Ka` and `map_Kd` read bilinearly), twice across each way.
     Textured,
@@ -452,11 +470,15 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
         ior: 1.0,
         mapped: false,
         blinn: false,
+        fresnel: false,
     };
     let mut ball = finish([0.2, 0.5, 0.9], 0.1, 0.6, 0.5, 80.0, 0.25);
     ball.blinn = look == Look::Smooth;
     if let Look::Glass(ior) = look {
         (ball.transmit, ball.ior) = (0.7, ior);
+    }
+    if look == Look::Fresnel {
+        (ball.transmit, ball.ior, ball.reflection, ball.fresnel) = (0.7, 1.5, 1.0, true);
     }
     let mut ground = finish([0.8, 0.8, 0.8], 0.1, 0.6, 0.0, 40.0, 0.35);
     ground.mapped = look == Look::Textured;
@@ -571,6 +593,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Mirrors, 5),
         (true, Look::Glass(1.0), 5),
         (true, Look::Glass(1.5), 1),
+        (true, Look::Fresnel, 5),
         (true, Look::Textured, 5),
         (true, Look::Smooth, 5),
         (true, Look::Soft { n: 2, each: false }, 5),
