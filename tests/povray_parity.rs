@@ -13,9 +13,10 @@
 //!   θ multiplies it by POV-Ray's cubic spline between cos θ and cos r, penumbra's
 //!   `"smoothstep"` falloff with `inner_cutoff = r`;
 //! - a `parallel` light far away is a directional light;
+//! - `emission e` is ke = e·C;
 //! - `reflection r` is kr = r; a pigment's `transmit t` with `interior { ior n }` is kt = t and
-//!   ior = n, its ambient and diffuse scaled by 1 − t, its shadow filtered by t (as penumbra's
-//!   shadows through glass are by kt);
+//!   ior = n, its ambient, emission and diffuse scaled by 1 − t, its shadow filtered by t (as
+//!   penumbra's shadows through glass are by kt);
 //! - `reflection { 0, r fresnel on }` with `conserve_energy` on such glass is kr = r with
 //!   `fresnel = true`: r times the exact dielectric reflectance F, kt times 1 − F (all of it
 //!   mirrored at total internal reflection, where F = 1, so here the two agree at every depth);
@@ -183,6 +184,8 @@ struct Finish {
     /// leaves (POV-Ray's `reflection { 0, r fresnel on }` with `conserve_energy`, penumbra's
     /// `fresnel = true`).
     fresnel: bool,
+    /// POV-Ray's `emission`: the pigment times this, unlit (penumbra's ke).
+    emission: f64,
 }
 
 impl Finish {
@@ -207,8 +210,8 @@ impl Finish {
             false => format!("reflection {{ {} }}", self.reflection),
         };
         format!(
-            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} diffuse {} {highlight} {reflection} }} }} interior {{ ior {} }}",
-            c[0], c[1], c[2], self.transmit, self.ambient, self.diffuse, self.ior
+            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} emission {} diffuse {} {highlight} {reflection} }} }} interior {{ ior {} }}",
+            c[0], c[1], c[2], self.transmit, self.ambient, self.emission, self.diffuse, self.ior
         )
     }
 
@@ -228,8 +231,9 @@ impl Finish {
             format!("[{}, {}, {}]", c[0], c[1], c[2])
         };
         format!(
-            "[materials.{name}]\nka = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\nfresnel = {}\n",
+            "[materials.{name}]\nka = {}\nke = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\nfresnel = {}\n",
             scaled(self.ambient),
+            scaled(self.emission),
             scaled(self.diffuse),
             self.size,
             if self.blinn { "blinn-phong" } else { "phong" },
@@ -421,6 +425,9 @@ enum Look {
     /// The ball lets 0.7 of the light through, with this ior (POV-Ray's `transmit`, penumbra's
     /// kt), its shadow tinted by it.
     Glass(f64),
+    /// The ball glows (POV-Ray's `emission`, penumbra's ke) and lets half the light through
+    /// (ior 1): the lecture's globe, which emits some and passes the rest.
+    Globe,
     /// Glass of ior 1.5 that reflects and lets through by the Fresnel term: the ball's
     /// reflection 1 times the reflectance, its 0.7 through times what is not reflected.
     Fresnel,
@@ -471,11 +478,15 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
         mapped: false,
         blinn: false,
         fresnel: false,
+        emission: 0.0,
     };
     let mut ball = finish([0.2, 0.5, 0.9], 0.1, 0.6, 0.5, 80.0, 0.25);
     ball.blinn = look == Look::Smooth;
     if let Look::Glass(ior) = look {
         (ball.transmit, ball.ior) = (0.7, ior);
+    }
+    if look == Look::Globe {
+        (ball.transmit, ball.emission) = (0.5, 0.6);
     }
     if look == Look::Fresnel {
         (ball.transmit, ball.ior, ball.reflection, ball.fresnel) = (0.7, 1.5, 1.0, true);
@@ -594,6 +605,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Glass(1.0), 5),
         (true, Look::Glass(1.5), 1),
         (true, Look::Fresnel, 5),
+        (true, Look::Globe, 5),
         (true, Look::Textured, 5),
         (true, Look::Smooth, 5),
         (true, Look::Soft { n: 2, each: false }, 5),
