@@ -16,7 +16,8 @@
 //! - `emission e` is ke = e·C;
 //! - `reflection r` is kr = r; a pigment's `transmit t` with `interior { ior n }` is kt = t and
 //!   ior = n, its ambient, emission and diffuse scaled by 1 − t, its shadow filtered by t (as
-//!   penumbra's shadows through glass are by kt);
+//!   penumbra's shadows through glass are by kt); its `filter f` (rgbf) is kt = f·C, what
+//!   passes tinted by the pigment;
 //! - `reflection { 0, r fresnel on }` with `conserve_energy` on such glass is kr = r with
 //!   `fresnel = true`: r times the exact dielectric reflectance F, kt times 1 − F (all of it
 //!   mirrored at total internal reflection, where F = 1, so here the two agree at every depth);
@@ -186,6 +187,9 @@ struct Finish {
     fresnel: bool,
     /// POV-Ray's `emission`: the pigment times this, unlit (penumbra's ke).
     emission: f64,
+    /// `transmit` is POV-Ray's `filter` instead (rgbf): what passes is tinted by the pigment,
+    /// penumbra's kt = transmit·C.
+    filter: bool,
 }
 
 impl Finish {
@@ -210,8 +214,16 @@ impl Finish {
             false => format!("reflection {{ {} }}", self.reflection),
         };
         format!(
-            "texture {{ pigment {{ color rgbt <{}, {}, {}, {}> }} finish {{ ambient {} emission {} diffuse {} {highlight} {reflection} }} }} interior {{ ior {} }}",
-            c[0], c[1], c[2], self.transmit, self.ambient, self.emission, self.diffuse, self.ior
+            "texture {{ pigment {{ color {} <{}, {}, {}, {}> }} finish {{ ambient {} emission {} diffuse {} {highlight} {reflection} }} }} interior {{ ior {} }}",
+            if self.filter { "rgbf" } else { "rgbt" },
+            c[0],
+            c[1],
+            c[2],
+            self.transmit,
+            self.ambient,
+            self.emission,
+            self.diffuse,
+            self.ior
         )
     }
 
@@ -231,17 +243,21 @@ impl Finish {
             format!("[{}, {}, {}]", c[0], c[1], c[2])
         };
         format!(
-            "[materials.{name}]\nka = {}\nke = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = [{t}, {t}, {t}]\nior = {}\nfresnel = {}\n",
+            "[materials.{name}]\nka = {}\nke = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = {}\nior = {}\nfresnel = {}\n",
             scaled(self.ambient),
             scaled(self.emission),
             scaled(self.diffuse),
             self.size,
             if self.blinn { "blinn-phong" } else { "phong" },
+            {
+                let t = self.transmit;
+                let kt = self.pigment.map(|c| if self.filter { t * c } else { t });
+                format!("[{}, {}, {}]", kt[0], kt[1], kt[2])
+            },
             self.ior,
             self.fresnel,
             p = self.phong,
             r = self.reflection,
-            t = self.transmit
         )
     }
 }
@@ -425,6 +441,9 @@ enum Look {
     /// The ball lets 0.7 of the light through, with this ior (POV-Ray's `transmit`, penumbra's
     /// kt), its shadow tinted by it.
     Glass(f64),
+    /// The ball is coloured glass (ior 1): POV-Ray's `filter` 0.7, what passes through it and
+    /// its shadow tinted by its colour (penumbra's kt = 0.7·C).
+    Tinted,
     /// The ball glows (POV-Ray's `emission`, penumbra's ke) and lets half the light through
     /// (ior 1): the lecture's globe, which emits some and passes the rest.
     Globe,
@@ -479,11 +498,15 @@ fn surfaces(look: Look) -> Vec<(Mesh, Finish)> {
         blinn: false,
         fresnel: false,
         emission: 0.0,
+        filter: false,
     };
     let mut ball = finish([0.2, 0.5, 0.9], 0.1, 0.6, 0.5, 80.0, 0.25);
     ball.blinn = look == Look::Smooth;
     if let Look::Glass(ior) = look {
         (ball.transmit, ball.ior) = (0.7, ior);
+    }
+    if look == Look::Tinted {
+        (ball.transmit, ball.filter) = (0.7, true);
     }
     if look == Look::Globe {
         (ball.transmit, ball.emission) = (0.5, 0.6);
@@ -606,6 +629,7 @@ fn penumbra_paints_povrays_picture_of_the_same_scene() {
         (true, Look::Glass(1.5), 1),
         (true, Look::Fresnel, 5),
         (true, Look::Globe, 5),
+        (true, Look::Tinted, 5),
         (true, Look::Textured, 5),
         (true, Look::Smooth, 5),
         (true, Look::Soft { n: 2, each: false }, 5),
