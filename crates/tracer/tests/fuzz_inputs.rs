@@ -68,6 +68,11 @@ const TOKENS: &[&str] = &[
     "bump -bm nan x.png",
     "map_d -clamp on",
     "vt 1e39 nan",
+    "grid = [3, 5]",
+    "grid = [0, 1e39]",
+    "illumination = \"mean\"",
+    "falloff = \"smoothstep\"",
+    "inner_cutoff = 89.99",
 ];
 
 /// One edit of a text: insert a token or a byte, delete or repeat a span, or cut the end.
