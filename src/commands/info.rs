@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use crate::cli::InfoArgs;
-use lighting::{Illumination, LightKind, Shape};
+use lighting::{Illumination, LightKind, Shape, SpotFalloff};
 
 /// Prints the scene's triangles, materials, lights, bounds and BVH statistics.
 pub fn info(args: &InfoArgs) -> Result<(), Failure> {
@@ -33,9 +33,20 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
                 position,
                 axis,
                 cutoff_degrees,
+                falloff,
                 ..
             } => {
-                format!("spot at {position} along {axis}, cutoff {cutoff_degrees}°")
+                let falloff = match falloff {
+                    SpotFalloff::Textbook { exponent } => format!("exponent {exponent}"),
+                    SpotFalloff::Smooth { inner_degrees } => {
+                        format!("smooth from {inner_degrees}°")
+                    }
+                    SpotFalloff::Smoothstep {
+                        exponent,
+                        inner_degrees,
+                    } => format!("exponent {exponent}, smoothstep from {inner_degrees}°"),
+                };
+                format!("spot at {position} along {axis}, cutoff {cutoff_degrees}°, {falloff}")
             }
         };
         let shadows = if l.shadows { "" } else { ", shadowless" };
@@ -53,7 +64,13 @@ pub fn info(args: &InfoArgs) -> Result<(), Failure> {
                 Illumination::Shape => "shape",
                 Illumination::Mean => "mean",
             };
-            format!(", {shape}, {} samples, {mode} illumination", a.samples)
+            let grid = a
+                .grid
+                .map_or(String::new(), |[n1, n2]| format!(" on a {n1} × {n2} grid"));
+            format!(
+                ", {shape}, {} samples{grid}, {mode} illumination",
+                a.samples
+            )
         });
         println!(
             "  {:<10} {kind}, colour {}{shadows}{shape}",
