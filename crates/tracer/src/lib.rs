@@ -31,6 +31,7 @@ mod scene_objects;
 mod scene_textures;
 mod settings;
 mod shadow_stage;
+mod srgb_table;
 mod stage_clock;
 mod stats;
 mod texture;

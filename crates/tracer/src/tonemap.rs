@@ -1,5 +1,6 @@
 //! From linear radiance to an 8-bit PNG pixel: v = c·2^exposure, then a tone curve, then the
-//! sRGB transfer function (IEC 61966-2-1): 12.92·v below 0.0031308, else 1.055·v^(1/2.4) − 0.055.
+//! sRGB transfer function (IEC 61966-2-1): 12.92·v below 0.0031308, else 1.055·v^(1/2.4) − 0.055,
+//! rounded to 8 bits (read from a table of the formula's steps, [`crate::srgb_table`]).
 //!
 //! | curve | formula |
 //! |---|---|
@@ -54,17 +55,26 @@ pub fn encode_scaled(linear: f32, scale: f32, tone: Tone) -> u8 {
 /// Below this the sRGB curve is the straight line 12.92·v.
 const LINEAR_BELOW: f32 = 0.003_130_8;
 
-/// [`encode_scaled`] of N channels at once: the powers of a picture's channels taken sixteen at
-/// a time ([`lanes::pow`]), each channel the same bits as alone.
+/// [`encode_scaled`] of N channels at once, each the same byte as alone: the tone curve, then the
+/// sRGB curve's byte from its table ([`crate::srgb_table`], the formula's bytes exactly).
 pub fn encode_lanes<const N: usize>(linear: [f32; N], scale: f32, tone: Tone) -> [u8; N] {
-    let v = linear.map(|c| {
-        let v = (c * scale).max(0.0);
-        let v = match tone {
-            Tone::Clamp => v.min(1.0),
-            Tone::Reinhard => v / (1.0 + v),
-        };
-        if v.is_nan() { 0.0 } else { v }
-    });
+    crate::srgb_table::bytes(linear.map(|c| toned(c, scale, tone)))
+}
+
+/// A linear channel times `scale` through the tone curve: a value in [0, 1] (NaN reads as 0).
+#[inline(always)]
+fn toned(c: f32, scale: f32, tone: Tone) -> f32 {
+    let v = (c * scale).max(0.0);
+    let v = match tone {
+        Tone::Clamp => v.min(1.0),
+        Tone::Reinhard => v / (1.0 + v),
+    };
+    if v.is_nan() { 0.0 } else { v }
+}
+
+/// The sRGB curve's bytes of values in [0, 1] by its formula, the powers sixteen lanes at once
+/// ([`lanes::pow`]): the rule the table is built from and checked against.
+pub(crate) fn formula_bytes<const N: usize>(v: [f32; N]) -> [u8; N] {
     // Every lane's power, of a base the curve's line does not cover (so no lane is zero).
     let power = lanes::pow::pow(v.map(|v| v.max(LINEAR_BELOW)), [1.0 / 2.4; N]);
     std::array::from_fn(|k| {
