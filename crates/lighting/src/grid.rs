@@ -22,7 +22,9 @@ use crate::shape::Area;
 impl Area {
     /// The (u, v) ∈ [0, 1]² of sample `index` on the grid n1 × n2: (i/(n1 − 1), j/(n2 − 1)) for
     /// index = j·n1 + i, the middle along an edge of one point.
-    pub fn grid_point([n1, n2]: [u32; 2], index: u32) -> [f32; 2] {
+    pub fn grid_point(grid: [u32; 2], index: u32) -> [f32; 2] {
+        // A validated grid has a point along each edge; an empty edge reads as one.
+        let [n1, n2] = grid.map(|n| n.max(1));
         let at = |k: u32, n: u32| {
             if n > 1 {
                 k as f32 / (n - 1) as f32
@@ -35,14 +37,15 @@ impl Area {
 
     /// The weight of sample `index` on the grid n1 × n2 relative to the plain mean (the
     /// module's rule: POV-Ray's recursive quarters): the product of its two edges' n·w(n, k).
-    pub fn grid_weight([n1, n2]: [u32; 2], index: u32) -> f32 {
+    pub fn grid_weight(grid: [u32; 2], index: u32) -> f32 {
+        let [n1, n2] = grid.map(|n| n.max(1));
         edge_weight(n1, index % n1) * edge_weight(n2, index / n1 % n2)
     }
 }
 
-/// n·w(n, k): point k's share of an edge of n points, times n.
+/// n·w(n, k): point k's share of an edge of n ≥ 1 points, times n.
 fn edge_weight(n: u32, k: u32) -> f32 {
-    (f64::from(n) * share(0, n.saturating_sub(1), k)) as f32
+    (f64::from(n) * share(0, n - 1, k)) as f32
 }
 
 /// Point k's share in the recursive average over the points a..=b of an edge (the module's
@@ -138,5 +141,8 @@ mod tests {
             assert!(e.iter().eq(e.iter().rev()), "{n}");
         }
         assert_eq!(Area::grid_weight([3, 5], 3 + 1), 1.5 * 1.25);
+        // An empty edge (never validated) reads as one point, not a division by zero.
+        assert_eq!(Area::grid_weight([0, 3], 1), 1.5);
+        assert_eq!(Area::grid_point([0, 3], 1), [0.5, 0.5]);
     }
 }
