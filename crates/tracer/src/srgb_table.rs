@@ -19,8 +19,9 @@ const BUCKETS: usize = (ONE_BITS >> SHIFT) as usize + 1;
 
 /// Each bucket's first byte, and the bits where each byte starts.
 struct Table {
-    /// The formula's byte at the first pattern of each bucket.
-    first: Vec<u8>,
+    /// The formula's byte at the first pattern of each bucket (an array of known length, so
+    /// that an index at most `ONE_BITS >> SHIFT` needs no bounds check).
+    first: Box<[u8; BUCKETS]>,
     /// steps[b]: the smallest pattern whose byte is at least b (steps[0] = 0; steps[256] is
     /// past every pattern).
     steps: [u32; 257],
@@ -59,13 +60,13 @@ impl Table {
                 b + 1
             );
         }
-        let mut first = Vec::with_capacity(BUCKETS);
+        let mut first = Box::new([0u8; BUCKETS]);
         let mut b = 0usize;
-        for i in 0..BUCKETS as u32 {
+        for (i, f) in (0u32..).zip(first.iter_mut()) {
             while b < 255 && steps[b + 1] <= i << SHIFT {
                 b += 1;
             }
-            first.push(b as u8);
+            *f = b as u8;
         }
         Table { first, steps }
     }
