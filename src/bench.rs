@@ -274,7 +274,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                     progress: None,
                 };
                 let (_, stats) = tracer::render(&scene, &options).expect("valid settings");
-                rays[i] = stats.rays.primary + stats.rays.shadow;
+                // Every ray the frame traced, as `render`'s summary counts them (mirror and
+                // refracted rays too, where the mesh's materials send some).
+                rays[i] = stats.rays.primary + stats.rays.secondary() + stats.rays.shadow;
                 if round > 0 {
                     rounds[i].push((stats.render_time, p + s));
                 }
