@@ -36,231 +36,19 @@
 //! `../shared/peers/povray_render.py` does), and its `angle` is the horizontal field of view. CI
 //! installs POV-Ray (`.ci/run`); elsewhere the test runs where `povray` is on the path.
 
+#[path = "../common/mod.rs"]
 mod common;
+mod finish;
+mod mesh;
 
 use common::{penumbra, stderr};
+use finish::{Finish, texture};
 use geometry::primitives;
 use glam::Vec3;
+use mesh::{Mesh, mesh2, obj, placed, pov, shading};
 use std::fmt::Write;
 use std::path::Path;
 use std::process::Command;
-
-/// A triangle mesh: its vertices and its triangles' vertex indices.
-struct Mesh {
-    v: Vec<[f64; 3]>,
-    /// Texture coordinates per vertex, or none.
-    uv: Vec<[f64; 2]>,
-    /// Normals per vertex (shaded smooth), or none (flat).
-    n: Vec<[f64; 3]>,
-    f: Vec<[usize; 3]>,
-}
-
-/// A generated shape moved to `at`, its texture coordinates (if `uv_scale` is given) scaled,
-/// its normals kept if `smooth`.
-fn placed(m: geometry::Mesh, at: [f64; 3], uv_scale: Option<f64>, smooth: bool) -> Mesh {
-    let v = m
-        .positions
-        .iter()
-        .map(|p| [0, 1, 2].map(|k| f64::from(p[k]) + at[k]));
-    let uv = uv_scale.and_then(|k| {
-        let uvs = m.uvs.as_ref()?;
-        Some(
-            uvs.iter()
-                .map(|t| [f64::from(t.x) * k, f64::from(t.y) * k])
-                .collect(),
-        )
-    });
-    let n = match (smooth, &m.normals) {
-        (true, Some(n)) => n.iter().map(|n| n.to_array().map(f64::from)).collect(),
-        _ => vec![],
-    };
-    Mesh {
-        v: v.collect(),
-        uv: uv.unwrap_or_default(),
-        n,
-        f: m.triangles.iter().map(|t| t.map(|i| i as usize)).collect(),
-    }
-}
-
-/// The mesh as an OBJ file.
-fn obj(m: &Mesh) -> String {
-    let mut s = String::new();
-    for p in &m.v {
-        writeln!(s, "v {} {} {}", p[0], p[1], p[2]).unwrap();
-    }
-    for t in &m.uv {
-        writeln!(s, "vt {} {}", t[0], t[1]).unwrap();
-    }
-    for n in &m.n {
-        writeln!(s, "vn {} {} {}", n[0], n[1], n[2]).unwrap();
-    }
-    let corner = |i: usize| match (m.uv.is_empty(), m.n.is_empty()) {
-        (true, true) => format!("{}", i + 1),
-        (false, true) => format!("{0}/{0}", i + 1),
-        (true, false) => format!("{0}//{0}", i + 1),
-        (false, false) => format!("{0}/{0}/{0}", i + 1),
-    };
-    for t in &m.f {
-        writeln!(s, "f {} {} {}", corner(t[0]), corner(t[1]), corner(t[2])).unwrap();
-    }
-    s
-}
-
-/// penumbra's shading of the mesh: smooth with its normals, else flat.
-fn shading(m: &Mesh) -> &'static str {
-    if m.n.is_empty() { "flat" } else { "smooth" }
-}
-
-/// A point in POV-Ray's left-handed frame.
-fn pov(p: [f64; 3]) -> String {
-    format!("<{}, {}, {}>", p[0], p[1], -p[2])
-}
-
-/// The mesh as a POV-Ray `mesh2` with `texture` and then any object modifiers (no normals:
-/// flat, as `shading = "flat"`).
-fn mesh2(m: &Mesh, texture: &str) -> String {
-    let points: Vec<String> = m.v.iter().map(|&p| pov(p)).collect();
-    let faces: Vec<String> =
-        m.f.iter()
-            .map(|t| format!("<{}, {}, {}>", t[0], t[1], t[2]))
-            .collect();
-    let uv = match m.uv.is_empty() {
-        true => String::new(),
-        false => {
-            let uv: Vec<String> =
-                m.uv.iter()
-                    .map(|t| format!("<{}, {}>", t[0], t[1]))
-                    .collect();
-            format!("uv_vectors {{ {}, {} }} ", uv.len(), uv.join(", "))
-        }
-    };
-    let (normals, normal_indices) = match m.n.is_empty() {
-        true => (String::new(), String::new()),
-        false => {
-            let n: Vec<String> = m.n.iter().map(|&n| pov(n)).collect();
-            (
-                format!("normal_vectors {{ {}, {} }} ", n.len(), n.join(", ")),
-                format!(
-                    "normal_indices {{ {}, {} }} ",
-                    faces.len(),
-                    faces.join(", ")
-                ),
-            )
-        }
-    };
-    let uv_indices = match m.uv.is_empty() {
-        true => String::new(),
-        false => format!(
-            "uv_indices {{ {}, {} }} uv_mapping ",
-            faces.len(),
-            faces.join(", ")
-        ),
-    };
-    format!(
-        "mesh2 {{ vertex_vectors {{ {}, {} }} {normals}{uv}face_indices {{ {}, {} }} {normal_indices}{uv_indices}{texture} }}\n",
-        points.len(),
-        points.join(", "),
-        faces.len(),
-        faces.join(", ")
-    )
-}
-
-/// One surface: its pigment (or [`MAP`], bilinear, where `mapped`), and POV-Ray's ambient,
-/// diffuse, phong, phong_size, reflection, transmit (the pigment's `rgbt`) and ior (its
-/// `interior`).
-struct Finish {
-    pigment: [f64; 3],
-    mapped: bool,
-    ambient: f64,
-    diffuse: f64,
-    phong: f64,
-    size: f64,
-    /// The highlight is POV-Ray's `specular` with `roughness` 1/size (Blinn-Phong's
-    /// ks·(N·H)^ns), not its `phong` (ks·(V·R)^ns).
-    blinn: bool,
-    reflection: f64,
-    transmit: f64,
-    ior: f64,
-    /// The reflection is `reflection` times the Fresnel reflectance, and what passes is what it
-    /// leaves (POV-Ray's `reflection { 0, r fresnel on }` with `conserve_energy`, penumbra's
-    /// `fresnel = true`).
-    fresnel: bool,
-    /// POV-Ray's `emission`: the pigment times this, unlit (penumbra's ke).
-    emission: f64,
-    /// `transmit` is POV-Ray's `filter` instead (rgbf): what passes is tinted by the pigment,
-    /// penumbra's kt = transmit·C.
-    filter: bool,
-}
-
-impl Finish {
-    /// POV-Ray's texture.
-    fn pov(&self) -> String {
-        if self.mapped {
-            return format!(
-                "texture {{ pigment {{ image_map {{ png \"{MAP}\" interpolate 2 }} }} finish {{ ambient {} diffuse {} }} }}",
-                self.ambient, self.diffuse
-            );
-        }
-        let c = self.pigment;
-        let highlight = match self.blinn {
-            true => format!("specular {} roughness {}", self.phong, 1.0 / self.size),
-            false => format!("phong {} phong_size {}", self.phong, self.size),
-        };
-        let reflection = match self.fresnel {
-            true => format!(
-                "reflection {{ 0, {} fresnel on }} conserve_energy",
-                self.reflection
-            ),
-            false => format!("reflection {{ {} }}", self.reflection),
-        };
-        format!(
-            "texture {{ pigment {{ color {} <{}, {}, {}, {}> }} finish {{ ambient {} emission {} diffuse {} {highlight} {reflection} }} }} interior {{ ior {} }}",
-            if self.filter { "rgbf" } else { "rgbt" },
-            c[0],
-            c[1],
-            c[2],
-            self.transmit,
-            self.ambient,
-            self.emission,
-            self.diffuse,
-            self.ior
-        )
-    }
-
-    /// The MTL material of a mapped surface: its ambient and diffuse colours times [`MAP`].
-    fn mtl(&self) -> String {
-        let (a, d) = (self.ambient, self.diffuse);
-        format!(
-            "newmtl mapped\nKa {a} {a} {a}\nKd {d} {d} {d}\nKs 0 0 0\nmap_Ka {MAP}\nmap_Kd {MAP}\n"
-        )
-    }
-
-    /// penumbra's material of the same terms (POV-Ray lets through `transmit` of the light and
-    /// scales the pigment's ambient and diffuse by what it does not let through).
-    fn toml(&self, name: &str) -> String {
-        let scaled = |k: f64| {
-            let c = self.pigment.map(|x| x * k * (1.0 - self.transmit));
-            format!("[{}, {}, {}]", c[0], c[1], c[2])
-        };
-        format!(
-            "[materials.{name}]\nka = {}\nke = {}\nkd = {}\nks = [{p}, {p}, {p}]\nns = {}\nspecular = \"{}\"\nkr = [{r}, {r}, {r}]\nkt = {}\nior = {}\nfresnel = {}\n",
-            scaled(self.ambient),
-            scaled(self.emission),
-            scaled(self.diffuse),
-            self.size,
-            if self.blinn { "blinn-phong" } else { "phong" },
-            {
-                let t = self.transmit;
-                let kt = self.pigment.map(|c| if self.filter { t * c } else { t });
-                format!("[{}, {}, {}]", kt[0], kt[1], kt[2])
-            },
-            self.ior,
-            self.fresnel,
-            p = self.phong,
-            r = self.reflection,
-        )
-    }
-}
 
 /// The camera, 160 × 120 with a vertical field of view of 40°.
 const EYE: [f64; 3] = [0.4, 2.2, 5.5];
@@ -464,18 +252,6 @@ enum Look {
     /// The spotlight's edge softened from this inner angle out to its cone's (POV-Ray's
     /// `radius` below its `falloff`, penumbra's `"smoothstep"` falloff).
     SoftSpot(f64),
-}
-
-/// The texture map's file, written by [`texture`].
-const MAP: &str = "map.png";
-
-/// A 7 × 5 map of uneven colours, written into `dir`.
-fn texture(dir: &Path) {
-    let map = image::RgbImage::from_fn(7, 5, |x, y| {
-        let h = (x * 73 + y * 151 + x * y * 31) % 256;
-        image::Rgb([h as u8, (255 - h * 3 % 256) as u8, (x * 40 + y * 20) as u8])
-    });
-    map.save(dir.join(MAP)).unwrap();
 }
 
 /// The scene's surfaces: a grey floor, a red box (a Blinn-Phong highlight) and a blue ball (a
