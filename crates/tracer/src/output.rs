@@ -2,15 +2,15 @@
 //! folder, which is renamed over the destination only once complete. A failed or interrupted
 //! write leaves no partial file and never clobbers an existing one.
 //!
-//! - PNG: each linear channel through [`crate::tonemap::encode`] (exposure, tone curve, sRGB), 8 bits,
-//!   the picture's pixels in parallel.
+//! - PNG: each linear channel through [`crate::tonemap::encode`] (exposure, tone curve, sRGB
+//!   from its table), 8 bits, the picture's pixels in parallel.
 //! - OpenEXR (the same bytes for the same film): linear f32, one part with channels `R`, `G`, `B` (the shadowed image);
 //!   `unshadowed.{R,G,B}`, `ambient.{R,G,B}`, `emission.{R,G,B}`, `diffuse.{R,G,B}`,
 //!   `specular.{R,G,B}`; and `shadow.<light name>`, the fraction of each pixel's samples that
 //!   reached that light.
 
 use crate::error::TracerError;
-use crate::tonemap::{Tone, encode_lanes, encode_scaled};
+use crate::tonemap::{Tone, encode_lanes};
 use glam::Vec3;
 use image::ImageEncoder;
 use rayon::prelude::*;
@@ -39,25 +39,10 @@ impl Picture {
     ) -> Self {
         let scale = exposure.exp2();
         let mut rgb = vec![0u8; pixels.len() * 3];
-        // Sixteen pixels (48 channels) at a time, their powers sixteen lanes at once.
-        rgb.par_chunks_mut(3 * 16)
-            .zip(pixels.par_chunks(16))
-            .with_min_len(256)
-            .for_each(|(out, px)| {
-                let mut channels = [0.0f32; 48];
-                for (c, p) in channels.chunks_exact_mut(3).zip(px) {
-                    c.copy_from_slice(&p.to_array());
-                }
-                for (o, c) in out.chunks_mut(16).zip(channels[..px.len() * 3].chunks(16)) {
-                    match <[f32; 16]>::try_from(c) {
-                        Ok(c) => o.copy_from_slice(&encode_lanes(c, scale, tone)),
-                        Err(_) => o
-                            .iter_mut()
-                            .zip(c)
-                            .for_each(|(o, &c)| *o = encode_scaled(c, scale, tone)),
-                    }
-                }
-            });
+        rgb.par_chunks_mut(3)
+            .zip(pixels.par_iter())
+            .with_min_len(4096)
+            .for_each(|(out, p)| out.copy_from_slice(&encode_lanes(p.to_array(), scale, tone)));
         Picture { width, height, rgb }
     }
 }
