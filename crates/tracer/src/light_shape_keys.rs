@@ -12,7 +12,7 @@
 //! | `edges` | rect | | two edge vectors, POV-Ray's `area_light` axes, instead of size, normal and up |
 //! | `samples` | any shape | 16 | shadow rays per point and camera sample |
 //! | `grid` | rect | | [n1, n2] ≥ 1: the samples on a regular grid along the edges, corners included (POV-Ray's `area_light` without `jitter`), instead of `samples` |
-//! | `illumination` | any shape | `"centre"` | `"centre"` or `"shape"` (see `lighting::shape`) |
+//! | `illumination` | any shape | `"centre"` | `"centre"`, `"shape"` or `"mean"` (see `lighting::shape`) |
 
 use crate::scene_file::LightDesc;
 use glam::Vec3;

@@ -175,8 +175,9 @@ impl LightWork<'_> {
                 self.add_unshadowed::<ALL>(&mean_of(&sum, n));
             }
             Illumination::Mean => {
-                // Each sample's batch aimed at its point now; the terms they carry (the mean
-                // of every sample's) once all are in.
+                // Each sample's batch aimed at its point now, its `traced` holding where the
+                // sample arrives until the batch is filled below; the terms they carry (the
+                // mean of every sample's) once all are in.
                 let (mut sum, mut lit) = (NO_TERMS, 0);
                 let pattern = hits.pattern(area, l);
                 for i in 0..n {

@@ -11,6 +11,8 @@
 //!   terms, and a point light's n = 1 gives the terms or zero);
 //! - `shape` illumination: shadowed = (Σ of each sample's terms × w × T)·(1/n), the unshadowed
 //!   being (Σ of every sample's terms × w)·(1/n), added in the same order (so never below);
+//! - `mean` illumination: as `centre`, the terms being the mean of every sample's (the light
+//!   stage queues its batches as centre-lit ones);
 //! - a cut-out's holes ([`crate::texture_stage::in_hole`]) let every shadow ray through;
 //! - the visibility layer takes c/n (the channels' mean where they differ), and the blocked
 //!   layer the luminance of unshadowed − shadowed.
@@ -189,6 +191,7 @@ impl Tile {
                 n => reached.map(|c| c / f32x16::splat(n as f32)),
             };
             let (unshadowed, shadowed) = match b.mode {
+                // (Mean-lit lights' batches come queued as centre-lit ones.)
                 Illumination::Centre | Illumination::Mean => {
                     let on = lane_mask(b.lit);
                     let shadowed = Terms {
