@@ -286,6 +286,16 @@ fn shadow(scene: &Scene, at: &Point, l: Vec3, distance: f32) -> Vec3 {
     }
 }
 
+/// The light's terms at `at` for `incident`, times the path's weight.
+fn weighted_terms(at: &Point, incident: &Incident) -> LightTerms {
+    let t = light_terms(at.surface, at.material, incident);
+    let w = at.path.weight;
+    LightTerms {
+        diffuse: t.diffuse * w,
+        specular: t.specular * w,
+    }
+}
+
 /// The terms of `incident` (weighted by the path) and its shadow ray's transmittance.
 fn terms_and_shadow(
     scene: &Scene,
@@ -293,12 +303,7 @@ fn terms_and_shadow(
     at: &Point,
     incident: &Incident,
 ) -> (LightTerms, Vec3) {
-    let t = light_terms(at.surface, at.material, incident);
-    let w = at.path.weight;
-    let t = LightTerms {
-        diffuse: t.diffuse * w,
-        specular: t.specular * w,
-    };
+    let t = weighted_terms(at, incident);
     let mut through = Vec3::ONE;
     if sl.shadows && (t.diffuse + t.specular).max_element() > 0.0 {
         through = shadow(scene, at, incident.l, incident.distance);
@@ -402,9 +407,9 @@ fn light_parts(scene: &Scene, l: usize, sl: &SceneLight, at: &Point) -> LightPar
             let incident: Vec<Option<Incident>> =
                 (0..n).map(|i| incident_from(sl, at, point(i))).collect();
             for i in incident.iter().flatten() {
-                let t = light_terms(at.surface, at.material, i);
-                sum.diffuse += t.diffuse * at.path.weight;
-                sum.specular += t.specular * at.path.weight;
+                let t = weighted_terms(at, i);
+                sum.diffuse += t.diffuse;
+                sum.specular += t.specular;
             }
             let mean = mean_of(sum, n);
             let cast = sl.shadows && (mean.diffuse + mean.specular).max_element() > 0.0;
