@@ -235,7 +235,7 @@ pub struct ObjectDesc {
     pub shading: Option<String>,
     /// Shadow rays per point of the glowing mesh's light (with an emitter material).
     pub samples: Option<u32>,
-    /// "centre" (default) or "shape", for the glowing mesh's light.
+    /// "centre" (default), "shape" or "mean", for the glowing mesh's light.
     pub illumination: Option<String>,
 }
 
@@ -308,7 +308,7 @@ pub struct LightDesc {
     /// A rect's samples as a regular grid of [n1, n2] points along its edges, corners included
     /// (POV-Ray's `area_light` counts, without `jitter`), instead of `samples`.
     pub grid: Option<[u32; 2]>,
-    /// "centre" (default) or "shape".
+    /// "centre" (default), "shape" or "mean".
     pub illumination: Option<String>,
 }
 
