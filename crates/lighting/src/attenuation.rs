@@ -157,14 +157,16 @@ impl SpotCone {
     pub fn factor<F: Float>(&self, cos_alpha: F) -> F {
         let cutoff = F::splat(self.cos_cutoff);
         let inside = !cos_alpha.lt(cutoff);
+        // The smooth falloffs' t (the module's formula).
+        let t = || ((cos_alpha - cutoff) / F::splat(self.smooth_span)).clamp(0.0, 1.0);
         let f = match self.falloff {
             SpotFalloff::Textbook { exponent } => cos_alpha.powf(F::splat(exponent)),
             SpotFalloff::Smooth { .. } => {
-                let t = ((cos_alpha - cutoff) / F::splat(self.smooth_span)).clamp(0.0, 1.0);
+                let t = t();
                 t * t
             }
             SpotFalloff::Smoothstep { exponent, .. } => {
-                let t = ((cos_alpha - cutoff) / F::splat(self.smooth_span)).clamp(0.0, 1.0);
+                let t = t();
                 cos_alpha.powf(F::splat(exponent)) * (t * t * (F::splat(3.0) - F::splat(2.0) * t))
             }
         };

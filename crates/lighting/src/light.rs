@@ -194,34 +194,30 @@ impl Light {
                         format!("expected a cone half-angle in (0°, 90°], found {c}°"),
                     ));
                 }
-                match *falloff {
-                    SpotFalloff::Textbook { exponent } => {
-                        if finite("exponent", exponent)? < 0.0 {
-                            return Err(LightingError::new(
-                                "exponent",
-                                format!("expected an angular exponent ≥ 0, found {exponent}"),
-                            ));
-                        }
-                    }
-                    SpotFalloff::Smooth { inner_degrees }
-                    | SpotFalloff::Smoothstep { inner_degrees, .. } => {
-                        if let SpotFalloff::Smoothstep { exponent, .. } = *falloff
-                            && finite("exponent", exponent)? < 0.0
-                        {
-                            return Err(LightingError::new(
-                                "exponent",
-                                format!("expected an angular exponent ≥ 0, found {exponent}"),
-                            ));
-                        }
-                        let i = finite("inner_cutoff", inner_degrees)?;
-                        if !(0.0..c).contains(&i) {
-                            return Err(LightingError::new(
-                                "inner_cutoff",
-                                format!(
-                                    "expected an inner angle in [0°, cutoff = {c}°), found {i}°"
-                                ),
-                            ));
-                        }
+                // Each falloff's exponent and inner angle, where it has them.
+                let (exponent, inner) = match *falloff {
+                    SpotFalloff::Textbook { exponent } => (Some(exponent), None),
+                    SpotFalloff::Smooth { inner_degrees } => (None, Some(inner_degrees)),
+                    SpotFalloff::Smoothstep {
+                        exponent,
+                        inner_degrees,
+                    } => (Some(exponent), Some(inner_degrees)),
+                };
+                if let Some(exponent) = exponent
+                    && finite("exponent", exponent)? < 0.0
+                {
+                    return Err(LightingError::new(
+                        "exponent",
+                        format!("expected an angular exponent ≥ 0, found {exponent}"),
+                    ));
+                }
+                if let Some(inner) = inner {
+                    let i = finite("inner_cutoff", inner)?;
+                    if !(0.0..c).contains(&i) {
+                        return Err(LightingError::new(
+                            "inner_cutoff",
+                            format!("expected an inner angle in [0°, cutoff = {c}°), found {i}°"),
+                        ));
                     }
                 }
             }
