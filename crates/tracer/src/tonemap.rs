@@ -111,12 +111,14 @@ mod tests {
     }
 
     #[test]
-    fn sixteen_channels_encode_as_each_alone_and_as_libms_power_does() {
+    fn sixteen_channels_encode_as_the_formula_does_each_alone_and_as_libms_power_does() {
         let linear: [f32; 16] = std::array::from_fn(|k| (k as f32 * 0.071).powi(2) - 0.01);
         for tone in [Tone::Clamp, Tone::Reinhard] {
+            // The table's bytes sixteen at once against the formula's one lane at a time (its
+            // powers taken alone, not sixteen together).
             let wide = encode_lanes(linear, 1.5, tone);
             for (k, &c) in linear.iter().enumerate() {
-                assert_eq!(wide[k], encode_scaled(c, 1.5, tone));
+                assert_eq!(wide[k], formula_bytes([toned(c, 1.5, tone)])[0]);
             }
         }
         // Every 8-bit step of the curve, against the formula with f32::powf.
