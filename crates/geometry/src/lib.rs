@@ -38,6 +38,7 @@ mod packet_query;
 mod packet_walk;
 mod ploc;
 mod ply;
+mod ply_errors;
 mod preset;
 pub mod primitives;
 mod scene;

@@ -12,6 +12,7 @@ use crate::mesh::{Group, Mesh};
 use crate::mtl::MtlMaterial;
 use crate::normals::angle_weighted_normals;
 use crate::obj::LoadedObj;
+use crate::ply_errors::{Start, payload_error};
 use glam::{Vec2, Vec3};
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{Property, PropertyAccess};
@@ -128,11 +129,14 @@ pub(crate) fn load_ply_for(
         .read_header(&mut reader)
         .map_err(|e| bad(format!("not a PLY header: {e}")))?;
     let (mut vertices, mut faces) = (Vec::new(), Vec::new());
+    // An ASCII file's entries are a line each, after the header's lines.
+    let ascii = header.encoding == ply_rs_bw::ply::Encoding::Ascii;
+    let header_lines = header_line_count(&bytes);
+    let mut line = ascii.then_some(header_lines + 1);
     for element in header.elements.values() {
-        let what = |e: std::io::Error| {
-            let e = e.to_string().replace("\n\t", "; ").replace('\n', " ");
-            bad(format!("element `{}`: {e}", element.name))
-        };
+        let start = Start { line };
+        let what = |e: std::io::Error| bad(payload_error(&e, element, start));
+        line = line.map(|l| l + element.count);
         match element.name.as_str() {
             "vertex" => {
                 vertices = Parser::<Vertex>::new()
@@ -159,6 +163,17 @@ pub(crate) fn load_ply_for(
             mesh,
             materials: vec![MtlMaterial::fallback()],
             warnings: Vec::new(),
+        })
+}
+
+/// The lines of a PLY header, `end_header`'s included (0 if it has none).
+fn header_line_count(bytes: &[u8]) -> usize {
+    let key = b"end_header";
+    bytes
+        .windows(key.len())
+        .position(|w| w == key)
+        .map_or(0, |at| {
+            bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1
         })
 }
 

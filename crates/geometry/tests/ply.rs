@@ -140,13 +140,23 @@ fn bad_ply_files_are_errors_naming_the_file() {
             "a word for a number",
             format!("{header}0 zero 0\n1 0 0\n0 1 0\n3 0 1 2\n").into_bytes(),
         ),
+        ("ends early", format!("{header}0 0 0\n1 0 0\n").into_bytes()),
     ];
+    // What some of the messages must say besides the file: where, and what was expected.
+    let says = |what: &str| match what {
+        "truncated" => "the file ends inside the 3674 `face` entries its header declares",
+        "a word for a number" => "line 10: `0 zero 0` is not a `vertex` entry",
+        "ends early" => "line 12: the file ends after 2 of the 3 `vertex` entries",
+        _ => "",
+    };
     for (what, bytes) in cases {
         let path = dir.path().join("bad.ply");
         std::fs::write(&path, &bytes).unwrap();
         match load_ply(&path) {
             Err(e @ (ObjError::Format { .. } | ObjError::Io { .. })) => {
-                assert!(e.to_string().contains("bad.ply"), "{what}: {e}")
+                let e = e.to_string();
+                assert!(e.contains("bad.ply"), "{what}: {e}");
+                assert!(e.contains(says(what)), "{what}: {e}");
             }
             other => panic!(
                 "{what}: expected an error, got {:?}",
