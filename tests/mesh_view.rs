@@ -28,7 +28,7 @@ fn a_mesh_renders_from_the_default_view_with_its_own_materials() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("1 lights"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 light;"), "{}", stderr(&o));
     let img = image::open(dir.path().join("cube.png")).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (64, 48));
     // The camera looks at the box's centre, inside the cube: the middle pixel sees a lit red

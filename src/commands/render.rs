@@ -193,7 +193,10 @@ fn load_and_render(
         s.spp = a.spp.unwrap_or(s.spp);
         super::preset_for(a.bvh_preset, &s, lights, shadows, triangles)
     };
-    let scene = super::mesh_scene::load(&a.scene, a.cache.cache().as_ref(), choose)?;
+    // Loading and building run on `--threads` workers too, as the render does.
+    let scene = on_threads(a.threads, || {
+        super::mesh_scene::load(&a.scene, a.cache.cache().as_ref(), choose)
+    })??;
     // Warnings are printed even with --quiet, which silences progress and summaries only.
     for w in &scene.warnings {
         eprintln!("warning: {w}");
@@ -218,19 +221,26 @@ fn load_and_render(
     Ok((scene, settings, film, stats))
 }
 
+/// "s" unless there is exactly one.
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
 fn summary(scene: &Scene, max_depth: u32, stats: &RenderStats, out: &Path) {
     let b = scene.bvh.stats();
     let r = &stats.rays;
     eprintln!("wrote {}", out.display());
     eprintln!(
-        "{} triangles, {} lights; load {:.3} s, BVH {:.3} s{}, render {:.3} s on {} threads",
+        "{} triangles, {} light{}; load {:.3} s, BVH {:.3} s{}, render {:.3} s on {} thread{}",
         b.triangles,
         scene.lights.len(),
+        plural(scene.lights.len()),
         scene.load_time.as_secs_f64(),
         b.build_time.as_secs_f64(),
         if b.cached { " (from the cache)" } else { "" },
         stats.render_time.as_secs_f64(),
-        stats.threads
+        stats.threads,
+        plural(stats.threads)
     );
     let t = &scene.textures;
     if t.count > 0 {
