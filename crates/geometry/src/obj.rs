@@ -136,10 +136,10 @@ fn invalid(e: std::str::Utf8Error) -> std::io::Error {
 
 /// Decompresses a gzip file in runs of whole lines, each parsed (on the thread pool) while the
 /// next is decompressed; the texts and their chunks, in order.
-fn parse_gzip(bytes: &[u8], path: &Path) -> Result<(Vec<Arc<str>>, Vec<Chunk>), ObjError> {
+fn parse_gzip(bytes: &[u8], path: &Path) -> Result<(Vec<Arc<String>>, Vec<Chunk>), ObjError> {
     let mut decoder = flate2::read::MultiGzDecoder::new(bytes);
     let parsed = Mutex::new(Vec::new());
-    let texts = rayon::scope(|s| -> Result<Vec<Arc<str>>, ObjError> {
+    let texts = rayon::scope(|s| -> Result<Vec<Arc<String>>, ObjError> {
         let mut texts = Vec::new();
         let mut carry = Vec::new();
         loop {
@@ -167,9 +167,10 @@ fn parse_gzip(bytes: &[u8], path: &Path) -> Result<(Vec<Arc<str>>, Vec<Chunk>), 
                 }
             };
             carry = block.split_off(end);
-            let text: Arc<str> = String::from_utf8(block)
-                .map_err(|e| io_error(path, invalid(e.utf8_error())))?
-                .into();
+            // The block itself, not a copy (an `Arc<str>` would copy it behind its counts).
+            let text = Arc::new(
+                String::from_utf8(block).map_err(|e| io_error(path, invalid(e.utf8_error())))?,
+            );
             let (index, run, parsed) = (texts.len(), Arc::clone(&text), &parsed);
             texts.push(text);
             s.spawn(move |_| {
