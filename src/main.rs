@@ -37,6 +37,10 @@ impl Failure {
     }
 }
 
+/// Large blocks on transparent huge pages ([`geometry::HugeBlocks`]).
+#[global_allocator]
+static ALLOCATOR: geometry::HugeBlocks = geometry::HugeBlocks;
+
 fn main() -> ExitCode {
     geometry::map_large_blocks();
     let cli = cli::Cli::parse();
