@@ -16,7 +16,7 @@ use crate::obj_models::{Library, NO_MATERIAL, assemble};
 use rayon::prelude::*;
 use std::io::Read;
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 /// The size of the runs of text parsed on their own.
 const RUN: usize = 1 << 20;
@@ -90,9 +90,14 @@ fn load_obj_for(
         return Ok(obj);
     }
     let (obj, recipe) = if bytes.starts_with(&[0x1f, 0x8b]) {
-        let (texts, chunks) = parse_gzip(&bytes, path)?;
-        let texts: Vec<&str> = texts.iter().map(|t| &t[..]).collect();
-        finish(&texts, chunks, path, dir, vertex_normals)?
+        let chunks = parse_gzip(&bytes, path)?;
+        finish(
+            || gzip_texts(&bytes, path),
+            chunks,
+            path,
+            dir,
+            vertex_normals,
+        )?
     } else {
         let text = std::str::from_utf8(&bytes).map_err(|e| io_error(path, invalid(e)))?;
         load_text(text, path, dir, vertex_normals)?
@@ -118,7 +123,8 @@ fn load_text(
     let points = split_points(text.as_bytes(), RUN);
     let texts: Vec<&str> = points.windows(2).map(|w| &text[w[0]..w[1]]).collect();
     let chunks = texts.par_iter().map(|t| Chunk::parse(t, None)).collect();
-    finish(&texts, chunks, path, dir, vertex_normals)
+    let again = || Ok(texts.iter().map(|t| t.to_string()).collect());
+    finish(again, chunks, path, dir, vertex_normals)
 }
 
 /// An I/O error reading the OBJ.
@@ -134,66 +140,82 @@ fn invalid(e: std::str::Utf8Error) -> std::io::Error {
     std::io::Error::new(std::io::ErrorKind::InvalidData, e)
 }
 
-/// Decompresses a gzip file in runs of whole lines, each parsed (on the thread pool) while the
-/// next is decompressed; the texts and their chunks, in order.
-fn parse_gzip(bytes: &[u8], path: &Path) -> Result<(Vec<Arc<String>>, Vec<Chunk>), ObjError> {
+/// Decompresses a gzip file in runs of whole lines, handing each to `each` in order as it
+/// comes out of the decompressor.
+fn gzip_runs(bytes: &[u8], path: &Path, mut each: impl FnMut(String)) -> Result<(), ObjError> {
     let mut decoder = flate2::read::MultiGzDecoder::new(bytes);
-    let parsed = Mutex::new(Vec::new());
-    let texts = rayon::scope(|s| -> Result<Vec<Arc<String>>, ObjError> {
-        let mut texts = Vec::new();
-        let mut carry = Vec::new();
-        loop {
-            let mut block = std::mem::take(&mut carry);
-            block.reserve(RUN);
-            let want = RUN.saturating_sub(block.len()) as u64;
-            let got = (&mut decoder)
-                .take(want.max(1))
-                .read_to_end(&mut block)
-                .map_err(|e| io_error(path, e))?;
-            let done = got == 0;
-            if block.is_empty() && done {
-                break;
-            }
-            let end = if done {
-                block.len()
-            } else {
-                match crate::obj_chunk::safe_end(&block, 0) {
-                    Some(end) => end,
-                    // One line longer than a run: read on.
-                    None => {
-                        carry = block;
-                        continue;
-                    }
-                }
-            };
-            carry = block.split_off(end);
-            // The block itself, not a copy (an `Arc<str>` would copy it behind its counts).
-            let text = Arc::new(
-                String::from_utf8(block).map_err(|e| io_error(path, invalid(e.utf8_error())))?,
-            );
-            let (index, run, parsed) = (texts.len(), Arc::clone(&text), &parsed);
-            texts.push(text);
-            s.spawn(move |_| {
-                let chunk = Chunk::parse(&run, None);
-                parsed
-                    .lock()
-                    .expect("no parser panics")
-                    .push((index, chunk));
-            });
-            if done {
-                break;
-            }
+    let mut carry = Vec::new();
+    loop {
+        let mut block = std::mem::take(&mut carry);
+        block.reserve(RUN);
+        let want = RUN.saturating_sub(block.len()) as u64;
+        let got = (&mut decoder)
+            .take(want.max(1))
+            .read_to_end(&mut block)
+            .map_err(|e| io_error(path, e))?;
+        let done = got == 0;
+        if block.is_empty() && done {
+            return Ok(());
         }
-        Ok(texts)
+        let end = if done {
+            block.len()
+        } else {
+            match crate::obj_chunk::safe_end(&block, 0) {
+                Some(end) => end,
+                // One line longer than a run: read on.
+                None => {
+                    carry = block;
+                    continue;
+                }
+            }
+        };
+        carry = block.split_off(end);
+        each(String::from_utf8(block).map_err(|e| io_error(path, invalid(e.utf8_error())))?);
+        if done {
+            return Ok(());
+        }
+    }
+}
+
+/// Decompresses a gzip file in runs of whole lines ([`gzip_runs`]), each parsed (on the
+/// thread pool) while the next is decompressed; the runs' chunks, in order. A run's text is
+/// freed once parsed, so that the next runs reuse its memory (the texts are decompressed again
+/// for an error's message, [`gzip_texts`]). With one worker the runs are parsed as they come,
+/// while still in the cache.
+fn parse_gzip(bytes: &[u8], path: &Path) -> Result<Vec<Chunk>, ObjError> {
+    if rayon::current_num_threads() == 1 {
+        let mut chunks = Vec::new();
+        gzip_runs(bytes, path, |text| chunks.push(Chunk::parse(&text, None)))?;
+        return Ok(chunks);
+    }
+    let parsed = Mutex::new(Vec::new());
+    rayon::scope(|s| {
+        let mut index = 0;
+        gzip_runs(bytes, path, |text| {
+            let (i, parsed) = (index, &parsed);
+            index += 1;
+            s.spawn(move |_| {
+                let chunk = Chunk::parse(&text, None);
+                parsed.lock().expect("no parser panics").push((i, chunk));
+            });
+        })
     })?;
     let mut parsed = parsed.into_inner().expect("no parser panics");
     parsed.sort_by_key(|(i, _)| *i);
-    Ok((texts, parsed.into_iter().map(|(_, c)| c).collect()))
+    Ok(parsed.into_iter().map(|(_, c)| c).collect())
+}
+
+/// The runs of a gzip file again, as [`parse_gzip`] cut them (for an error's message).
+fn gzip_texts(bytes: &[u8], path: &Path) -> Result<Vec<String>, ObjError> {
+    let mut texts = Vec::new();
+    gzip_runs(bytes, path, |text| texts.push(text))?;
+    Ok(texts)
 }
 
 /// The first error of the file, if any; else the mesh and materials of its parsed runs.
+/// `texts` gives the runs' texts again, for an error's message.
 fn finish(
-    texts: &[&str],
+    texts: impl FnOnce() -> Result<Vec<String>, ObjError>,
     mut chunks: Vec<Chunk>,
     path: &Path,
     dir: &Path,
@@ -220,8 +242,10 @@ fn finish(
             before: counts[bad],
             total,
         };
+        let texts = texts()?;
+        let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
         return Err(first_error(
-            texts,
+            &texts,
             stopped,
             bad,
             at,

@@ -417,3 +417,60 @@ fn smoothing_groups_decide_where_made_normals_are_shared() {
     assert_eq!(load(["s 1\n", "s 0\n", "s 1\n", ""]), 2);
     assert_eq!(load(["s 1\n", "s 0\n", "s 2\n", ""]), 3);
 }
+
+/// A big OBJ (several of the loader's 1 MiB runs) with `bad` as its line `at`, plain and
+/// gzipped, loaded on one worker and on two: the same error, naming that line, every way.
+fn big_obj_error(bad: &str, at: usize) -> Vec<String> {
+    use std::io::Write;
+    let mut text = String::new();
+    let grid = 400;
+    for i in 0..grid * grid {
+        text.push_str(&format!("v {} {} 0.25\n", i % grid, i / grid));
+    }
+    for i in 0..grid * (grid - 1) - 1 {
+        text.push_str(&format!("f {} {} {}\n", i + 1, i + 2, i + grid + 1));
+    }
+    let mut lines: Vec<&str> = text.lines().collect();
+    assert!(text.len() > 3 << 20 && at < lines.len());
+    lines[at - 1] = bad;
+    let text = lines.join("\n") + "\n";
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("big.obj");
+    std::fs::write(&plain, &text).unwrap();
+    let gz = dir.path().join("big.obj.gz");
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    e.write_all(text.as_bytes()).unwrap();
+    std::fs::write(&gz, e.finish().unwrap()).unwrap();
+    let mut messages = Vec::new();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        for path in [&plain, &gz] {
+            let err = pool.install(|| load_obj(path)).expect_err("a bad line");
+            let name = path.file_name().unwrap().to_str().unwrap();
+            messages.push(err.to_string().replace(name, "FILE"));
+        }
+    }
+    messages
+}
+
+#[test]
+fn errors_in_later_runs_of_big_files_name_their_line_plain_or_gzipped_on_any_workers() {
+    // A malformed line (the run stops there) and an index beyond the file's vertices (found
+    // when the runs are joined), both far past the first run.
+    for (bad, at, says) in [
+        ("v 1 zero 2", 150_000, "`v` expects numbers"),
+        ("f 1 2 999999", 200_000, "out of range"),
+    ] {
+        let messages = big_obj_error(bad, at);
+        for m in &messages {
+            assert!(
+                m.contains(&format!("FILE:{at}:")) && m.contains(says),
+                "{m}"
+            );
+        }
+        assert!(messages.iter().all(|m| *m == messages[0]), "{messages:?}");
+    }
+}
