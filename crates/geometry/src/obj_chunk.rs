@@ -5,7 +5,8 @@
 //! absolute once the counts before the chunk are known ([`Chunk::resolve`]). Statements that
 //! split the file into models (`o`, `g`, `usemtl`, `mtllib`), and smoothing groups (`s`), are
 //! kept as events at the face count where they stand. A line ending in `\` continues on the next; the logical line is numbered by
-//! its first physical line.
+//! its first physical line. Plain `v` and `f` lines are read by a fast path ([`crate::obj_fast`])
+//! that gives the same values.
 
 /// A missing corner index (`1//3` has no texture coordinate).
 pub(crate) const MISSING: i32 = i32::MIN;
@@ -84,6 +85,17 @@ impl Chunk {
     /// Parses `text`, a whole number of lines; with `counts`, face indices are checked against
     /// the file's vertex counts as well, so that an index error gets its line and message.
     pub fn parse(text: &str, counts: Option<&Counts>) -> Chunk {
+        Self::parse_with(text, counts, counts.is_none())
+    }
+
+    /// [`Chunk::parse`] without the fast path, for tests of it.
+    #[cfg(test)]
+    pub fn parse_general(text: &str) -> Chunk {
+        Self::parse_with(text, None, false)
+    }
+
+    /// [`Chunk::parse`], the lines of the fast path ([`crate::obj_fast`]) read there if `fast`.
+    fn parse_with(text: &str, counts: Option<&Counts>, fast: bool) -> Chunk {
         // A byte-order mark (as some Windows tools write) is not part of the first statement.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut chunk = Chunk {
@@ -104,6 +116,9 @@ impl Chunk {
                 continue;
             }
             let (at, result) = if first == 0 {
+                if fast && chunk.fast_statement(raw) {
+                    continue;
+                }
                 (i + 1, chunk.statement(raw, i + 1, counts))
             } else {
                 joined.push_str(raw);
