@@ -59,12 +59,14 @@ pub(crate) fn assemble(
         texcoords: &texcoords,
         normals: &normals,
         slot: vec![u32::MAX; positions.len()],
-        keys: Vec::new(),
-        next: Vec::new(),
+        // Most files make one model vertex per position: room for that many from the start
+        // (reserved room is not memory until written).
+        keys: Vec::with_capacity(positions.len()),
+        next: Vec::with_capacity(positions.len()),
         mesh: Mesh {
             positions: Vec::with_capacity(positions.len()),
             normals: vertex_normals.then(|| Vec::with_capacity(positions.len())),
-            uvs: Some(Vec::new()),
+            uvs: Some(Vec::with_capacity(positions.len())),
             triangles: Vec::with_capacity(corners.saturating_sub(2 * faces).max(faces)),
             ..Mesh::default()
         },

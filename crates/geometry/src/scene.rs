@@ -74,6 +74,9 @@ impl SceneGeometry {
         }
         let smooth = mesh.normals.is_some();
         let textured = mesh.uvs.is_some();
+        // Room for every triangle at once: grown by doubling, the array of the full dragon
+        // was allocated five times over (49 MB) and copied for a 21 MB result.
+        self.triangles.reserve(mesh.triangles.len());
         for group in &mesh.groups {
             let start = self.triangles.len();
             for i in group.triangles.clone() {
