@@ -105,7 +105,7 @@ impl Chunk {
         let mut joined = String::new();
         // The first physical line of a logical line continued by `\`, or 0.
         let mut first = 0;
-        for (i, raw) in text.lines().enumerate() {
+        for (i, raw) in lines(text).enumerate() {
             chunk.lines = i + 1;
             if let Some(head) = raw.strip_suffix('\\') {
                 if first == 0 {
@@ -356,6 +356,26 @@ fn finite(keyword: &str, values: &[f32], line: &str) -> Result<(), String> {
     Err(format!("`{keyword}` expects finite numbers, found `{bad}`"))
 }
 
+/// The lines of `text` as `str::lines` gives them (split after each `\n`, a `\r` before it
+/// dropped, no empty last line), found by a vector search for the newlines.
+pub(crate) fn lines(text: &str) -> impl Iterator<Item = &str> {
+    let mut start = 0;
+    let mut newlines = memchr::memchr_iter(b'\n', text.as_bytes());
+    std::iter::from_fn(move || match newlines.next() {
+        Some(nl) => {
+            let line = &text[start..nl];
+            start = nl + 1;
+            Some(line.strip_suffix('\r').unwrap_or(line))
+        }
+        None if start < text.len() => {
+            let line = &text[start..];
+            start = text.len();
+            Some(line)
+        }
+        None => None,
+    })
+}
+
 /// Byte offsets that cut `text` into runs of about `target` bytes, each ending after a newline
 /// that ends a logical line (not one continued by `\`); the first is 0 and the last the length.
 pub(crate) fn split_points(text: &[u8], target: usize) -> Vec<usize> {
@@ -404,4 +424,27 @@ pub(crate) fn count_vertices(text: &str) -> [usize; 3] {
         continued = line.ends_with('\\');
     }
     n
+}
+
+#[cfg(test)]
+mod tests {
+    proptest::proptest! {
+        /// Text of short lines with every kind of ending, split as `str::lines` splits it.
+        #[test]
+        fn lines_are_the_lines_str_gives(text in "([a\\r ]{0,3}(\\n|\\r\\n|\\r)?){0,8}") {
+            let ours: Vec<&str> = super::lines(&text).collect();
+            let std: Vec<&str> = text.lines().collect();
+            proptest::prop_assert_eq!(ours, std);
+        }
+    }
+
+    #[test]
+    fn line_endings_at_the_end_and_alone() {
+        for text in [
+            "", "\n", "a", "a\n", "a\r\n", "a\r", "\r\n\r\n", "a\n\nb", "é\r\nü",
+        ] {
+            let ours: Vec<&str> = super::lines(text).collect();
+            assert_eq!(ours, text.lines().collect::<Vec<_>>(), "{text:?}");
+        }
+    }
 }
