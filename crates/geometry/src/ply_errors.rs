@@ -89,40 +89,37 @@ mod tests {
     }
 
     #[test]
-    fn an_ascii_entry_is_named_by_its_line_in_the_file() {
-        let e = std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "Line 2: Couldn't read element line.\n\tString: '0 zero 0\n'\n\tError: …",
-        );
-        let m = payload_error(&e, &vertex(5), Start { line: Some(11) });
-        assert_eq!(
-            m,
-            "line 13: `0 zero 0` is not a `vertex` entry as the header declares it (x y z), \
-             entry 3 of 5"
-        );
-    }
-
-    #[test]
-    fn a_short_file_says_how_many_entries_came() {
-        let e = std::io::Error::new(
-            std::io::ErrorKind::UnexpectedEof,
-            "Line 2: Unexpected end of file while reading element 'vertex' (expected 5, got 2).",
-        );
-        let ascii = payload_error(&e, &vertex(5), Start { line: Some(11) });
-        assert_eq!(
-            ascii,
-            "line 13: the file ends after 2 of the 5 `vertex` entries its header declares \
-             (truncated?)"
-        );
-        // Binary: no line; an end inside a list is wrapped in another kind of error.
-        let e = std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "Couldn't find a list element at index 1.\n\tError: Error { kind: UnexpectedEof }",
-        );
-        let binary = payload_error(&e, &vertex(5), Start { line: None });
-        assert_eq!(
-            binary,
-            "the file ends inside the 5 `vertex` entries its header declares (truncated?)"
-        );
+    fn messages_name_the_line_the_entry_and_what_came() {
+        use std::io::ErrorKind::{InvalidInput, UnexpectedEof};
+        // (the error's kind and text as ply-rs makes them, the element's first line, message)
+        let cases = [
+            // An ASCII entry named by its line in the file.
+            (
+                InvalidInput,
+                "Line 2: Couldn't read element line.\n\tString: '0 zero 0\n'\n\tError: …",
+                Some(11),
+                "line 13: `0 zero 0` is not a `vertex` entry as the header declares it (x y z), \
+                 entry 3 of 5",
+            ),
+            // A short file says how many entries came.
+            (
+                UnexpectedEof,
+                "Line 2: Unexpected end of file while reading element 'vertex' (expected 5, got 2).",
+                Some(11),
+                "line 13: the file ends after 2 of the 5 `vertex` entries its header declares \
+                 (truncated?)",
+            ),
+            // Binary: no line; an end inside a list is wrapped in another kind of error.
+            (
+                InvalidInput,
+                "Couldn't find a list element at index 1.\n\tError: Error { kind: UnexpectedEof }",
+                None,
+                "the file ends inside the 5 `vertex` entries its header declares (truncated?)",
+            ),
+        ];
+        for (kind, text, line, message) in cases {
+            let e = std::io::Error::new(kind, text);
+            assert_eq!(payload_error(&e, &vertex(5), Start { line }), message);
+        }
     }
 }
