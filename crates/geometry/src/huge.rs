@@ -11,7 +11,7 @@ use std::ops::Deref;
 use std::ptr::NonNull;
 
 /// Size and alignment of a transparent huge page.
-const HUGE_PAGE: usize = 2 << 20;
+pub(crate) const HUGE_PAGE: usize = 2 << 20;
 /// Arrays at least this large go on huge pages.
 const HUGE_MIN_BYTES: usize = 1 << 20;
 
@@ -151,14 +151,14 @@ pub fn huge_vec<T: Copy>(n: usize, value: T) -> Vec<T> {
 /// Asks the kernel to back the (not yet touched) range with huge pages; a refusal only costs
 /// speed, so its result is ignored.
 #[cfg(target_os = "linux")]
-fn advise_huge(ptr: *mut u8, bytes: usize) {
+pub(crate) fn advise_huge(ptr: *mut u8, bytes: usize) {
     // SAFETY: the range lies in one live allocation and starts on a page boundary; advice does
     // not change its contents.
     unsafe { libc::madvise(ptr.cast(), bytes, libc::MADV_HUGEPAGE) };
 }
 
 #[cfg(not(target_os = "linux"))]
-fn advise_huge(_ptr: *mut u8, _bytes: usize) {}
+pub(crate) fn advise_huge(_ptr: *mut u8, _bytes: usize) {}
 
 impl<T: Copy + Send + Sync> Deref for HugeArray<T> {
     type Target = [T];
@@ -184,7 +184,7 @@ impl<T: Copy + Send + Sync> Default for HugeArray<T> {
 }
 
 /// Blocks of at least this many bytes are mapped on their own and unmapped when freed.
-const MAP_MIN_BYTES: usize = 4 << 20;
+pub(crate) const MAP_MIN_BYTES: usize = 4 << 20;
 
 /// Fixes the allocator's threshold for mapping a block on its own at 4 MiB (call once, before
 /// anything large is allocated). glibc otherwise raises the threshold to the size of each mapped

@@ -1,5 +1,5 @@
 //! The program's allocator: the system's, with every block of at least [`BLOCK_MIN_BYTES`]
-//! (which glibc maps on its own, [`crate::map_large_blocks`]) advised for 2 MiB transparent
+//! (which glibc maps on its own) advised for 2 MiB transparent
 //! huge pages before it is first touched, as glibc's `glibc.malloc.hugetlb=1` tunable does for
 //! its mapped blocks. A block's first writes then fault once per 2 MiB instead of once per
 //! 4 KiB: loading, building and rendering a big mesh allocate and fill hundreds of MiB of such
@@ -7,14 +7,12 @@
 //! fifth of the full dragon's first render. Only the 2 MiB-aligned interior of a block can be
 //! a huge page; the advice is a hint, and a refusal only costs speed.
 
+use crate::huge::{HUGE_PAGE, MAP_MIN_BYTES, advise_huge};
 use std::alloc::{GlobalAlloc, Layout, System};
 
-/// Blocks of at least this many bytes are advised (glibc's own mapping threshold as penumbra
-/// sets it, so that these are fresh mappings, not reused heap).
-pub const BLOCK_MIN_BYTES: usize = 4 << 20;
-
-/// Size and alignment of a transparent huge page.
-const HUGE_PAGE: usize = 2 << 20;
+/// Blocks of at least this many bytes are advised: glibc's mapping threshold as penumbra sets
+/// it ([`crate::map_large_blocks`]), so that these are fresh mappings, not reused heap.
+pub const BLOCK_MIN_BYTES: usize = MAP_MIN_BYTES;
 
 /// The system allocator, with large blocks advised for huge pages.
 pub struct HugeBlocks;
@@ -31,11 +29,8 @@ fn advise(ptr: *mut u8, bytes: usize) {
     if ptr.is_null() || bytes < BLOCK_MIN_BYTES {
         return;
     }
-    #[cfg(target_os = "linux")]
     if let Some((start, len)) = aligned_interior(ptr as usize, bytes) {
-        // SAFETY: the range lies inside one live block and starts on a page boundary; the
-        // advice changes how it is backed, never its contents.
-        unsafe { libc::madvise(start as *mut libc::c_void, len, libc::MADV_HUGEPAGE) };
+        advise_huge(start as *mut u8, len);
     }
 }
 
