@@ -25,6 +25,8 @@ fn words(line: &[u8]) -> impl Iterator<Item = &[u8]> {
 
 /// An integer as `i64`'s parser reads it (an optional sign, then decimal digits), if it has at
 /// most 18 digits (no overflow); `None` otherwise.
+/// (`str::parse::<i64>` here, after `str::from_utf8`, made the full dragon's load on one
+/// thread 0.30–0.33 s at best against 0.26–0.28 s.)
 #[inline(always)]
 fn integer(word: &[u8]) -> Option<i64> {
     let (negative, digits) = match word.split_first()? {
