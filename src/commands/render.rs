@@ -247,7 +247,7 @@ fn summary(scene: &Scene, max_depth: u32, stats: &RenderStats, out: &Path) {
         eprintln!(
             "{} texture{}, {:.1} MiB with their mip-maps, loaded in {:.3} s (part of the load)",
             t.count,
-            if t.count == 1 { "" } else { "s" },
+            plural(t.count),
             t.bytes as f64 / (1024.0 * 1024.0),
             t.time.as_secs_f64()
         );

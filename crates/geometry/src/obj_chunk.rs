@@ -412,7 +412,7 @@ pub(crate) fn safe_end(text: &[u8], from: usize) -> Option<usize> {
 pub(crate) fn count_vertices(text: &str) -> [usize; 3] {
     let mut n = [0usize; 3];
     let mut continued = false;
-    for line in text.lines() {
+    for line in lines(text) {
         if !continued {
             match line.split_whitespace().next() {
                 Some("v") => n[0] += 1,
