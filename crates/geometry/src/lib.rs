@@ -19,6 +19,7 @@ mod hit;
 mod hit_rows;
 mod huge;
 mod huge_blocks;
+mod key_sort;
 mod lane_info;
 mod lane_reduce;
 mod mesh;

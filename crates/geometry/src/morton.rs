@@ -13,8 +13,8 @@
 //! splits alone), and then the tasks write their nodes in parallel, in place.
 //!
 //! Against PLOC it saves the clustering passes and their buffers: one array of keys, sorted by
-//! radix, and binary leaves of up to four triangles where PLOC's hold one (fewer nodes to
-//! write). Its trees trace about as fast as PLOC's with the nearest neighbour only on scanned
+//! radix (on one thread, only their code bits: [`crate::key_sort`]), and binary leaves of up to
+//! four triangles where PLOC's hold one (fewer nodes to write). Its trees trace about as fast as PLOC's with the nearest neighbour only on scanned
 //! meshes, and worse on architecture (large walls beside small ornaments), whose centroids the
 //! Z curve orders poorly.
 
@@ -87,7 +87,12 @@ fn sorted_keys<T: Corners + ?Sized>(triangles: &T, idx_bits: u32) -> Vec<u64> {
             code << idx_bits | i as u64
         })
         .collect();
-    keys.radix_sort_unstable();
+    if rayon::current_num_threads() == 1 {
+        // The indices are in order already: only the codes need sorting (half the passes).
+        crate::key_sort::sort_above(&mut keys, idx_bits);
+    } else {
+        keys.radix_sort_unstable();
+    }
     keys
 }
 
@@ -331,13 +336,16 @@ mod tests {
 
     #[test]
     fn the_tree_depends_on_the_triangles_alone() {
+        // One thread sorts the codes alone (`key_sort`), more sort whole keys (rdst).
         let tris = soup(20_000, 3);
-        let a = build(&tris[..]);
-        let b = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap()
-            .install(|| build(&tris[..]));
+        let on = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| build(&tris[..]))
+        };
+        let (a, b) = (on(2), on(1));
         assert_eq!(a.primitive_indices, b.primitive_indices);
         assert_eq!(
             bytemuck::cast_slice::<_, u8>(&a.nodes),
