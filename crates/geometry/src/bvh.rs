@@ -69,7 +69,7 @@ impl Bvh {
         // The arrays grew by doubling as meshes were added, and their spare room would be kept
         // for as long as the scene lives (the full dragon's triangles: 25.2 MB for 20.9).
         geometry.shrink_to_fit();
-        // The loader's freed blocks: the build's arrays are mapped on their own, never in them.
+        // The loader's freed heap: the build's arrays are mapped on their own, never in it.
         crate::huge::release_free_memory(geometry.triangles.len());
         let key = cache.map(|_| bvh_cache::key(&geometry, preset));
         let found = cache
@@ -87,8 +87,10 @@ impl Bvh {
                 (wide, binary_time, sah_cost)
             }
         };
-        // The build's freed temporaries, before the frame's buffers are made.
+        // The build's freed temporaries (and the large blocks kept for reuse: the loader's and
+        // the build's), before the frame's buffers are made.
         crate::huge::release_free_memory(geometry.triangles.len());
+        crate::block_cache::release_kept();
         check_depth(wide.depth)?;
         let lane_info = LaneInfos::new(&wide, &geometry);
         let mut bvh = Bvh {

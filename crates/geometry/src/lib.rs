@@ -5,6 +5,7 @@
 
 #![deny(missing_docs)]
 
+mod block_cache;
 mod bvh;
 mod bvh_cache;
 mod cache;
