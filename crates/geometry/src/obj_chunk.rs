@@ -98,8 +98,14 @@ impl Chunk {
     fn parse_with(text: &str, counts: Option<&Counts>, fast: bool) -> Chunk {
         // A byte-order mark (as some Windows tools write) is not part of the first statement.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        // Arrays sized for the text's `v` and `f` lines (a triangle a face), so that they are
+        // filled once rather than grown by copies into fresh memory.
+        let (vertices, faces) = statement_counts(text);
         let mut chunk = Chunk {
-            positions: Vec::with_capacity(text.len() / 40),
+            positions: Vec::with_capacity(vertices),
+            corners: Vec::with_capacity(3 * faces),
+            relative: Vec::with_capacity(3 * faces),
+            arity: Vec::with_capacity(faces),
             ..Chunk::default()
         };
         let mut joined = String::new();
@@ -356,6 +362,22 @@ fn finite(keyword: &str, values: &[f32], line: &str) -> Result<(), String> {
     Err(format!("`{keyword}` expects finite numbers, found `{bad}`"))
 }
 
+/// How many lines of `text` start with `v ` and with `f ` (an estimate of its vertices and
+/// faces, for sizing arrays: lines that start with a blank or continue another are not counted).
+pub(crate) fn statement_counts(text: &str) -> (usize, usize) {
+    let b = text.as_bytes();
+    let starts = std::iter::once(0).chain(memchr::memchr_iter(b'\n', b).map(|nl| nl + 1));
+    let mut counts = (0, 0);
+    for at in starts {
+        match b.get(at..at + 2) {
+            Some([b'v', b' ' | b'\t']) => counts.0 += 1,
+            Some([b'f', b' ' | b'\t']) => counts.1 += 1,
+            _ => {}
+        }
+    }
+    counts
+}
+
 /// The lines of `text` as `str::lines` gives them (split after each `\n`, a `\r` before it
 /// dropped, no empty last line), found by a vector search for the newlines.
 pub(crate) fn lines(text: &str) -> impl Iterator<Item = &str> {
@@ -436,6 +458,14 @@ mod tests {
             let std: Vec<&str> = text.lines().collect();
             proptest::prop_assert_eq!(ours, std);
         }
+    }
+
+    #[test]
+    fn statements_are_counted_at_line_starts() {
+        let text = "v 1 2 3\nvt 0 0\nvn 0 0 1\nf 1 2 3\n\tf 1 2 3\nv\t4 5 6\r\nf 1/1 2/2 3/3";
+        assert_eq!(super::statement_counts(text), (2, 2));
+        assert_eq!(super::statement_counts(""), (0, 0));
+        assert_eq!(super::statement_counts("f"), (0, 0));
     }
 
     #[test]
