@@ -25,7 +25,9 @@ pub struct TriangleInfo {
 pub struct SceneGeometry {
     /// Vertex positions of all meshes.
     pub positions: Vec<Vec3>,
-    /// Vertex normals (zero for vertices of flat meshes).
+    /// Vertex normals, up to the last vertex of a smooth mesh (zero for the vertices of flat
+    /// meshes before it; empty when no mesh is smooth): read only for triangles that are
+    /// [`TriangleInfo::smooth`].
     pub normals: Vec<Vec3>,
     /// Vertex texture coordinates, up to the last vertex of a mesh that has them (zero for the
     /// vertices of meshes without, before it; empty when no mesh has them): read only for
@@ -62,11 +64,10 @@ impl SceneGeometry {
         self.mesh_names.push(name.to_string());
         let base = self.positions.len() as u32;
         self.positions.extend(&mesh.positions);
-        match &mesh.normals {
-            Some(n) => self.normals.extend(n),
-            None => self
-                .normals
-                .extend(std::iter::repeat_n(Vec3::ZERO, mesh.positions.len())),
+        // A flat mesh's normals are never read: none written (the full dragon's 5 MB).
+        if let Some(n) = &mesh.normals {
+            self.normals.resize(base as usize, Vec3::ZERO);
+            self.normals.extend(n);
         }
         if let Some(uv) = &mesh.uvs {
             self.uvs.resize(base as usize, Vec2::ZERO);
