@@ -66,7 +66,8 @@ pub(crate) fn assemble(
         mesh: Mesh {
             positions: Vec::with_capacity(positions.len()),
             normals: vertex_normals.then(|| Vec::with_capacity(positions.len())),
-            uvs: Some(Vec::with_capacity(positions.len())),
+            // Without `vt` lines no corner has one: no zero uvs written, to be dropped.
+            uvs: (!texcoords.is_empty()).then(|| Vec::with_capacity(positions.len())),
             triangles: Vec::with_capacity(corners.saturating_sub(2 * faces).max(faces)),
             ..Mesh::default()
         },
@@ -268,8 +269,9 @@ impl Builder<'_> {
         self.mesh.positions.push(self.positions[v]);
         let uv = (key[1] != MISSING).then(|| self.texcoords[key[1] as usize]);
         self.real_uvs += uv.is_some() as usize;
-        let uvs = self.mesh.uvs.as_mut().expect("kept until the end");
-        uvs.push(uv.unwrap_or(Vec2::ZERO));
+        if let Some(uvs) = self.mesh.uvs.as_mut() {
+            uvs.push(uv.unwrap_or(Vec2::ZERO));
+        }
         if let Some(normals) = self.mesh.normals.as_mut() {
             let n = (key[2] != MISSING).then(|| self.normals[key[2] as usize]);
             self.real_normals += n.is_some() as usize;
@@ -313,8 +315,9 @@ impl Builder<'_> {
                 );
             }
         }
-        let uvs = self.mesh.uvs.as_mut().expect("kept until the end");
-        if self.real_uvs != count {
+        if let Some(uvs) = self.mesh.uvs.as_mut()
+            && self.real_uvs != count
+        {
             uvs[base..].iter_mut().for_each(|t| *t = Vec2::ZERO);
         }
         self.any_uvs |= self.real_uvs > 0;
