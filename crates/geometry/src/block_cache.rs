@@ -143,7 +143,7 @@ fn unmap(start: usize, len: usize) {
 }
 
 /// `block` made `len` long, its pages kept: cut, grown in place, or moved to a new 2 MiB
-/// boundary and grown there. Null if the kernel refuses (the block is then unmapped).
+/// boundary and grown there. Null if the kernel refuses (the block is then as it was).
 fn resize(block: Block, len: usize) -> *mut u8 {
     if block.len >= len {
         unmap(block.start + len, block.len - len);
@@ -156,7 +156,6 @@ fn resize(block: Block, len: usize) -> *mut u8 {
         return block.start as *mut u8;
     }
     let Some(target) = reserve(len) else {
-        unmap(block.start, block.len);
         return std::ptr::null_mut();
     };
     // SAFETY: the block moves onto the reservation just made (which the call replaces); no one
@@ -172,7 +171,6 @@ fn resize(block: Block, len: usize) -> *mut u8 {
     };
     if moved == libc::MAP_FAILED {
         unmap(target, len);
-        unmap(block.start, block.len);
         return std::ptr::null_mut();
     }
     target as *mut u8
@@ -187,6 +185,7 @@ pub fn allocate(bytes: usize, zeroed: bool) -> *mut u8 {
     };
     let p = resize(block, len);
     if p.is_null() {
+        unmap(block.start, block.len);
         return map_fresh(len);
     }
     if zeroed {
@@ -221,7 +220,8 @@ pub fn free(ptr: *mut u8, bytes: usize) {
 }
 
 /// The block of `old_bytes` at `ptr` made `new_bytes` long, its contents kept (both sizes
-/// large). Null if the kernel refuses (the block is then freed).
+/// large). Null if the kernel refuses (the block is then as it was, as `GlobalAlloc::realloc`
+/// requires).
 pub fn reallocate(ptr: *mut u8, old_bytes: usize, new_bytes: usize) -> *mut u8 {
     let block = Block {
         start: ptr as usize,
@@ -280,7 +280,7 @@ mod tests {
         // SAFETY: each block is used within the size it was made with, then freed once.
         unsafe {
             let p = allocate(8 * MIB + 5, false);
-            assert_eq!(p as usize % HUGE_PAGE, 0);
+            assert!((p as usize).is_multiple_of(HUGE_PAGE));
             fill(p, 8 * MIB + 5, 1);
             free(p, 8 * MIB + 5);
             assert_eq!(kept(), (1, 8 * MIB + PAGE));
@@ -296,7 +296,7 @@ mod tests {
             // Larger: the block grown, its bytes kept (the allocator's caller sees them only
             // through `reallocate`, but a grown block must not lose its pages).
             let r = allocate(10 * MIB, false);
-            assert_eq!(r as usize % HUGE_PAGE, 0);
+            assert!((r as usize).is_multiple_of(HUGE_PAGE));
             assert!(filled(r, 6 * MIB, 2));
             assert!((6 * MIB..10 * MIB).step_by(PAGE).all(|i| *r.add(i) == 0));
             free(r, 10 * MIB);
@@ -313,7 +313,7 @@ mod tests {
             let p = allocate(5 * MIB, false);
             fill(p, 5 * MIB, 3);
             let q = reallocate(p, 5 * MIB, 9 * MIB);
-            assert!(!q.is_null() && q as usize % HUGE_PAGE == 0);
+            assert!(!q.is_null() && (q as usize).is_multiple_of(HUGE_PAGE));
             assert!(filled(q, 5 * MIB, 3));
             fill(q, 9 * MIB, 4);
             let r = reallocate(q, 9 * MIB, 4 * MIB + 1);
