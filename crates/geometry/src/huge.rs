@@ -183,7 +183,8 @@ impl<T: Copy + Send + Sync> Default for HugeArray<T> {
     }
 }
 
-/// Blocks of at least this many bytes are mapped on their own and unmapped when freed.
+/// Blocks of at least this many bytes are mapped on their own (by glibc, or in the program by
+/// [`crate::HugeBlocks`], which keeps them for reuse once freed).
 pub(crate) const MAP_MIN_BYTES: usize = 4 << 20;
 
 /// Fixes the allocator's threshold for mapping a block on its own at 4 MiB (call once, before

@@ -6,7 +6,7 @@
 //! made in index order), that is their full order, and the passes over the index bits that a
 //! sort of whole keys makes are saved (the full dragon's 42 code bits take four passes instead
 //! of eight). All passes' digit counts are taken in one read; a pass whose digit is the same
-//! for every key is skipped.
+//! for every key (the bits above the codes' highest) is skipped.
 
 /// Bits sorted per pass (2,048 buckets: the counts and the buckets' open cache lines fit L2).
 const DIGIT: u32 = 11;
@@ -19,9 +19,8 @@ pub(crate) fn sort_above(keys: &mut Vec<u64>, low: u32) {
     if n < 2 || low >= 64 {
         return;
     }
-    let highest = keys.iter().fold(0u64, |m, &k| m | k >> low);
-    let bits = 64 - highest.leading_zeros();
-    let passes = bits.div_ceil(DIGIT) as usize;
+    // Passes over every bit above `low`: one whose digit no key has set is skipped below.
+    let passes = (64 - low).div_ceil(DIGIT) as usize;
     let digit = |k: u64, pass: usize| ((k >> (low + pass as u32 * DIGIT)) as usize) & (BUCKETS - 1);
     let mut counts = vec![[0usize; BUCKETS]; passes];
     for &k in keys.iter() {

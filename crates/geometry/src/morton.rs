@@ -14,9 +14,9 @@
 //!
 //! Against PLOC it saves the clustering passes and their buffers: one array of keys, sorted by
 //! radix (on one thread, only their code bits: [`crate::key_sort`]), and binary leaves of up to
-//! four triangles where PLOC's hold one (fewer nodes to write). Its trees trace about as fast as PLOC's with the nearest neighbour only on scanned
-//! meshes, and worse on architecture (large walls beside small ornaments), whose centroids the
-//! Z curve orders poorly.
+//! four triangles where PLOC's hold one (fewer nodes to write). Its trees trace about as fast
+//! as PLOC's with the nearest neighbour only on scanned meshes, and worse on architecture
+//! (large walls beside small ornaments), whose centroids the Z curve orders poorly.
 
 use crate::collapse::{Corners, PACK};
 use glam::Vec3A;
