@@ -5,7 +5,7 @@
 //! functions with one lane in use, so both give the same bits.
 
 use crate::texture::{Texture, Wrap};
-use crate::texture_taps::{TapRows, tap_rows};
+use crate::texture_taps::tap_rows;
 
 use lanes::{Float, lane_mask, lanes};
 use wide::{f32x16, i32x16, u32x16};
@@ -268,8 +268,8 @@ fn put_texel(v: &mut [[f32; 16]; 4], k: usize, sum: glam::Vec4) {
 /// corners' heights: the bilinear interpolant and its derivative,
 /// ((h_b − h_a)(1 − g) + (h_d − h_c)·g)·w and ((h_c − h_a)(1 − f) + (h_d − h_b)·f)·h.
 #[inline(always)]
-fn slopes(p: &Place, corners: &[[f32; 16]; 4]) -> [f32x16; 3] {
-    let [a, b, c, d] = corners.map(f32x16::new);
+fn slopes(p: &Place, corners: &[f32x16; 4]) -> [f32x16; 3] {
+    let [a, b, c, d] = *corners;
     let (f, g, one) = (p.f, p.g, f32x16::ONE);
     let h = (a * (one - f) + b * f) * (one - g) + (c * (one - f) + d * f) * g;
     let ds = ((b - a) * (one - g) + (d - c) * g) * p.width;
@@ -292,7 +292,7 @@ unsafe fn put_heights(corners: &mut [[f32; 16]; 4], k: usize, t: &Texture, at: [
 /// The heights and slopes of a placement's corners, blended between levels as [`trilinear`]
 /// blends values.
 #[inline(always)]
-fn blend_slopes(p: &Placement, ca: &[[f32; 16]; 4], cb: &[[f32; 16]; 4]) -> [f32x16; 3] {
+fn blend_slopes(p: &Placement, ca: &[f32x16; 4], cb: &[f32x16; 4]) -> [f32x16; 3] {
     let ha = slopes(&p.a, ca);
     if p.second == 0 {
         return ha;
@@ -320,7 +320,7 @@ pub(crate) fn trilinear_heights(
             unsafe { put_heights(&mut cb, k, t, at) };
         }
     });
-    blend_slopes(&p, &ca, &cb)
+    blend_slopes(&p, &ca.map(f32x16::new), &cb.map(f32x16::new))
 }
 
 /// [`trilinear`] of `colour` and [`trilinear_heights`] of `heights`, a texture of the same
@@ -351,6 +351,7 @@ pub(crate) fn trilinear_with_heights(
             }
         }
     });
+    let (ca, cb) = (ca.map(f32x16::new), cb.map(f32x16::new));
     (v.map(f32x16::new), blend_slopes(&p, &ca, &cb))
 }
 
@@ -370,13 +371,13 @@ pub(crate) fn trilinear_rgbh(
     let p = placement(t, st, level, wrap, mask, texels.len());
     // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
     let (v, ra, rb) = unsafe { float_levels(texels, &p, mask) };
-    let cb = rb.map_or([[0.0; 16]; 4], |rb| corner_heights(&rb, p.second));
+    let cb = rb.map_or([f32x16::ZERO; 4], |rb| corner_heights(&rb, p.second));
     (v, blend_slopes(&p, &corner_heights(&ra, mask), &cb))
 }
 
 /// A placement's lookups in a pyramid of float texels: the lanes' values (0 outside `mask`,
-/// [`two_level_sum`]) and each level's tap rows, the second level read only if some lane
-/// reads it.
+/// [`two_level_sum`]) and each level's taps' fourth channel, the second level read only if
+/// some lane reads it.
 ///
 /// # Safety
 /// Every lane's taps of both levels must be texels of `texels`.
@@ -385,7 +386,7 @@ unsafe fn float_levels(
     texels: &[[f32; 4]],
     p: &Placement,
     mask: u32,
-) -> (Rows4, TapRows, Option<TapRows>) {
+) -> (Rows4, [f32x16; 4], Option<[f32x16; 4]>) {
     // SAFETY: the caller's.
     let (va, ra) = unsafe { level_rows(texels, &p.a, f32x16::ONE - p.frac) };
     if p.second == 0 {
@@ -397,14 +398,12 @@ unsafe fn float_levels(
 }
 
 /// One level's blend of the taps at `place`, its bilinear weights times `scale` (in the order
-/// [`Texture::blend_unchecked`] takes), and the taps' rows.
+/// [`Texture::blend_unchecked`] takes), and the taps' fourth channel.
 ///
 /// # Safety
 /// Every lane's taps must be texels of `texels`.
 #[inline(always)]
-unsafe fn level_rows(texels: &[[f32; 4]], place: &Place, scale: f32x16) -> (Rows4, TapRows) {
-    // SAFETY: the caller's.
-    let rows = unsafe { tap_rows(texels, &place.at) };
+unsafe fn level_rows(texels: &[[f32; 4]], place: &Place, scale: f32x16) -> (Rows4, [f32x16; 4]) {
     let (f, g, one) = (place.f, place.g, f32x16::ONE);
     let w = [
         (one - f) * (one - g) * scale,
@@ -412,18 +411,20 @@ unsafe fn level_rows(texels: &[[f32; 4]], place: &Place, scale: f32x16) -> (Rows
         (one - f) * g * scale,
         f * g * scale,
     ];
-    let tap = |i: usize, c: usize| f32x16::new(rows[i][c]);
+    // SAFETY: the caller's.
+    let rows = unsafe { tap_rows(texels, &place.at) };
+    let tap = |i: usize, c: usize| rows[i][c];
     let v = std::array::from_fn(|c| {
         tap(0, c) * w[0] + tap(1, c) * w[1] + tap(2, c) * w[2] + tap(3, c) * w[3]
     });
-    (v, rows)
+    (v, rows.map(|tap| tap[3]))
 }
 
 /// The taps' alphas (the heights of [`Texture::with_heights`]), 0 outside the lanes of `keep`.
 #[inline(always)]
-fn corner_heights(rows: &TapRows, keep: u32) -> [[f32; 16]; 4] {
+fn corner_heights(alphas: &[f32x16; 4], keep: u32) -> [f32x16; 4] {
     let on = lane_mask(keep);
-    rows.map(|tap| on.bitselect(f32x16::new(tap[3]), f32x16::ZERO).to_array())
+    alphas.map(|a| on.bitselect(a, f32x16::ZERO))
 }
 
 /// The sixteen lanes' values from a placement's first level `va`, plus the second level's `vb`

@@ -1,12 +1,14 @@
 //! A level's four bilinear taps for sixteen lanes at once, read from a pyramid of RGBA floats
 //! into rows, one per tap and channel: `rows[tap][channel][lane]`. Where AVX is there, two
 //! lanes' texels go into one 256-bit register and four such registers are transposed in their
-//! 128-bit halves (unpack, then shuffle), giving a channel of eight lanes in order; a loop of
-//! loads otherwise. Either way the rows hold the texels' floats as they are, so a blend of them
-//! in rows gives the bits a blend lane by lane gives.
+//! 128-bit halves (unpack, then shuffle), giving a channel of eight lanes in order, kept in
+//! registers; a loop of loads otherwise. Either way the rows hold the texels' floats as they
+//! are, so a blend of them in rows gives the bits a blend lane by lane gives.
+
+use wide::f32x16;
 
 /// One level's taps for sixteen lanes: `[tap][channel]`, sixteen lanes a row.
-pub(crate) type TapRows = [[[f32; 16]; 4]; 4];
+pub(crate) type TapRows = [[f32x16; 4]; 4];
 
 /// The texels at pyramid indices `at[tap][lane]` of `texels`, into rows.
 ///
@@ -43,7 +45,7 @@ unsafe fn one_by_one(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
             }
         }
     }
-    rows
+    rows.map(|tap| tap.map(f32x16::new))
 }
 
 /// [`tap_rows`] by AVX: for each tap and each half of the lanes, lanes j and j + 4 in one
@@ -70,9 +72,9 @@ unsafe fn transposed(texels: &[[f32; 4]], at: &[[i32; 16]; 4]) -> TapRows {
             // SAFETY: register arithmetic only, on a build that targets AVX.
             unsafe { transpose4x2(r) }
         });
-        // SAFETY: two registers of eight floats are sixteen floats, in lane order.
+        // SAFETY: an `f32x16` is two registers of eight floats, lanes 0–7 then 8–15.
         std::array::from_fn(|c| unsafe {
-            std::mem::transmute::<[__m256; 2], [f32; 16]>([halves[0][c], halves[1][c]])
+            std::mem::transmute::<[__m256; 2], f32x16>([halves[0][c], halves[1][c]])
         })
     })
 }
@@ -110,7 +112,7 @@ mod tests {
         let at: [[i32; 16]; 4] =
             std::array::from_fn(|t| std::array::from_fn(|k| ((k * 11 + t * 5 + 3) % 50) as i32));
         // SAFETY: every index is below 50.
-        let rows = unsafe { tap_rows(&texels, &at) };
+        let rows = unsafe { tap_rows(&texels, &at) }.map(|t| t.map(|c| c.to_array()));
         for (t, row) in rows.iter().enumerate() {
             for k in 0..16 {
                 for c in 0..4 {
@@ -120,6 +122,7 @@ mod tests {
             }
         }
         // SAFETY: as above.
-        assert_eq!(unsafe { one_by_one(&texels, &at) }, rows);
+        let one = unsafe { one_by_one(&texels, &at) }.map(|t| t.map(|c| c.to_array()));
+        assert_eq!(one, rows);
     }
 }

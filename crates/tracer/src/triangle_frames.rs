@@ -113,7 +113,7 @@ fn frame16(
 
 /// The fields of a record as rows: row j is field j of every lane (0–5 the corners' (u, v),
 /// 6–8 ∂p/∂u, 9–11 ∂p/∂v, 12 the units per length), zero in the lanes outside `mask`.
-pub(crate) type FrameRows = [[f32; PACKET]; 13];
+pub(crate) type FrameRows = [f32x16; 13];
 
 /// A record of zeros, read by the lanes outside the mask.
 static NO_FRAME: TriangleFrame = TriangleFrame {
@@ -130,20 +130,21 @@ pub(crate) fn frame_rows(
     triangle: &[u32; PACKET],
     mask: u32,
 ) -> FrameRows {
-    let record = |k: usize| {
+    // Each lane's record found once (both halves of it are read).
+    let records: [&TriangleFrame; PACKET] = std::array::from_fn(|k| {
         if mask & (1 << k) != 0 {
             &frames[triangle[k] as usize]
         } else {
             &NO_FRAME
         }
-    };
+    });
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
     {
-        transposed(record)
+        transposed(&records)
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
     {
-        one_by_one(record)
+        one_by_one(&records)
     }
 }
 
@@ -162,31 +163,29 @@ fn floats(f: &TriangleFrame) -> [f32; 16] {
 /// [`frame_rows`] lane by lane.
 #[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
 #[inline(always)]
-fn one_by_one<'f>(record: impl Fn(usize) -> &'f TriangleFrame) -> FrameRows {
+fn one_by_one(records: &[&TriangleFrame; PACKET]) -> FrameRows {
     let mut rows = [[0.0f32; PACKET]; 13];
-    for k in 0..PACKET {
-        let x = floats(record(k));
-        for (row, v) in rows.iter_mut().zip(x) {
+    for (k, record) in records.iter().enumerate() {
+        for (row, v) in rows.iter_mut().zip(floats(record)) {
             row[k] = v;
         }
     }
-    rows
+    rows.map(f32x16::new)
 }
 
 /// [`frame_rows`] by AVX: each half of the lanes' records loaded as eight rows of eight floats
-/// and transposed (unpack, shuffle, lane permute), twice.
+/// and transposed (unpack, shuffle, lane permute), twice; the rows stay in registers.
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
 #[inline(always)]
-fn transposed<'f>(record: impl Fn(usize) -> &'f TriangleFrame) -> FrameRows {
+fn transposed(records: &[&TriangleFrame; PACKET]) -> FrameRows {
     use std::arch::x86_64::*;
-    // Built by value, not stored into zeroed rows (which costs a memset a call).
     let halves: [[[__m256; 8]; 2]; 2] = std::array::from_fn(|half| {
         std::array::from_fn(|part| {
             // SAFETY: the build targets AVX (this function's cfg); each load reads eight of the
             // sixteen floats of a live record, 64-byte aligned (`repr(C, align(64))`: thirteen
             // fields, then padding that is read but not kept).
             let r: [__m256; 8] = std::array::from_fn(|k| unsafe {
-                let at = std::ptr::from_ref(record(8 * half + k)).cast::<f32>();
+                let at = std::ptr::from_ref(records[8 * half + k]).cast::<f32>();
                 _mm256_load_ps(at.add(8 * part))
             });
             // SAFETY: register arithmetic only, on a build that targets AVX.
@@ -195,9 +194,9 @@ fn transposed<'f>(record: impl Fn(usize) -> &'f TriangleFrame) -> FrameRows {
     });
     std::array::from_fn(|field| {
         let (part, j) = (field / 8, field % 8);
-        // SAFETY: two registers of eight floats are sixteen floats, in lane order.
+        // SAFETY: an `f32x16` is two registers of eight floats, lanes 0–7 then 8–15.
         unsafe {
-            std::mem::transmute::<[__m256; 2], [f32; 16]>([halves[0][part][j], halves[1][part][j]])
+            std::mem::transmute::<[__m256; 2], f32x16>([halves[0][part][j], halves[1][part][j]])
         }
     })
 }
@@ -261,7 +260,7 @@ mod tests {
             .collect();
         let triangle = std::array::from_fn(|k| (k as u32 * 7 + 3) % 40);
         for mask in [0xffff, 0b1001_0110_0000_1111, 1 << 9] {
-            let rows = frame_rows(&frames, &triangle, mask);
+            let rows = frame_rows(&frames, &triangle, mask).map(|r| r.to_array());
             for k in 0..PACKET {
                 let want = if mask & (1 << k) != 0 {
                     floats(&frames[triangle[k] as usize])
@@ -272,14 +271,15 @@ mod tests {
                     assert_eq!(row[k].to_bits(), want[j].to_bits(), "lane {k} field {j}");
                 }
             }
-            let record = |k: usize| {
+            let records = std::array::from_fn(|k| {
                 if mask & (1 << k) != 0 {
                     &frames[triangle[k] as usize]
                 } else {
                     &NO_FRAME
                 }
-            };
-            assert_eq!(one_by_one(record), rows);
+            });
+            let one = one_by_one(&records).map(|r| r.to_array());
+            assert_eq!(one, rows);
         }
     }
 }
