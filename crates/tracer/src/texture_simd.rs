@@ -73,9 +73,11 @@ fn axis(i: i32x16, n: i32x16, wrap: Wrap) -> (i32x16, i32x16) {
     }
 }
 
-/// The places of (s, t) in the lanes' levels `l`.
+/// The places of (s, t) in the lanes' levels `l`, each tap's index kept inside a pyramid of
+/// `count` texels (they are by construction: levels clamped, coordinates wrapped; the clamp
+/// makes the texel reads safe whatever the inputs, for less than a check costs).
 #[inline(always)]
-fn place(t: &Texture, l: i32x16, (s, tt): (f32x16, f32x16), wrap: Wrap) -> Place {
+fn place(t: &Texture, l: i32x16, (s, tt): (f32x16, f32x16), wrap: Wrap, count: i32) -> Place {
     // Each level halves the one below, rounding up ([`Texture::new`]'s pyramid): level l of an
     // n-texel side has ⌈n / 2ˡ⌉ = ((n − 1) >> l) + 1 texels. A pyramid has at most 32 levels.
     let (w0, h0) = t.size();
@@ -93,10 +95,12 @@ fn place(t: &Texture, l: i32x16, (s, tt): (f32x16, f32x16), wrap: Wrap) -> Place
     let (i0, i1) = axis(x0.trunc_int(), columns, wrap);
     let (j0, j1) = axis(y0.trunc_int(), rows, wrap);
     let (r0, r1) = (offset + j0 * columns, offset + j1 * columns);
+    let last = i32x16::splat(count - 1);
+    let inside = |v: i32x16| v.max(i32x16::ZERO).min(last).to_array();
     Place {
         width,
         height,
-        at: [r0 + i0, r0 + i1, r1 + i0, r1 + i1].map(|v| v.to_array()),
+        at: [r0 + i0, r0 + i1, r1 + i0, r1 + i1].map(inside),
         f: x - x0,
         g: y - y0,
     }
@@ -125,19 +129,6 @@ fn level_offsets(offsets: &[i32; 32], l: i32x16) -> i32x16 {
     {
         i32x16::new(l.to_array().map(|l| offsets[l as usize]))
     }
-}
-
-/// Panics unless every lane's taps of `p` lie inside a pyramid of `count` texels (they do by
-/// construction: levels clamped, coordinates wrapped; the texel reads rely on it).
-#[inline(always)]
-fn check(p: &Place, count: usize) {
-    let taps = p.at.map(i32x16::new);
-    let low = taps[0].min(taps[1]).min(taps[2].min(taps[3])).reduce_min();
-    let high = taps[0].max(taps[1]).max(taps[2].max(taps[3])).reduce_max();
-    assert!(
-        low >= 0 && (high as usize) < count,
-        "texel {low}..={high} outside a pyramid of {count}"
-    );
 }
 
 /// The four pyramid indices of lane k's place.
@@ -173,8 +164,8 @@ struct Placement {
     second: u32,
 }
 
-/// The placement of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`, checked
-/// against a pyramid of `count` texels.
+/// The placement of the lanes of `mask` at (s, t), wrapped, at pyramid level `level`, its taps
+/// inside a pyramid of `count` texels.
 #[inline(always)]
 fn placement(
     t: &Texture,
@@ -186,9 +177,12 @@ fn placement(
 ) -> Placement {
     let st = (wrapped(s, wrap), wrapped(tt, wrap));
     let (l0, l1, frac) = two_levels(t, level);
-    let (a, b) = (place(t, l0, st, wrap), place(t, l1, st, wrap));
-    check(&a, count);
-    check(&b, count);
+    assert!(
+        (1..=i32::MAX as usize).contains(&count),
+        "a pyramid of {count} texels"
+    );
+    let count = count as i32;
+    let (a, b) = (place(t, l0, st, wrap, count), place(t, l1, st, wrap, count));
     Placement {
         a,
         b,
@@ -226,12 +220,12 @@ pub(crate) fn trilinear(
 ) -> Rows4 {
     let p = placement(t, st, level, wrap, mask, t.texel_count());
     if let Some(texels) = t.floats() {
-        // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
+        // SAFETY: `placement` kept every lane's taps, used or not, inside the texels.
         return unsafe { float_levels(texels, &p, mask) }.0;
     }
     let mut v = [[0.0f32; 16]; 4];
     each_lane(&p, mask, |k, first, second| {
-        // SAFETY: `placement` checked every tap against the pyramid's texels.
+        // SAFETY: `placement` kept every tap inside the pyramid's texels.
         put_texel(&mut v, k, unsafe { blend_two(t, first, second) });
     });
     v.map(f32x16::new)
@@ -313,7 +307,7 @@ pub(crate) fn trilinear_heights(
     let p = placement(t, st, level, wrap, mask, t.texel_count());
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
     each_lane(&p, mask, |k, (at, _), second| {
-        // SAFETY: `placement` checked every tap against the pyramid's texels.
+        // SAFETY: `placement` kept every tap inside the pyramid's texels.
         unsafe { put_heights(&mut ca, k, t, at) };
         if let Some((at, _)) = second {
             // SAFETY: as above.
@@ -342,7 +336,7 @@ pub(crate) fn trilinear_with_heights(
     let mut v = [[0.0f32; 16]; 4];
     let (mut ca, mut cb) = ([[0.0f32; 16]; 4], [[0.0f32; 16]; 4]);
     each_lane(&p, mask, |k, first, second| {
-        // SAFETY: `placement` checked every tap against both pyramids' texels.
+        // SAFETY: `placement` kept every tap inside both pyramids' texels.
         unsafe {
             put_texel(&mut v, k, blend_two(colour, first, second));
             put_heights(&mut ca, k, heights, first.0);
@@ -369,7 +363,7 @@ pub(crate) fn trilinear_rgbh(
     debug_assert!(t.heights_in_alpha, "a texture with heights in its alpha");
     let texels = t.floats().expect("heights in the alpha of float texels");
     let p = placement(t, st, level, wrap, mask, texels.len());
-    // SAFETY: `placement` checked every lane's taps, used or not, against the texels.
+    // SAFETY: `placement` kept every lane's taps, used or not, inside the texels.
     let (v, ra, rb) = unsafe { float_levels(texels, &p, mask) };
     let cb = rb.map_or([f32x16::ZERO; 4], |rb| corner_heights(&rb, p.second));
     (v, blend_slopes(&p, &corner_heights(&ra, mask), &cb))
