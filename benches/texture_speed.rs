@@ -1,8 +1,8 @@
 //! Issue 24's speed goal, measured in one process: the same frame of a textured scene rendered
 //! with its maps and with textures off, in alternation, round after round, so that a slow spell
 //! of the machine weighs on both. Each round gives the ratio of the two frames' Mrays/s (the
-//! summary's figure: camera and shadow rays over the render time); the median and range of the
-//! rounds' ratios are printed, with each frame's best.
+//! summary's figure: camera, secondary and shadow rays over the render time); the median and
+//! range of the rounds' ratios are printed, with each frame's best.
 //!
 //! `cargo bench --bench texture_speed -- [SCENE] [--side N] [--spp N] [--threads N] [--rounds N]`
 //! (default: `scenes/sibenik.toml`, 1024², 1 sample, one thread, 15 rounds).
@@ -32,13 +32,13 @@ fn args() -> Result<Args, String> {
     while let Some(arg) = it.next() {
         let mut value = |name: &str| {
             it.next()
-                .and_then(|v| v.parse::<u64>().ok())
+                .and_then(|v| v.parse::<u32>().ok())
                 .filter(|&v| v > 0)
                 .ok_or(format!("{name} takes a whole number above 0"))
         };
         match arg.as_str() {
-            "--side" => a.side = value("--side")?.min(8192) as u32,
-            "--spp" => a.spp = value("--spp")?.min(4096) as u32,
+            "--side" => a.side = value("--side")?,
+            "--spp" => a.spp = value("--spp")?,
             "--threads" => a.threads = value("--threads")? as usize,
             "--rounds" => a.rounds = value("--rounds")? as usize,
             "--bench" => {}
@@ -54,6 +54,10 @@ fn frame(scene: &Scene, a: &Args, textures: TextureMode) -> Result<f64, String> 
     let mut settings = scene.settings.clone();
     (settings.width, settings.height, settings.spp) = (a.side, a.side, a.spp);
     settings.textures = textures;
+    // The render's own limits on sides and samples (`--side` sets both width and height).
+    settings
+        .validate("--")
+        .map_err(|e| format!("{e} (from --side or --spp)"))?;
     let options = RenderOptions {
         settings: &settings,
         threads: a.threads,
@@ -86,7 +90,8 @@ fn main() {
 /// Loads the scene, warms up, then alternates the two frames.
 fn run() -> Result<(), String> {
     let a = args()?;
-    let scene = Scene::load(&a.scene).map_err(|e| format!("{}: {e}", a.scene.display()))?;
+    // The error names the file.
+    let scene = Scene::load(&a.scene).map_err(|e| e.to_string())?;
     frame(&scene, &a, TextureMode::Mipmap)?;
     frame(&scene, &a, TextureMode::Off)?;
     let (mut ratios, mut best) = (Vec::new(), [0.0f64; 2]);

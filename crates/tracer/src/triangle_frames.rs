@@ -131,13 +131,7 @@ pub(crate) fn frame_rows(
     mask: u32,
 ) -> FrameRows {
     // Each lane's record found once (both halves of it are read).
-    let records: [&TriangleFrame; PACKET] = std::array::from_fn(|k| {
-        if mask & (1 << k) != 0 {
-            &frames[triangle[k] as usize]
-        } else {
-            &NO_FRAME
-        }
-    });
+    let records = records(frames, triangle, mask);
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
     {
         transposed(&records)
@@ -146,6 +140,22 @@ pub(crate) fn frame_rows(
     {
         one_by_one(&records)
     }
+}
+
+/// The records of the triangles of the lanes of `mask`, [`NO_FRAME`] in the others.
+#[inline(always)]
+fn records<'f>(
+    frames: &'f [TriangleFrame],
+    triangle: &[u32; PACKET],
+    mask: u32,
+) -> [&'f TriangleFrame; PACKET] {
+    std::array::from_fn(|k| {
+        if mask & (1 << k) != 0 {
+            &frames[triangle[k] as usize]
+        } else {
+            &NO_FRAME
+        }
+    })
 }
 
 /// The record's sixteen floats (the last three zero).
@@ -271,14 +281,7 @@ mod tests {
                     assert_eq!(row[k].to_bits(), want[j].to_bits(), "lane {k} field {j}");
                 }
             }
-            let records = std::array::from_fn(|k| {
-                if mask & (1 << k) != 0 {
-                    &frames[triangle[k] as usize]
-                } else {
-                    &NO_FRAME
-                }
-            });
-            let one = one_by_one(&records).map(|r| r.to_array());
+            let one = one_by_one(&records(&frames, &triangle, mask)).map(|r| r.to_array());
             assert_eq!(one, rows);
         }
     }
