@@ -61,11 +61,24 @@ impl Bvh {
     /// Builds the hierarchy as [`Bvh::build`] does, through a cache: a tree built before over
     /// the same positions and triangles with the same preset is read back instead of built.
     pub fn build_cached(
-        mut geometry: SceneGeometry,
+        geometry: SceneGeometry,
         preset: BuildPreset,
         cache: Option<&Cache>,
     ) -> Result<Self, BvhError> {
         let start = Instant::now();
+        // On a pool's worker, so that each parallel step of the build runs there at once: from
+        // any other thread, every step would be handed to the pool and waited for, at a cost
+        // (tens of microseconds each) that outweighs a small mesh's whole build.
+        rayon::scope(|_| Self::build_from(geometry, preset, cache, start))
+    }
+
+    /// [`Bvh::build_cached`]'s work, on a pool's worker, timed from `start`.
+    fn build_from(
+        mut geometry: SceneGeometry,
+        preset: BuildPreset,
+        cache: Option<&Cache>,
+        start: Instant,
+    ) -> Result<Self, BvhError> {
         // The arrays grew by doubling as meshes were added, and their spare room would be kept
         // for as long as the scene lives (the full dragon's triangles: 25.2 MB for 20.9).
         geometry.shrink_to_fit();
