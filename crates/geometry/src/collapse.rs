@@ -32,6 +32,7 @@ pub(crate) trait Corners: Sync {
     fn centroid_box(&self) -> Aabb {
         (0..self.count())
             .into_par_iter()
+            .with_min_len(crate::grain::min_len(self.count()))
             .fold(Aabb::empty, |mut b, i| {
                 let t = self.triangle(i);
                 b.extend((t.v0 + t.v1 + t.v2) * (1.0 / 3.0));
@@ -73,6 +74,7 @@ impl Corners for crate::SceneGeometry {
     fn centroid_box(&self) -> Aabb {
         self.positions
             .par_iter()
+            .with_min_len(crate::grain::min_len(self.triangles.len()))
             .fold(Aabb::empty, |mut b, &p| {
                 b.extend(p.into());
                 b
@@ -328,8 +330,10 @@ fn shape(bvh2: &Bvh2, optimal: Option<f32>) -> Option<Wide> {
         Part::grow(&src, 0, 0, TOP_LEVELS)
     };
     let pending = std::mem::take(&mut top.pending);
+    let grain = crate::grain::min_len(bvh2.primitive_indices.len());
     let mut parts: Vec<Part> = pending
         .par_iter()
+        .with_min_len(grain)
         .map(|&(_, _, c, depth)| Part::grow(&src, c, depth, u32::MAX))
         .collect();
     // Where each part lands, after the top and the parts before it.
@@ -338,7 +342,10 @@ fn shape(bvh2: &Bvh2, optimal: Option<f32>) -> Option<Wide> {
     for (part, &(w, slot, ..)) in parts.iter_mut().zip(&pending) {
         top.nodes[w as usize].set_ref(slot, node_at);
         let (dn, dg) = (node_at, group_at);
-        part.nodes.par_iter_mut().for_each(|n| n.shift_refs(dn, dg));
+        part.nodes
+            .par_iter_mut()
+            .with_min_len(grain)
+            .for_each(|n| n.shift_refs(dn, dg));
         node_at += part.nodes.len() as u32;
         group_at += part.group_triangles.len() as u32;
         depth = depth.max(part.depth);

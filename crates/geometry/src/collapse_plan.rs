@@ -106,7 +106,11 @@ impl Plan {
                 .first()
                 .map_or(0.0, |root| beam * root.aabb().diagonal().length()),
         };
-        if !bvh2.nodes.is_empty() {
+        if crate::grain::serial(bvh2.primitive_indices.len()) {
+            if !bvh2.nodes.is_empty() {
+                plan.solve(bvh2, 0);
+            }
+        } else if !bvh2.nodes.is_empty() {
             plan.solve_parallel(bvh2, 0, 0);
         }
         plan

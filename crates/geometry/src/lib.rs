@@ -16,6 +16,7 @@ mod error;
 mod filtered;
 mod filtered_closest;
 mod frustum;
+mod grain;
 mod hit;
 mod hit_rows;
 mod huge;

@@ -79,15 +79,17 @@ fn sorted_keys<T: Corners + ?Sized>(triangles: &T, idx_bits: u32) -> Vec<u64> {
     let extent = bounds.diagonal();
     // A flat axis (all centroids in one plane) scales to 0, not to a division by zero.
     let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), cells / extent, Vec3A::ZERO);
-    let mut keys: Vec<u64> = (0..triangles.count())
+    let n = triangles.count();
+    let mut keys: Vec<u64> = (0..n)
         .into_par_iter()
+        .with_min_len(crate::grain::min_len(n))
         .map(|i| {
             let q = ((centre(i) - bounds.min) * scale).clamp(Vec3A::ZERO, Vec3A::splat(cells));
             let code = interleave(q.x as u64, q.y as u64, q.z as u64);
             code << idx_bits | i as u64
         })
         .collect();
-    if rayon::current_num_threads() == 1 {
+    if rayon::current_num_threads() == 1 || crate::grain::serial(n) {
         // The indices are in order already: only the codes need sorting (half the passes).
         crate::key_sort::sort_above(&mut keys, idx_bits);
     } else {
@@ -197,8 +199,10 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
     }
     // Each task's descendants land after the top and the tasks before it: counted first (the
     // splits alone), then written in place, in parallel.
+    let grain = crate::grain::min_len(n);
     let sizes: Vec<usize> = tasks
         .par_iter()
+        .with_min_len(grain)
         .map(|(_, range)| 2 * ctx.inner_nodes(range.clone()))
         .collect();
     let total = top.len() + sizes.iter().sum::<usize>();
@@ -214,6 +218,7 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
     let roots: Vec<Bvh2Node> = regions
         .into_par_iter()
         .zip(&tasks)
+        .with_min_len(grain)
         .map(|((region, base), (_, range))| ctx.grow(range.clone(), region, &mut 0, base))
         .collect();
     for (&(me, _), root) in tasks.iter().zip(roots) {
@@ -228,7 +233,11 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
     head.copy_from_slice(&top);
     Bvh2 {
         nodes,
-        primitive_indices: keys.par_iter().map(|&k| index_of(k, idx_bits)).collect(),
+        primitive_indices: keys
+            .par_iter()
+            .with_min_len(grain)
+            .map(|&k| index_of(k, idx_bits))
+            .collect(),
         ..Bvh2::default()
     }
 }
