@@ -187,16 +187,25 @@ impl<T: Copy + Send + Sync> Default for HugeArray<T> {
 /// [`crate::HugeBlocks`], which keeps them for reuse once freed).
 pub(crate) const MAP_MIN_BYTES: usize = 4 << 20;
 
+/// A heap's free top is handed back to the kernel once it reaches this many bytes.
+const TRIM_MIN_BYTES: usize = 2 << 20;
+
 /// Fixes the allocator's threshold for mapping a block on its own at 4 MiB (call once, before
 /// anything large is allocated). glibc otherwise raises the threshold to the size of each mapped
 /// block freed (up to 32 MiB), so that after a big mesh's first build or frame the next one's
 /// arrays of a few MiB come from the heap, whose freed middle stays resident: each later build
-/// of the full dragon had peaked 5–10 MiB higher than the first.
+/// of the full dragon had peaked 5–10 MiB higher than the first. The threshold for handing a
+/// heap's free top back to the kernel (glibc's 128 KiB, no longer raised with the mapping one)
+/// is set at 2 MiB: a small mesh's build, whose arrays are all on the heap, then reuses the
+/// pages the last build freed instead of faulting in fresh ones (the teapot's 500 builds in
+/// `bench`: 58,458 page faults → 941), and the heap left resident stays small (the full
+/// dragon's `bench` peak the same within 0.1 MiB).
 pub fn map_large_blocks() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets a number in the allocator's parameters; it takes no pointers.
+    // SAFETY: mallopt only sets numbers in the allocator's parameters; it takes no pointers.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MAP_MIN_BYTES as libc::c_int);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_MIN_BYTES as libc::c_int);
     }
 }
 
