@@ -22,6 +22,7 @@
 use crate::collapse::PACK;
 use obvhs::bvh2::Bvh2;
 use std::sync::atomic::{AtomicU64, Ordering};
+use wide::f32x8;
 
 /// A subtree's least costs C(n, i) for i = 1..=8, and its triangles counted up to [`PACK`] + 1.
 #[derive(Clone, Copy)]
@@ -62,8 +63,40 @@ fn leaf(area: f32, count: u32) -> (Cost, Packed) {
 }
 
 /// The least costs of an inner binary node of box area `area` with halves `l` and `r`, and its
-/// choices.
+/// choices. D(n, i) for all eight i at once, lane i − 1 of a vector: for each j, C(l, j) plus
+/// `r`'s costs shifted up j lanes (lane i − 1 gets C(r, i − j); lanes below j, where i ≤ j, get
+/// infinity), kept where lower than the best so far. The same sums and comparisons, in the same
+/// order of j, as [`inner_scalar`]'s, so the same costs and choices.
 fn inner(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
+    let count = (l.count + r.count).min(PACK + 1);
+    // r's costs after eight infinities: the eight from 8 − j on are r's shifted up j lanes.
+    let mut rows = [f32::INFINITY; 16];
+    rows[8..].copy_from_slice(&r.c);
+    let (mut d, mut dj) = (f32x8::splat(f32::INFINITY), f32x8::ZERO);
+    for j in 1..8 {
+        let shifted: [f32; 8] = rows[8 - j..16 - j].try_into().expect("eight lanes");
+        let c = f32x8::splat(l.c[j - 1]) + f32x8::from(shifted);
+        let lower = c.simd_lt(d);
+        d = lower.bitselect(c, d);
+        dj = lower.bitselect(f32x8::splat(j as f32), dj);
+    }
+    let is_leaf = count <= PACK;
+    let (d, dj) = (d.to_array(), dj.to_array());
+    let one = if is_leaf { area } else { area + d[7] };
+    let mut cost = Cost { c: [one; 8], count };
+    let mut packed = (u64::from(is_leaf) << 63) | ((dj[7] as u64) << 56);
+    for i in 1..8 {
+        if d[i] < one {
+            cost.c[i] = d[i];
+            packed |= (dj[i] as u64) << (8 * (i - 1));
+        }
+    }
+    (cost, packed)
+}
+
+/// [`inner`] one sum at a time: the rule as the module states it.
+#[cfg(test)]
+fn inner_scalar(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
     let count = (l.count + r.count).min(PACK + 1);
     let mut d = [f32::INFINITY; 8];
     let mut dj = [0u8; 8];
@@ -328,5 +361,35 @@ mod tests {
             .map(|(beam, _)| collapse(b.clone(), &tris[..], Some(beam)).groups.len())
             .to_vec();
         assert!(groups[0] > groups[1] && groups[1] > groups[2], "{groups:?}");
+    }
+
+    #[test]
+    fn the_vector_step_gives_the_scalar_rules_costs_and_choices() {
+        use super::{Cost, inner, inner_scalar};
+        let mut u = crate::test_rng::signed_uniforms(17);
+        for case in 0..20_000 {
+            // Costs falling with i as the plan's do, some of them equal (ties pick the least j),
+            // and counts on both sides of a leaf's.
+            let mut side = || {
+                let mut c = [0.0f32; 8];
+                let mut at = 1.0 + u().abs() * 4.0;
+                for x in &mut c {
+                    if case % 3 != 0 {
+                        at = (at - u().abs()).max(0.25);
+                    }
+                    *x = if case % 5 == 0 { at.round() } else { at };
+                }
+                Cost {
+                    c,
+                    count: (u().abs() * 6.0) as u32,
+                }
+            };
+            let (l, r) = (side(), side());
+            let area = 0.5 + u().abs() * 8.0;
+            let (a, pa) = inner(area, &l, &r);
+            let (b, pb) = inner_scalar(area, &l, &r);
+            assert_eq!(a.c.map(f32::to_bits), b.c.map(f32::to_bits), "case {case}");
+            assert_eq!((a.count, pa), (b.count, pb), "case {case}");
+        }
     }
 }
