@@ -89,7 +89,11 @@ fn sorted_keys<T: Corners + ?Sized>(triangles: &T, idx_bits: u32) -> Vec<u64> {
             code << idx_bits | i as u64
         })
         .collect();
-    if rayon::current_num_threads() == 1 || crate::grain::serial(n) {
+    if crate::grain::serial(n) {
+        // A few thousand keys: a comparison sort is quicker than the radix passes' counts
+        // (2–7 % of a small mesh's build). The keys differ, so every sort orders them alike.
+        keys.sort_unstable();
+    } else if rayon::current_num_threads() == 1 {
         // The indices are in order already: only the codes need sorting (half the passes).
         crate::key_sort::sort_above(&mut keys, idx_bits);
     } else {
