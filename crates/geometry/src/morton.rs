@@ -201,9 +201,23 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
         todo.push((pair + 1, m..range.end));
         todo.push((pair, range.start..m));
     }
+    let grain = crate::grain::min_len(n);
+    if let [(0, range)] = &tasks[..] {
+        // One task, the whole tree (a small mesh): its nodes written into room for the most
+        // it can have (each split leaves both sides non-empty, so at most n − 1 inner nodes of
+        // two slots each) and cut to those written, instead of counted first. The same layout.
+        let mut nodes: Vec<Bvh2Node> = bytemuck::zeroed_vec(1 + 2 * (n - 1));
+        let mut written = 0;
+        nodes[0] = ctx.grow(range.clone(), &mut nodes[1..], &mut written, 1);
+        nodes.truncate(1 + written);
+        return Bvh2 {
+            nodes,
+            primitive_indices: keys.iter().map(|&k| index_of(k, idx_bits)).collect(),
+            ..Bvh2::default()
+        };
+    }
     // Each task's descendants land after the top and the tasks before it: counted first (the
     // splits alone), then written in place, in parallel.
-    let grain = crate::grain::min_len(n);
     let sizes: Vec<usize> = tasks
         .par_iter()
         .with_min_len(grain)
@@ -252,15 +266,17 @@ mod tests {
     use obvhs::triangle::Triangle;
 
     /// Every triangle in exactly one leaf of at most PACK, each box holding what is under it,
-    /// every inner node's children a pair of slots after it.
+    /// every inner node's children a pair of slots after it, and no slot left unused.
     fn check(tris: &[Triangle]) {
         let b = build(tris);
         let mut seen = vec![0u32; tris.len()];
         let mut stack = vec![0usize];
+        let mut reached = 0;
         let contains = |outer: &Aabb, inner: &Aabb| {
             outer.min.cmple(inner.min).all() && outer.max.cmpge(inner.max).all()
         };
         while let Some(i) = stack.pop() {
+            reached += 1;
             let node = &b.nodes[i];
             let f = node.first_index as usize;
             if node.prim_count > 0 {
@@ -281,6 +297,7 @@ mod tests {
             seen.iter().all(|&s| s == 1),
             "a triangle in no leaf or in two"
         );
+        assert_eq!(reached, b.nodes.len(), "every node slot reached once");
     }
 
     /// `n` small triangles scattered over a cube.
