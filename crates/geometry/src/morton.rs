@@ -10,10 +10,12 @@
 //! node's box is its children's union. The tree is laid out as obvhs's [`Bvh2`] (the root at 0,
 //! siblings side by side), so that the collapse to eight wide takes it as it takes PLOC's.
 //! The top is split one range at a time into tasks; each task's inner nodes are counted (its
-//! splits alone), and then the tasks write their nodes in parallel, in place.
+//! splits alone), and then the tasks write their nodes in parallel, in place. A tree of one
+//! task writes its nodes into room for the most it can have (2(n − 1) slots), cut afterwards.
 //!
 //! Against PLOC it saves the clustering passes and their buffers: one array of keys, sorted by
-//! radix (on one thread, only their code bits: [`crate::key_sort`]), and binary leaves of up to
+//! radix (on one thread, only their code bits: [`crate::key_sort`]; a small mesh's few
+//! thousand by comparison, [`crate::grain`]), and binary leaves of up to
 //! four triangles where PLOC's hold one (fewer nodes to write). Its trees trace about as fast
 //! as PLOC's with the nearest neighbour only on scanned meshes, and worse on architecture
 //! (large walls beside small ornaments), whose centroids the Z curve orders poorly.
