@@ -407,9 +407,8 @@ unsafe fn level_rows(texels: &[[f32; 4]], place: &Place, scale: f32x16) -> (Rows
     ];
     // SAFETY: the caller's.
     let rows = unsafe { tap_rows(texels, &place.at) };
-    let tap = |i: usize, c: usize| rows[i][c];
     let v = std::array::from_fn(|c| {
-        tap(0, c) * w[0] + tap(1, c) * w[1] + tap(2, c) * w[2] + tap(3, c) * w[3]
+        rows[0][c] * w[0] + rows[1][c] * w[1] + rows[2][c] * w[2] + rows[3][c] * w[3]
     });
     (v, rows.map(|tap| tap[3]))
 }

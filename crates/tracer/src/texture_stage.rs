@@ -66,11 +66,9 @@ pub(crate) struct TextureHits<'a> {
 /// |N_g·D|, times the triangle's (u, v) units per unit of length).
 pub(crate) fn lookups(scene: &Scene, h: &TextureHits, mask: u32) -> LaneLookup {
     let rows = frame_rows(scene.triangle_frames(), h.triangle, mask);
-    let row = |j: usize| rows[j];
-    let t = [0, 1, 2].map(|c| [row(2 * c), row(2 * c + 1)]);
-    let (u, v) = ([row(6), row(7), row(8)], [row(9), row(10), row(11)]);
-    let per_length = row(12);
-    let [t0, t1, t2] = t;
+    let [t0, t1, t2] = [0, 1, 2].map(|c| [rows[2 * c], rows[2 * c + 1]]);
+    let (u, v) = ([rows[6], rows[7], rows[8]], [rows[9], rows[10], rows[11]]);
+    let per_length = rows[12];
     let (b1, b2) = (
         f32x16::new(h.barycentrics[0]),
         f32x16::new(h.barycentrics[1]),
