@@ -63,12 +63,16 @@ fn leaf(area: f32, count: u32) -> (Cost, Packed) {
 }
 
 /// The least costs of an inner binary node of box area `area` with halves `l` and `r`, and its
-/// choices. D(n, i) for all eight i at once, lane i − 1 of a vector: for each j, C(l, j) plus
-/// `r`'s costs shifted up j lanes (lane i − 1 gets C(r, i − j); lanes below j, where i ≤ j, get
-/// infinity), kept where lower than the best so far. The same sums and comparisons, in the same
-/// order of j, as [`inner_scalar`]'s, so the same costs and choices.
+/// choices.
 fn inner(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
-    let count = (l.count + r.count).min(PACK + 1);
+    choose(area, l, r, splits(l, r))
+}
+
+/// D(n, i) and its j for i = 1..=8 (lane i − 1; D(n, 1) is infinite), all eight at once: for
+/// each j, C(l, j) plus `r`'s costs shifted up j lanes (lane i − 1 gets C(r, i − j); lanes
+/// below j, where i ≤ j, get infinity), kept where lower than the best so far. The same sums
+/// and comparisons, in the same order of j, as [`splits_scalar`]'s, so the same values.
+fn splits(l: &Cost, r: &Cost) -> ([f32; 8], [u8; 8]) {
     // r's costs after eight infinities: the eight from 8 − j on are r's shifted up j lanes.
     let mut rows = [f32::INFINITY; 16];
     rows[8..].copy_from_slice(&r.c);
@@ -80,24 +84,12 @@ fn inner(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
         d = lower.bitselect(c, d);
         dj = lower.bitselect(f32x8::splat(j as f32), dj);
     }
-    let is_leaf = count <= PACK;
-    let (d, dj) = (d.to_array(), dj.to_array());
-    let one = if is_leaf { area } else { area + d[7] };
-    let mut cost = Cost { c: [one; 8], count };
-    let mut packed = (u64::from(is_leaf) << 63) | ((dj[7] as u64) << 56);
-    for i in 1..8 {
-        if d[i] < one {
-            cost.c[i] = d[i];
-            packed |= (dj[i] as u64) << (8 * (i - 1));
-        }
-    }
-    (cost, packed)
+    (d.to_array(), dj.to_array().map(|j| j as u8))
 }
 
-/// [`inner`] one sum at a time: the rule as the module states it.
+/// [`splits`] one sum at a time: the rule as the module states it.
 #[cfg(test)]
-fn inner_scalar(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
-    let count = (l.count + r.count).min(PACK + 1);
+fn splits_scalar(l: &Cost, r: &Cost) -> ([f32; 8], [u8; 8]) {
     let mut d = [f32::INFINITY; 8];
     let mut dj = [0u8; 8];
     for i in 2..=8 {
@@ -108,6 +100,19 @@ fn inner_scalar(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
             }
         }
     }
+    (d, dj)
+}
+
+/// [`inner`] with [`splits_scalar`]: the test's oracle.
+#[cfg(test)]
+fn inner_scalar(area: f32, l: &Cost, r: &Cost) -> (Cost, Packed) {
+    choose(area, l, r, splits_scalar(l, r))
+}
+
+/// An inner node's least costs and choices from its splits' D(n, i) and j: C(n, 1) is the node
+/// as one child, and each C(n, i) the lower of that and D(n, i).
+fn choose(area: f32, l: &Cost, r: &Cost, (d, dj): ([f32; 8], [u8; 8])) -> (Cost, Packed) {
+    let count = (l.count + r.count).min(PACK + 1);
     let is_leaf = count <= PACK;
     let one = if is_leaf { area } else { area + d[7] };
     let mut cost = Cost { c: [one; 8], count };
@@ -139,12 +144,11 @@ impl Plan {
                 .first()
                 .map_or(0.0, |root| beam * root.aabb().diagonal().length()),
         };
-        if crate::grain::serial(bvh2.primitive_indices.len()) {
-            if !bvh2.nodes.is_empty() {
-                plan.solve(bvh2, 0);
-            }
-        } else if !bvh2.nodes.is_empty() {
-            plan.solve_parallel(bvh2, 0, 0);
+        if !bvh2.nodes.is_empty() {
+            match crate::grain::serial(bvh2.primitive_indices.len()) {
+                true => plan.solve(bvh2, 0),
+                false => plan.solve_parallel(bvh2, 0, 0),
+            };
         }
         plan
     }
