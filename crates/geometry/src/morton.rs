@@ -204,53 +204,10 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
         todo.push((pair, range.start..m));
     }
     let grain = crate::grain::min_len(n);
-    if let [(0, range)] = &tasks[..] {
-        // One task, the whole tree (a small mesh): its nodes written into room for the most
-        // it can have (each split leaves both sides non-empty, so at most n − 1 inner nodes of
-        // two slots each) and cut to those written, instead of counted first. The same layout.
-        let mut nodes: Vec<Bvh2Node> = bytemuck::zeroed_vec(1 + 2 * (n - 1));
-        let mut written = 0;
-        nodes[0] = ctx.grow(range.clone(), &mut nodes[1..], &mut written, 1);
-        nodes.truncate(1 + written);
-        return Bvh2 {
-            nodes,
-            primitive_indices: keys.iter().map(|&k| index_of(k, idx_bits)).collect(),
-            ..Bvh2::default()
-        };
-    }
-    // Each task's descendants land after the top and the tasks before it: counted first (the
-    // splits alone), then written in place, in parallel.
-    let sizes: Vec<usize> = tasks
-        .par_iter()
-        .with_min_len(grain)
-        .map(|(_, range)| 2 * ctx.inner_nodes(range.clone()))
-        .collect();
-    let total = top.len() + sizes.iter().sum::<usize>();
-    let mut nodes: Vec<Bvh2Node> = bytemuck::zeroed_vec(total);
-    let (head, mut rest) = nodes.split_at_mut(top.len());
-    let mut regions = Vec::with_capacity(tasks.len());
-    let mut base = top.len();
-    for &size in &sizes {
-        let (region, tail) = std::mem::take(&mut rest).split_at_mut(size);
-        regions.push((region, base));
-        (rest, base) = (tail, base + size);
-    }
-    let roots: Vec<Bvh2Node> = regions
-        .into_par_iter()
-        .zip(&tasks)
-        .with_min_len(grain)
-        .map(|((region, base), (_, range))| ctx.grow(range.clone(), region, &mut 0, base))
-        .collect();
-    for (&(me, _), root) in tasks.iter().zip(roots) {
-        top[me] = root;
-    }
-    // The top's inner boxes, children before parents (a node is split after its parent).
-    for &i in split_nodes.iter().rev() {
-        let f = top[i].first_index as usize;
-        let aabb = top[f].aabb().union(top[f + 1].aabb());
-        top[i].set_aabb(aabb);
-    }
-    head.copy_from_slice(&top);
+    let nodes = match &tasks[..] {
+        [(0, range)] => ctx.whole(range.clone()),
+        _ => ctx.in_tasks(top, &tasks, &split_nodes, grain),
+    };
     Bvh2 {
         nodes,
         primitive_indices: keys
@@ -259,6 +216,63 @@ pub(crate) fn build<T: Corners + ?Sized>(triangles: &T) -> Bvh2 {
             .map(|&k| index_of(k, idx_bits))
             .collect(),
         ..Bvh2::default()
+    }
+}
+
+impl<T: Corners + ?Sized> Ctx<'_, T> {
+    /// The nodes of a tree of one task, over all of `range`: written into room for the most it
+    /// can have (each split leaves both sides non-empty, so at most n − 1 inner nodes of two
+    /// slots each) and cut to those written, instead of counted first. The same layout.
+    fn whole(&self, range: std::ops::Range<usize>) -> Vec<Bvh2Node> {
+        let mut nodes: Vec<Bvh2Node> = bytemuck::zeroed_vec(1 + 2 * (range.len() - 1));
+        let mut written = 0;
+        nodes[0] = self.grow(range, &mut nodes[1..], &mut written, 1);
+        nodes.truncate(1 + written);
+        nodes
+    }
+
+    /// The nodes of the tree whose `top` was split into `tasks` (each one's slot and range) at
+    /// `split_nodes`: each task's descendants land after the top and the tasks before it,
+    /// counted first (the splits alone), then written in place, in parallel.
+    fn in_tasks(
+        &self,
+        mut top: Vec<Bvh2Node>,
+        tasks: &[(usize, std::ops::Range<usize>)],
+        split_nodes: &[usize],
+        grain: usize,
+    ) -> Vec<Bvh2Node> {
+        let sizes: Vec<usize> = tasks
+            .par_iter()
+            .with_min_len(grain)
+            .map(|(_, range)| 2 * self.inner_nodes(range.clone()))
+            .collect();
+        let total = top.len() + sizes.iter().sum::<usize>();
+        let mut nodes: Vec<Bvh2Node> = bytemuck::zeroed_vec(total);
+        let (head, mut rest) = nodes.split_at_mut(top.len());
+        let mut regions = Vec::with_capacity(tasks.len());
+        let mut base = top.len();
+        for &size in &sizes {
+            let (region, tail) = std::mem::take(&mut rest).split_at_mut(size);
+            regions.push((region, base));
+            (rest, base) = (tail, base + size);
+        }
+        let roots: Vec<Bvh2Node> = regions
+            .into_par_iter()
+            .zip(tasks)
+            .with_min_len(grain)
+            .map(|((region, base), (_, range))| self.grow(range.clone(), region, &mut 0, base))
+            .collect();
+        for (&(me, _), root) in tasks.iter().zip(roots) {
+            top[me] = root;
+        }
+        // The top's inner boxes, children before parents (a node is split after its parent).
+        for &i in split_nodes.iter().rev() {
+            let f = top[i].first_index as usize;
+            let aabb = top[f].aabb().union(top[f + 1].aabb());
+            top[i].set_aabb(aabb);
+        }
+        head.copy_from_slice(&top);
+        nodes
     }
 }
 
