@@ -193,7 +193,9 @@ fn load_and_render(
         s.spp = a.spp.unwrap_or(s.spp);
         super::preset_for(a.bvh_preset, &s, lights, shadows, triangles)
     };
-    // Loading and building run on `--threads` workers too, as the render does.
+    // Loading and building run on `--threads` workers too, as the render does, reusing the
+    // memory they free rather than handing it back between them.
+    geometry::keep_freed_memory();
     let scene = on_threads(a.threads, || {
         super::mesh_scene::load(&a.scene, a.cache.cache().as_ref(), choose)
     })??;

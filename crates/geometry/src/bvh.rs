@@ -103,6 +103,7 @@ impl Bvh {
         // The build's freed temporaries (and the large blocks kept for reuse: the loader's and
         // the build's), before the frame's buffers are made.
         crate::huge::release_free_memory(geometry.triangles.len());
+        crate::huge::trim_freed_memory();
         crate::block_cache::release_kept();
         check_depth(wide.depth)?;
         let lane_info = LaneInfos::new(&wide, &geometry);

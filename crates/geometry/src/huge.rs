@@ -189,6 +189,8 @@ pub(crate) const MAP_MIN_BYTES: usize = 4 << 20;
 
 /// A heap's free top is handed back to the kernel once it reaches this many bytes.
 const TRIM_MIN_BYTES: usize = 2 << 20;
+/// The same while freed memory is kept ([`keep_freed_memory`]): in effect never.
+const KEEP_BYTES: usize = 1 << 30;
 
 /// Fixes the allocator's threshold for mapping a block on its own at 4 MiB (call once, before
 /// anything large is allocated). glibc otherwise raises the threshold to the size of each mapped
@@ -201,12 +203,42 @@ const TRIM_MIN_BYTES: usize = 2 << 20;
 /// `bench`: 58,458 page faults → 941), and the heap left resident stays small (the full
 /// dragon's `bench` peak the same within 0.1 MiB).
 pub fn map_large_blocks() {
+    trim_freed_memory();
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only sets numbers in the allocator's parameters; it takes no pointers.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MAP_MIN_BYTES as libc::c_int);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_MIN_BYTES as libc::c_int);
     }
+}
+
+/// Keeps the heap's free top, however large, until the next build's end: for a process that
+/// loads a scene, builds its tree and renders it (`penumbra render`). The build's phases
+/// still hand back their freed memory explicitly ([`release_free_memory`]). Loading, joining
+/// the meshes into the scene and building free and make small blocks in turn, and with the
+/// top handed back from 2 MiB each new block faulted in (and had the kernel clear) pages just
+/// given back: the full dragon's first render made 25 MiB fewer fresh pages (250 → 225 MiB)
+/// with its peak the same. (Kept only during the load, or only during the build, it saved
+/// under 1 MiB. `bench`, which loads outside the pool and builds again and again, peaked
+/// 30 MiB higher with it, so it does not ask.)
+pub fn keep_freed_memory() {
+    set_trim_threshold(KEEP_BYTES);
+}
+
+/// Hands the heap's free top back to the kernel from 2 MiB again (a build's end, and the
+/// program's start).
+pub(crate) fn trim_freed_memory() {
+    set_trim_threshold(TRIM_MIN_BYTES);
+}
+
+/// Sets glibc's threshold for handing a heap's free top back to the kernel.
+fn set_trim_threshold(bytes: usize) {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets numbers in the allocator's parameters; it takes no pointers.
+    unsafe {
+        libc::mallopt(libc::M_TRIM_THRESHOLD, bytes as libc::c_int);
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    let _ = bytes;
 }
 
 /// Scenes of at least this many triangles have the allocator's free memory handed back between

@@ -65,7 +65,7 @@ pub use error::{BvhError, ObjError};
 pub use filtered::Candidate;
 pub use hit::{Hit, Ray, RayHit};
 pub use hit_rows::{FEW_LANES, HitRows};
-pub use huge::{huge_vec, map_large_blocks, release_free_memory};
+pub use huge::{huge_vec, keep_freed_memory, map_large_blocks, release_free_memory};
 pub use huge_blocks::HugeBlocks;
 pub use mesh::{Group, Mesh};
 pub use mtl::{MtlMaterial, MtlSource};
