@@ -34,6 +34,7 @@ mod normals;
 mod obj;
 mod obj_cache;
 mod obj_chunk;
+mod obj_corners;
 mod obj_fast;
 mod obj_models;
 mod offset;

@@ -8,6 +8,8 @@
 //! its first physical line. Plain `v` and `f` lines are read by a fast path ([`crate::obj_fast`])
 //! that gives the same values.
 
+use crate::obj_corners::Corners;
+
 /// A missing corner index (`1//3` has no texture coordinate).
 pub(crate) const MISSING: i32 = i32::MIN;
 
@@ -66,10 +68,9 @@ pub(crate) struct Chunk {
     pub texcoords: Vec<[f32; 2]>,
     /// `vn` normals.
     pub normals: Vec<[f32; 3]>,
-    /// Corner indices of every face, face after face.
-    pub corners: Vec<[i32; 3]>,
-    /// For each corner, bit k set when index k was written relative (negative).
-    pub relative: Vec<u8>,
+    /// Corner indices of every face, face after face, with the bits of those written
+    /// relative (negative).
+    pub corners: Corners,
     /// The number of corners of each face (`f`, or `l`, which tobj reads as one).
     pub arity: Vec<u32>,
     /// Model-splitting statements, in order.
@@ -103,8 +104,7 @@ impl Chunk {
         let (vertices, faces) = statement_counts(text);
         let mut chunk = Chunk {
             positions: Vec::with_capacity(vertices),
-            corners: Vec::with_capacity(3 * faces),
-            relative: Vec::with_capacity(3 * faces),
+            corners: Corners::with_capacity(3 * faces),
             arity: Vec::with_capacity(faces),
             ..Chunk::default()
         };
@@ -161,22 +161,15 @@ impl Chunk {
     /// Makes every corner index absolute, given the counts before the chunk; false when one is
     /// out of range (before the first vertex, or beyond the file's last).
     pub fn resolve(&mut self, counts: &Counts) -> bool {
-        let mut ok = true;
-        for (corner, &rel) in self.corners.iter_mut().zip(&self.relative) {
-            for (k, index) in corner.iter_mut().enumerate() {
-                if *index == MISSING {
-                    continue;
-                }
-                let absolute = if rel & (1 << k) != 0 {
-                    *index as i64 + counts.before[k] as i64
-                } else {
-                    *index as i64
-                };
-                ok &= absolute >= 0 && absolute < counts.total[k] as i64;
-                *index = absolute.clamp(0, i32::MAX as i64) as i32;
-            }
-        }
-        ok
+        self.corners.map(|k, index, relative| {
+            let absolute = if relative {
+                index as i64 + counts.before[k] as i64
+            } else {
+                index as i64
+            };
+            let ok = absolute >= 0 && absolute < counts.total[k] as i64;
+            (absolute.clamp(0, i32::MAX as i64) as i32, ok)
+        })
     }
 
     /// Reads one logical line at `line`.
@@ -299,14 +292,12 @@ impl Chunk {
                 };
                 corner[k] = local as i32;
             }
-            self.corners.push(corner);
-            self.relative.push(rel);
+            self.corners.push(corner, rel);
             n += 1;
         }
         let least = if keyword == "f" { 3 } else { 1 };
         if n < least {
             self.corners.truncate(self.corners.len() - n);
-            self.relative.truncate(self.relative.len() - n);
             let what = if keyword == "f" { "a face" } else { "a line" };
             return Err(format!("{what} needs at least {least} vertices, found {n}"));
         }

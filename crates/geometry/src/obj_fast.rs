@@ -121,8 +121,9 @@ impl Chunk {
         if n < 3 {
             return false;
         }
-        self.corners.extend_from_slice(&corners[..n]);
-        self.relative.extend_from_slice(&relative[..n]);
+        for (&c, &r) in corners[..n].iter().zip(&relative[..n]) {
+            self.corners.push(c, r);
+        }
         self.arity.push(n as u32);
         true
     }
@@ -147,7 +148,6 @@ mod tests {
         assert_eq!(fast.error, general.error);
         assert_eq!(fast.positions, general.positions);
         assert_eq!(fast.corners, general.corners);
-        assert_eq!(fast.relative, general.relative);
         assert_eq!(fast.arity, general.arity);
         assert_eq!(fast.counts(), [6, 1, 1]);
     }
@@ -187,7 +187,6 @@ mod tests {
                 general.positions.iter().map(|p| p.map(f32::to_bits)).collect::<Vec<_>>()
             );
             proptest::prop_assert_eq!(&fast.corners, &general.corners);
-            proptest::prop_assert_eq!(&fast.relative, &general.relative);
             proptest::prop_assert_eq!(&fast.arity, &general.arity);
         }
     }

@@ -86,6 +86,8 @@ pub(crate) fn assemble(
     };
     let mut materials = Vec::new();
     let mut names: HashMap<String, usize> = HashMap::new();
+    // One face's corners, gathered from the chunk's columns.
+    let mut face = Vec::new();
     for (c, chunk) in chunks.iter().enumerate() {
         let mut events = chunk.events.iter().peekable();
         let mut corner = 0;
@@ -94,7 +96,9 @@ pub(crate) fn assemble(
                 b.event(e, c, &mut materials, &mut names, &mut library);
             }
             let n = n as usize;
-            b.face(&chunk.corners[corner..corner + n]);
+            face.clear();
+            face.extend((corner..corner + n).map(|i| chunk.corners.get(i)));
+            b.face(&face);
             corner += n;
         }
         for e in events {
