@@ -1,5 +1,5 @@
 //! A loaded OBJ in the cache ([`crate::cache`]), keyed by the file's bytes. Stored: the mesh's
-//! arrays and a short text of what else makes the result (the `mtllib` statements and a hash of
+//! arrays (its triangles' materials as runs) and a short text of what else makes the result (the `mtllib` statements and a hash of
 //! the libraries' texts, the model left without a material, whether any triangle has an area).
 //! Read back, the MTL libraries are read again (they are small, and their warnings and texture
 //! paths belong to this run); if their texts changed the entry is stale and the OBJ is parsed.
@@ -55,7 +55,7 @@ pub(crate) fn write(cache: &Cache, key: u128, mesh: &Mesh, recipe: &Recipe) {
             bytes_of(mesh.normals.as_deref().unwrap_or_default()),
             bytes_of(mesh.uvs.as_deref().unwrap_or_default()),
             bytes_of(&mesh.triangles),
-            bytes_of(&mesh.material_ids),
+            bytes_of(&material_runs(&mesh.material_ids)),
             bytes_of(&ranges),
             meta.as_bytes(),
         ],
@@ -100,6 +100,32 @@ pub(crate) fn read(cache: &Cache, key: u128, path: &Path, dir: &Path) -> Option<
         return None;
     }
     Some(obj)
+}
+
+/// Each triangle's material as runs of (count, material): a mesh's triangles mostly come in
+/// long runs of one material (the full dragon's one run of 871,306 was 3.5 MB of the file).
+fn material_runs(ids: &[u32]) -> Vec<[u32; 2]> {
+    let mut runs: Vec<[u32; 2]> = Vec::new();
+    for &m in ids {
+        match runs.last_mut() {
+            Some([count, id]) if *id == m && *count < u32::MAX => *count += 1,
+            _ => runs.push([1, m]),
+        }
+    }
+    runs
+}
+
+/// The materials of `triangles` triangles from their runs, or why they do not fit.
+fn material_ids(runs: &[[u32; 2]], triangles: usize) -> Result<Vec<u32>, String> {
+    let total: u64 = runs.iter().map(|r| u64::from(r[0])).sum();
+    if total != triangles as u64 {
+        return Err("the sections' counts disagree".into());
+    }
+    let mut ids = Vec::with_capacity(triangles);
+    for &[count, id] in runs {
+        ids.resize(ids.len() + count as usize, id);
+    }
+    Ok(ids)
 }
 
 /// The mesh and recipe of a sound file, or what is wrong with it.
@@ -163,9 +189,9 @@ fn decode(s: &Sections) -> Result<(Mesh, Recipe), String> {
     if triangles.iter().flatten().any(|&v| v as usize >= n) {
         return Err("a triangle's vertex is out of range".into());
     }
-    let material_ids = s.values::<u32>(4)?.to_vec();
+    let material_ids = material_ids(s.values::<[u32; 2]>(4)?, triangles.len())?;
     let ranges = s.values::<[u64; 2]>(5)?;
-    if material_ids.len() != triangles.len() || ranges.len() != names.len() {
+    if ranges.len() != names.len() {
         return Err("the sections' counts disagree".into());
     }
     let mut groups = Vec::with_capacity(names.len());
@@ -188,4 +214,33 @@ fn decode(s: &Sections) -> Result<(Mesh, Recipe), String> {
         groups,
     };
     Ok((mesh, recipe))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn material_runs_give_back_each_triangles_material() {
+        let mut uniform = crate::test_rng::signed_uniforms(7);
+        for len in [0usize, 1, 2, 17, 1000] {
+            // Long runs and short ones, a material repeated after others.
+            let ids: Vec<u32> = (0..len)
+                .scan(0u32, |m, _| {
+                    if uniform() > 0.6 {
+                        *m = ((uniform() + 1.0) * 1.5) as u32;
+                    }
+                    Some(*m)
+                })
+                .collect();
+            let runs = material_runs(&ids);
+            assert!(
+                runs.windows(2).all(|w| w[0][1] != w[1][1]),
+                "runs are maximal"
+            );
+            assert_eq!(material_ids(&runs, len).unwrap(), ids);
+            assert!(material_ids(&runs, len + 1).is_err());
+        }
+        assert_eq!(material_runs(&[4; 6]), vec![[6, 4]]);
+    }
 }
