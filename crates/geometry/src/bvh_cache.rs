@@ -1,11 +1,11 @@
 //! A built hierarchy in the cache ([`crate::cache`]), keyed by what the build reads: the
 //! builders' revision, the build preset, the scene's vertex positions and each triangle's three
 //! vertex indices (so new materials, normals or texture coordinates keep it). Stored: the nodes
-//! as they lie in memory (written with no copy, read with one), each group lane's triangle, the
-//! depth, the coordinate bound and the SAH cost; the four-triangle groups are packed again from
-//! the scene's triangles, as the build packs them (a quarter of the file's size otherwise). Read
-//! back, every reference is checked to lie in bounds and to point forward (no cycle), before the
-//! tree is trusted.
+//! as they lie in memory (written with no copy, read with one), each group's count of full
+//! lanes and their triangles, the depth, the coordinate bound and the SAH cost; the
+//! four-triangle groups are packed again from the scene's triangles, as the build packs them (a
+//! quarter of the file's size otherwise). Read back, every reference is checked to lie in
+//! bounds and to point forward (no cycle), before the tree is trusted.
 
 use crate::cache::{Cache, KeyHasher, Lookup, Sections, bytes_of};
 use crate::collapse::pack_groups;
@@ -42,15 +42,65 @@ pub(crate) fn write(cache: &Cache, key: u128, wide: &Wide, sah_cost: f32) {
         b[2].to_bits(),
         sah_cost.to_bits(),
     ];
+    let (lanes, triangles) = lanes_of(&wide.group_triangles);
     cache.write(
         KIND,
         key,
         &[
             bytes_of(&wide.nodes),
-            bytes_of(&wide.group_triangles),
+            bytes_of(&triangles),
             bytes_of(&meta),
+            &lanes,
         ],
     );
+}
+
+/// Each group's count of full lanes, and the full lanes' triangles, group after group (a
+/// group's empty lanes, `u32::MAX`, follow its full ones and are not stored: the full
+/// dragon's groups hold 2.3 triangles on average, and their four lanes were 6.1 MB).
+fn lanes_of(groups: &[[u32; 4]]) -> (Vec<u8>, Vec<u32>) {
+    let lanes: Vec<u8> = groups
+        .iter()
+        .map(|g| g.iter().take_while(|&&t| t != u32::MAX).count() as u8)
+        .collect();
+    let triangles = groups
+        .iter()
+        .zip(&lanes)
+        .flat_map(|(g, &n)| g[..n as usize].iter().copied())
+        .collect();
+    (lanes, triangles)
+}
+
+/// The groups of [`lanes_of`]'s counts and triangles, or why they do not make groups: every
+/// group has one to four full lanes, each a triangle below `triangles`.
+fn groups_of(lanes: &[u8], full: &[u32], triangles: usize) -> Result<HugeArray<[u32; 4]>, String> {
+    if lanes.iter().any(|&n| !(1..=4).contains(&n)) {
+        return Err("a group has no lane or more than four".into());
+    }
+    // Where each group's triangles start.
+    let starts: Vec<usize> = lanes
+        .iter()
+        .scan(0, |at, &n| {
+            let start = *at;
+            *at += n as usize;
+            Some(start)
+        })
+        .collect();
+    let total = starts
+        .last()
+        .map_or(0, |&s| s + lanes[lanes.len() - 1] as usize);
+    if total != full.len() {
+        return Err("the groups' lanes are not their triangles' count".into());
+    }
+    if full.par_iter().any(|&t| t as usize >= triangles) {
+        return Err("a group's triangle is out of range".into());
+    }
+    Ok(HugeArray::from_fn(lanes.len(), |i| {
+        let mut g = [u32::MAX; 4];
+        let n = lanes[i] as usize;
+        g[..n].copy_from_slice(&full[starts[i]..starts[i] + n]);
+        g
+    }))
 }
 
 /// The tree and SAH cost stored under `key` for the scene, unless there is none or it is
@@ -73,26 +123,16 @@ pub(crate) fn read(cache: &Cache, key: u128, geometry: &SceneGeometry) -> Option
 
 /// The tree of a sound file, or what is wrong with it.
 fn decode(s: &Sections, geometry: &SceneGeometry) -> Result<(Wide, f32), String> {
-    if s.len() != 3 {
-        return Err(format!("{} sections, expected 3", s.len()));
+    if s.len() != 4 {
+        return Err(format!("{} sections, expected 4", s.len()));
     }
     let nodes = s.values::<Node8>(0)?;
-    let group_triangles = s.values::<[u32; 4]>(1)?;
     let meta = s.values::<u32>(2)?;
     let n = nodes.len();
     if n == 0 || meta.len() != 5 {
         return Err("no nodes, or its summary is not five words".into());
     }
-    let triangles = geometry.triangles.len();
-    // Lanes fill from the first: an empty lane is never followed by a full one.
-    let lanes_sound = group_triangles.par_iter().all(|g| {
-        g[0] != u32::MAX
-            && g.windows(2).all(|w| w[0] != u32::MAX || w[1] == u32::MAX)
-            && g.iter().all(|&t| t == u32::MAX || (t as usize) < triangles)
-    });
-    if !lanes_sound {
-        return Err("a group's triangle is out of range".into());
-    }
+    let group_triangles = groups_of(s.bytes(3), s.values::<u32>(1)?, geometry.triangles.len())?;
     let groups = group_triangles.len();
     if !nodes
         .par_iter()
@@ -117,10 +157,36 @@ fn decode(s: &Sections, geometry: &SceneGeometry) -> Result<(Wide, f32), String>
     }
     let wide = Wide {
         nodes: HugeArray::from_slice(nodes),
-        groups: pack_groups(group_triangles, geometry),
-        group_triangles: HugeArray::from_slice(group_triangles),
+        groups: pack_groups(&group_triangles, geometry),
+        group_triangles,
         depth: meta[0],
         coordinate_bound: [1, 2, 3].map(|k| f32::from_bits(meta[k])),
     };
     Ok((wide, f32::from_bits(meta[4])))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_read_back_as_stored_and_unsound_ones_are_refused() {
+        const E: u32 = u32::MAX;
+        let groups = [[3, E, E, E], [0, 1, 2, 4], [5, 6, E, E], [7, 8, 9, E]];
+        let (lanes, full) = lanes_of(&groups);
+        assert_eq!(lanes, [1, 4, 2, 3]);
+        assert_eq!(full, [3, 0, 1, 2, 4, 5, 6, 7, 8, 9]);
+        assert_eq!(&groups_of(&lanes, &full, 10).unwrap()[..], &groups);
+        assert!(
+            groups_of(&lanes, &full, 9).is_err(),
+            "a triangle out of range"
+        );
+        assert!(groups_of(&[1, 4, 2, 2], &full, 10).is_err(), "counts short");
+        assert!(
+            groups_of(&[0, 4, 2, 3, 1], &full, 10).is_err(),
+            "an empty group"
+        );
+        assert!(groups_of(&[5, 4], &full[..9], 10).is_err(), "five lanes");
+        assert!(groups_of(&[], &[], 10).unwrap().is_empty());
+    }
 }

@@ -15,7 +15,8 @@ use std::sync::Mutex;
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
 /// The layout's version: bump it when a section changes (3: the OBJ recipe's unknown `usemtl`;
-/// 4: meshes without normals split at their creases; 5: an OBJ's materials as runs).
+/// 4: meshes without normals split at their creases; 5: an OBJ's materials as runs, a
+/// tree's groups without their empty lanes).
 const FORMAT: u32 = 5;
 /// The first eight bytes of every cache file.
 const MAGIC: &[u8; 8] = b"PNMBRCAC";
