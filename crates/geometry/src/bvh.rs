@@ -103,6 +103,8 @@ impl Bvh {
         // The build's freed temporaries (and the large blocks kept for reuse: the loader's and
         // the build's), before the frame's buffers are made.
         crate::huge::release_free_memory(geometry.triangles.len());
+        // From here on the heap's free top goes back from 2 MiB again (`render` kept it from
+        // the load on, `crate::keep_freed_memory`).
         crate::huge::trim_freed_memory();
         crate::block_cache::release_kept();
         check_depth(wide.depth)?;

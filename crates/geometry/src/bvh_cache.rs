@@ -61,7 +61,11 @@ pub(crate) fn write(cache: &Cache, key: u128, wide: &Wide, sah_cost: f32) {
 fn lanes_of(groups: &[[u32; 4]]) -> (Vec<u8>, Vec<u32>) {
     let lanes: Vec<u8> = groups
         .iter()
-        .map(|g| g.iter().take_while(|&&t| t != u32::MAX).count() as u8)
+        .map(|g| {
+            let n = g.iter().take_while(|&&t| t != u32::MAX).count();
+            debug_assert!(g[n..].iter().all(|&t| t == u32::MAX), "full lanes first");
+            n as u8
+        })
         .collect();
     let triangles = groups
         .iter()
