@@ -57,7 +57,7 @@ pub(crate) fn write(cache: &Cache, key: u128, wide: &Wide, sah_cost: f32) {
 
 /// Each group's count of full lanes, and the full lanes' triangles, group after group (a
 /// group's empty lanes, `u32::MAX`, follow its full ones and are not stored: the full
-/// dragon's groups hold 2.3 triangles on average, and their four lanes were 6.1 MB).
+/// dragon's 325,619 groups hold 2.7 triangles on average, and their four lanes were 5.2 MB).
 fn lanes_of(groups: &[[u32; 4]]) -> (Vec<u8>, Vec<u32>) {
     let lanes: Vec<u8> = groups
         .iter()
@@ -81,6 +81,13 @@ fn groups_of(lanes: &[u8], full: &[u32], triangles: usize) -> Result<HugeArray<[
     if lanes.iter().any(|&n| !(1..=4).contains(&n)) {
         return Err("a group has no lane or more than four".into());
     }
+    let total: usize = lanes.iter().map(|&n| n as usize).sum();
+    if total != full.len() {
+        return Err("the groups' lanes are not their triangles' count".into());
+    }
+    if full.par_iter().any(|&t| t as usize >= triangles) {
+        return Err("a group's triangle is out of range".into());
+    }
     // Where each group's triangles start.
     let starts: Vec<usize> = lanes
         .iter()
@@ -90,15 +97,6 @@ fn groups_of(lanes: &[u8], full: &[u32], triangles: usize) -> Result<HugeArray<[
             Some(start)
         })
         .collect();
-    let total = starts
-        .last()
-        .map_or(0, |&s| s + lanes[lanes.len() - 1] as usize);
-    if total != full.len() {
-        return Err("the groups' lanes are not their triangles' count".into());
-    }
-    if full.par_iter().any(|&t| t as usize >= triangles) {
-        return Err("a group's triangle is out of range".into());
-    }
     Ok(HugeArray::from_fn(lanes.len(), |i| {
         let mut g = [u32::MAX; 4];
         let n = lanes[i] as usize;

@@ -145,10 +145,11 @@ impl Plan {
                 .map_or(0.0, |root| beam * root.aabb().diagonal().length()),
         };
         if !bvh2.nodes.is_empty() {
-            match crate::grain::serial(bvh2.primitive_indices.len()) {
-                true => plan.solve(bvh2, 0),
-                false => plan.solve_parallel(bvh2, 0, 0),
-            };
+            if crate::grain::serial(bvh2.primitive_indices.len()) {
+                plan.solve(bvh2, 0);
+            } else {
+                plan.solve_parallel(bvh2, 0, 0);
+            }
         }
         plan
     }

@@ -205,7 +205,7 @@ const KEEP_BYTES: usize = 1 << 30;
 pub fn map_large_blocks() {
     trim_freed_memory();
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets numbers in the allocator's parameters; it takes no pointers.
+    // SAFETY: mallopt only sets a number in the allocator's parameters; it takes no pointers.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MAP_MIN_BYTES as libc::c_int);
     }
@@ -218,8 +218,8 @@ pub fn map_large_blocks() {
 /// top handed back from 2 MiB each new block faulted in (and had the kernel clear) pages just
 /// given back: the full dragon's first render made 25 MiB fewer fresh pages (250 → 225 MiB)
 /// with its peak the same. (Kept only during the load, or only during the build, it saved
-/// under 1 MiB. `bench`, which loads outside the pool and builds again and again, peaked
-/// 30 MiB higher with it, so it does not ask.)
+/// under 1 MiB. `bench` peaked 29 MiB higher with it on the full dragon, 194 against 165 MiB,
+/// so it does not ask.)
 pub fn keep_freed_memory() {
     set_trim_threshold(KEEP_BYTES);
 }
@@ -233,7 +233,7 @@ pub(crate) fn trim_freed_memory() {
 /// Sets glibc's threshold for handing a heap's free top back to the kernel.
 fn set_trim_threshold(bytes: usize) {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets numbers in the allocator's parameters; it takes no pointers.
+    // SAFETY: mallopt only sets a number in the allocator's parameters; it takes no pointers.
     unsafe {
         libc::mallopt(libc::M_TRIM_THRESHOLD, bytes as libc::c_int);
     }

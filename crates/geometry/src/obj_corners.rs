@@ -2,8 +2,8 @@
 //! index and relative-index bits only once some corner of the chunk has one (the corners
 //! before it then take "none" there). A corner is the triple (v, vt, vn), `MISSING` where it
 //! has no such index, as written. The Stanford scans' `f a b c` faces then take 4 bytes a
-//! corner rather than 13: the full dragon's parsed runs held 34 MiB of corners, most of it
-//! "none", written into fresh pages.
+//! corner rather than 13: the full dragon's parsed runs held 34 MB of corners (871,306
+//! triangles, three corners of 13 bytes), most of it "none", written into fresh pages.
 
 use crate::obj_chunk::MISSING;
 
