@@ -81,7 +81,7 @@ pub use ply::load_ply;
 pub use preset::BuildPreset;
 pub use scene::{SceneGeometry, TriangleInfo};
 pub use stats::BvhStats;
-pub use stream::STREAM;
+pub use stream::{STREAM, STREAM_ABOVE_BYTES};
 pub use transform::Transform;
 pub use uv_frame::UvFrame;
 

@@ -7,7 +7,9 @@
 //! are prefetched when pushed, so a ray that pops one goes on in the same turn. Each ray's
 //! traversal is the single-ray walk of [`Bvh::intersect`] ([`crate::walk`] with `YIELD`), step
 //! for step, so each answer is the same to the bit; only the order in which steps of different
-//! rays run changes.
+//! rays run changes. A tree small enough to stay in the core's caches ([`STREAM_ABOVE_BYTES`])
+//! has no miss for the turns to hide, so [`Bvh::intersect_stream`] traces its rays one at a
+//! time.
 
 use crate::bvh::Bvh;
 use crate::hit::{Ray, RayHit};
@@ -17,6 +19,12 @@ use crate::walk::{Single, walk};
 /// Rays in flight at once: enough steps between two turns of a ray to cover a miss to the last
 /// level cache.
 pub const STREAM: usize = 8;
+
+/// [`Bvh::intersect_stream`] keeps rays in flight only for trees whose nodes and triangle
+/// groups (what a traversal reads) take more bytes than this; below, it traces them one at a
+/// time. Measured on Zen 3 (512 KiB L2, BENCHMARKS.md): one at a time ran 1.01–1.11× the
+/// streams' rate on trees of 0.09–0.97 MB in all, 0.69–0.96× from 4.1 MB.
+pub const STREAM_ABOVE_BYTES: usize = 2 << 20;
 
 /// One ray's traversal between two of its turns.
 struct Flight {
@@ -31,9 +39,35 @@ struct Flight {
 
 impl Bvh {
     /// The closest hit of each ray with t in [t_min, t_max], into `out` (`None` for a miss or an
-    /// invalid ray), with [`STREAM`] rays in flight at once: for every ray exactly what
-    /// [`Bvh::intersect`] returns. For incoherent rays, which packets do not suit.
+    /// invalid ray): for every ray exactly what [`Bvh::intersect`] returns. For incoherent rays,
+    /// which packets do not suit: [`Bvh::intersect_in_turns`] where the tree's walked bytes
+    /// exceed [`STREAM_ABOVE_BYTES`], one ray after another below.
     pub fn intersect_stream(
+        &self,
+        rays: &[Ray],
+        t_min: f32,
+        t_max: f32,
+        out: &mut [Option<RayHit>],
+    ) {
+        assert_eq!(rays.len(), out.len(), "one result per ray");
+        if self.walked_bytes() > STREAM_ABOVE_BYTES {
+            self.intersect_in_turns(rays, t_min, t_max, out);
+        } else {
+            for (ray, o) in rays.iter().zip(out.iter_mut()) {
+                *o = self.intersect(ray, t_min, t_max);
+            }
+        }
+    }
+
+    /// What a closest-hit traversal reads: the tree's nodes and triangle groups, in bytes.
+    pub fn walked_bytes(&self) -> usize {
+        let wide = self.wide();
+        std::mem::size_of_val(&wide.nodes[..]) + std::mem::size_of_val(&wide.groups[..])
+    }
+
+    /// [`Bvh::intersect_stream`] with [`STREAM`] rays in flight at once, whatever the tree's
+    /// size: for every ray exactly what [`Bvh::intersect`] returns.
+    pub fn intersect_in_turns(
         &self,
         rays: &[Ray],
         t_min: f32,

@@ -1,5 +1,6 @@
 //! A stream of rays traced in turns returns, ray for ray and bit for bit, what single-ray
-//! traversal returns: the same traversal, only interleaved.
+//! traversal returns: the same traversal, only interleaved. So does `intersect_stream`, which
+//! takes turns only on trees too big for the caches.
 
 mod common;
 
@@ -7,14 +8,33 @@ use common::{Rng, bvh_of, bvh_of_obj};
 use geometry::{Bvh, Ray, STREAM, primitives};
 use glam::Vec3;
 
-/// Traces `rays` as one stream and one by one, asserts equal answers, and counts the hits.
+/// Traces `rays` in turns, as `intersect_stream` chooses and one by one, asserts equal
+/// answers, and counts the hits.
 fn check(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: f32) -> usize {
-    let mut streamed = vec![None; rays.len()];
+    let (mut turns, mut streamed) = (vec![None; rays.len()], vec![None; rays.len()]);
+    bvh.intersect_in_turns(rays, t_min, t_max, &mut turns);
     bvh.intersect_stream(rays, t_min, t_max, &mut streamed);
-    for (ray, s) in rays.iter().zip(&streamed) {
-        assert_eq!(*s, bvh.intersect(ray, t_min, t_max), "{ray:?}");
+    for ((ray, t), s) in rays.iter().zip(&turns).zip(&streamed) {
+        let single = bvh.intersect(ray, t_min, t_max);
+        assert_eq!(*t, single, "{ray:?}");
+        assert_eq!(*s, single, "{ray:?}");
     }
-    streamed.iter().flatten().count()
+    turns.iter().flatten().count()
+}
+
+#[test]
+fn only_trees_too_big_for_the_caches_are_walked_in_turns() {
+    // A tree's walked bytes are its nodes and its 144-byte groups of four triangles (the
+    // leaves' bytes less each group's four 4-byte triangle numbers).
+    let small = bvh_of(&primitives::icosphere(1.0, 3));
+    let bunny = bvh_of_obj("bunny/stanford-bunny.obj.gz");
+    for bvh in [&small, &bunny] {
+        let s = bvh.stats();
+        assert_eq!(bvh.walked_bytes(), s.node_bytes + s.leaf_bytes / 160 * 144);
+    }
+    assert!(small.walked_bytes() <= geometry::STREAM_ABOVE_BYTES);
+    // 69,451 triangles: at least 17,363 groups, 2.5 MB.
+    assert!(bunny.walked_bytes() > geometry::STREAM_ABOVE_BYTES);
 }
 
 /// Rays with origins in the box grown by a tenth and directions uniform on the sphere.

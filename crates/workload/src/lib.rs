@@ -393,7 +393,8 @@ pub fn trace_shadow(bvh: &Bvh, rays: &[Ray], occluded: &mut [bool]) {
 }
 
 /// Traces closest-hit rays into `triangles` (`u32::MAX` for a miss), on the current pool, as
-/// streams of rays in flight together ([`Bvh::intersect_stream`]).
+/// streams of rays in flight together where the tree is too big for the caches
+/// ([`Bvh::intersect_stream`]).
 pub fn trace_closest(bvh: &Bvh, rays: &[Ray], triangles: &mut [u32]) {
     triangles
         .par_chunks_mut(CHUNK)
