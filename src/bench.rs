@@ -322,6 +322,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     }
     report.line(
         json!({"event": "memory", "bvh_bytes": b.bvh_bytes, "mesh_bytes": b.mesh_bytes,
+        "walked_bytes": scene.bvh.walked_bytes(),
         "bytes_per_triangle": (b.bvh_bytes + b.mesh_bytes) as f64 / b.triangles.max(1) as f64,
         "peak_rss_kb": peak_rss_kb()}),
     );

@@ -21,10 +21,12 @@ use crate::walk::{Single, walk};
 pub const STREAM: usize = 8;
 
 /// [`Bvh::intersect_stream`] keeps rays in flight only for trees whose nodes and triangle
-/// groups (what a traversal reads) take more bytes than this; below, it traces them one at a
-/// time. Measured on Zen 3 (512 KiB L2, BENCHMARKS.md): one at a time ran 1.01–1.11× the
-/// streams' rate on trees of 0.09–0.97 MB in all, 0.69–0.96× from 4.1 MB.
-pub const STREAM_ABOVE_BYTES: usize = 2 << 20;
+/// groups (what a traversal reads, [`Bvh::walked_bytes`]) take more bytes than this, the L2
+/// cache of a Zen 3 core; below, it traces them one at a time. Measured there against Embree's
+/// `rtcIntersect1` (BENCHMARKS.md, issue 26): one at a time gained 7 % on a tree of 67 KiB
+/// (Suzanne) and 3.5 % on 239 KiB (the low-resolution bunny), about 1 % on 362–385 KiB
+/// (Spot, the teapot), and lost 3.5 % on 720 KiB (dragon res4).
+pub const STREAM_ABOVE_BYTES: usize = 512 << 10;
 
 /// One ray's traversal between two of its turns.
 struct Flight {
