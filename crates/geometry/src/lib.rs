@@ -9,6 +9,7 @@ mod block_cache;
 mod bvh;
 mod bvh_cache;
 mod cache;
+mod cache_size;
 mod collapse;
 mod collapse_plan;
 mod creases;
@@ -81,7 +82,7 @@ pub use ply::load_ply;
 pub use preset::BuildPreset;
 pub use scene::{SceneGeometry, TriangleInfo};
 pub use stats::BvhStats;
-pub use stream::{STREAM, STREAM_ABOVE_BYTES};
+pub use stream::{STREAM, stream_above_bytes};
 pub use transform::Transform;
 pub use uv_frame::UvFrame;
 

@@ -7,7 +7,7 @@
 //! are prefetched when pushed, so a ray that pops one goes on in the same turn. Each ray's
 //! traversal is the single-ray walk of [`Bvh::intersect`] ([`crate::walk`] with `YIELD`), step
 //! for step, so each answer is the same to the bit; only the order in which steps of different
-//! rays run changes. A tree small enough to stay in the core's caches ([`STREAM_ABOVE_BYTES`])
+//! rays run changes. A tree small enough to stay in the core's caches ([`stream_above_bytes`])
 //! has no miss for the turns to hide, so [`Bvh::intersect_stream`] traces its rays one at a
 //! time.
 
@@ -21,12 +21,16 @@ use crate::walk::{Single, walk};
 pub const STREAM: usize = 8;
 
 /// [`Bvh::intersect_stream`] keeps rays in flight only for trees whose nodes and triangle
-/// groups (what a traversal reads, [`Bvh::walked_bytes`]) take more bytes than this, the L2
-/// cache of a Zen 3 core; below, it traces them one at a time. Measured there against Embree's
-/// `rtcIntersect1` (BENCHMARKS.md, issue 26): one at a time gained 7 % on a tree of 67 KiB
-/// (Suzanne) and 3.5 % on 239 KiB (the low-resolution bunny), about 1 % on 362–385 KiB
-/// (Spot, the teapot), and lost 3.5 % on 720 KiB (dragon res4).
-pub const STREAM_ABOVE_BYTES: usize = 512 << 10;
+/// groups (what a traversal reads, [`Bvh::walked_bytes`]) take more bytes than this: a core's
+/// L2 cache, as Linux's sysfs gives it (512 KiB where it does not). Below, it traces them one
+/// at a time. Measured
+/// on Zen 3 (512 KiB of L2) against Embree's `rtcIntersect1` (BENCHMARKS.md, issue 26): one at
+/// a time gained 7 % on a tree of 67 KiB (Suzanne) and 3.5 % on 239 KiB (the low-resolution
+/// bunny), about 1 % on 362–385 KiB (Spot, the teapot), and lost 3.5 % on 720 KiB (dragon
+/// res4).
+pub fn stream_above_bytes() -> usize {
+    crate::cache_size::l2_bytes()
+}
 
 /// One ray's traversal between two of its turns.
 struct Flight {
@@ -43,7 +47,7 @@ impl Bvh {
     /// The closest hit of each ray with t in [t_min, t_max], into `out` (`None` for a miss or an
     /// invalid ray): for every ray exactly what [`Bvh::intersect`] returns. For incoherent rays,
     /// which packets do not suit: [`Bvh::intersect_in_turns`] where the tree's walked bytes
-    /// exceed [`STREAM_ABOVE_BYTES`], one ray after another below.
+    /// exceed [`stream_above_bytes`], one ray after another below.
     pub fn intersect_stream(
         &self,
         rays: &[Ray],
@@ -52,7 +56,7 @@ impl Bvh {
         out: &mut [Option<RayHit>],
     ) {
         assert_eq!(rays.len(), out.len(), "one result per ray");
-        if self.walked_bytes() > STREAM_ABOVE_BYTES {
+        if self.walked_bytes() > stream_above_bytes() {
             self.intersect_in_turns(rays, t_min, t_max, out);
         } else {
             for (ray, o) in rays.iter().zip(out.iter_mut()) {

@@ -23,7 +23,7 @@ fn check(bvh: &Bvh, rays: &[Ray], t_min: f32, t_max: f32) -> usize {
 }
 
 #[test]
-fn only_trees_too_big_for_the_caches_are_walked_in_turns() {
+fn a_trees_walked_bytes_are_its_nodes_and_groups() {
     // A tree's walked bytes are its nodes and its 144-byte groups of four triangles (the
     // leaves' bytes less each group's four 4-byte triangle numbers).
     let small = bvh_of(&primitives::icosphere(1.0, 3));
@@ -32,9 +32,11 @@ fn only_trees_too_big_for_the_caches_are_walked_in_turns() {
         let s = bvh.stats();
         assert_eq!(bvh.walked_bytes(), s.node_bytes + s.leaf_bytes / 160 * 144);
     }
-    assert!(small.walked_bytes() <= geometry::STREAM_ABOVE_BYTES);
-    // 69,451 triangles: at least 17,363 groups, 2.5 MB.
-    assert!(bunny.walked_bytes() > geometry::STREAM_ABOVE_BYTES);
+    // 1,280 triangles: under 256 KiB, the smallest L2 of recent x86-64 cores.
+    assert!(small.walked_bytes() < 256 << 10, "{}", small.walked_bytes());
+    assert!(small.walked_bytes() <= geometry::stream_above_bytes());
+    // 69,451 triangles: at least 17,363 groups, 2.5 MB, beyond the 512 KiB of a Zen 3 core.
+    assert!(bunny.walked_bytes() > 2_500_000);
 }
 
 /// Rays with origins in the box grown by a tenth and directions uniform on the sphere.
