@@ -56,7 +56,8 @@ pub enum Workload {
     Primary,
     /// Occlusion rays from each primary hit to the light.
     Shadow,
-    /// Incoherent closest-hit rays, traced as streams of eight in flight (one at a time on a tree that fits in the caches), and also one by one.
+    /// Incoherent closest-hit rays, traced as streams of eight in flight (one at a time on a
+    /// tree that fits in the caches), and also one by one.
     Random,
     /// A whole shaded frame with a shadow ray per hit.
     Render,

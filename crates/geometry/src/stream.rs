@@ -23,11 +23,10 @@ pub const STREAM: usize = 8;
 /// [`Bvh::intersect_stream`] keeps rays in flight only for trees whose nodes and triangle
 /// groups (what a traversal reads, [`Bvh::walked_bytes`]) take more bytes than this: a core's
 /// L2 cache, as Linux's sysfs gives it (512 KiB where it does not). Below, it traces them one
-/// at a time. Measured
-/// on Zen 3 (512 KiB of L2) against Embree's `rtcIntersect1` (BENCHMARKS.md, issue 26): one at
-/// a time gained 7 % on a tree of 67 KiB (Suzanne) and 3.5 % on 239 KiB (the low-resolution
-/// bunny), about 1 % on 362–385 KiB (Spot, the teapot), and lost 3.5 % on 720 KiB (dragon
-/// res4).
+/// at a time. Measured on Zen 3 (512 KiB of L2), in the ratio to Embree's `rtcIntersect1`
+/// (BENCHMARKS.md, issue 26): one at a time gained 7 % on a tree of 67 KiB (Suzanne) and
+/// 3.5 % on 239 KiB (the low-resolution bunny), about 1 % on 362–385 KiB (Spot, the teapot),
+/// and lost 3.5 % on 720 KiB (dragon res4).
 pub fn stream_above_bytes() -> usize {
     crate::cache_size::l2_bytes()
 }
