@@ -399,14 +399,18 @@ pub fn trace_closest(bvh: &Bvh, rays: &[Ray], triangles: &mut [u32]) {
     triangles
         .par_chunks_mut(CHUNK)
         .zip(rays.par_chunks(CHUNK))
-        .for_each(|(out, rays)| {
-            let mut hits = [None; CHUNK];
-            let hits = &mut hits[..rays.len()];
-            bvh.intersect_stream(rays, 0.0, f32::INFINITY, hits);
-            for (o, h) in out.iter_mut().zip(hits.iter()) {
-                *o = h.map_or(u32::MAX, |h| h.triangle);
-            }
-        });
+        // One buffer of hits for each piece of work rayon splits off, not one per chunk: the
+        // stream writes every hit it is given room for, so the buffer need not be cleared.
+        .for_each_init(
+            || vec![None; CHUNK],
+            |hits, (out, rays)| {
+                let hits = &mut hits[..rays.len()];
+                bvh.intersect_stream(rays, 0.0, f32::INFINITY, hits);
+                for (o, h) in out.iter_mut().zip(hits.iter()) {
+                    *o = h.map_or(u32::MAX, |h| h.triangle);
+                }
+            },
+        );
 }
 
 /// [`trace_closest`] one ray after another ([`Bvh::intersect`]), as Embree's `rtcIntersect1`.
