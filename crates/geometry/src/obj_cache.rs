@@ -1,6 +1,7 @@
 //! A loaded OBJ in the cache ([`crate::cache`]), keyed by the file's bytes. Stored: the mesh's
-//! arrays (its triangles' materials as runs) and a short text of what else makes the result (the `mtllib` statements and a hash of
-//! the libraries' texts, the model left without a material, whether any triangle has an area).
+//! arrays (its triangles' materials as runs) and a short text of what else makes the result
+//! (the `mtllib` statements and a hash of the libraries' texts, the model left without a
+//! material, whether any triangle has an area).
 //! Read back, the MTL libraries are read again (they are small, and their warnings and texture
 //! paths belong to this run); if their texts changed the entry is stale and the OBJ is parsed.
 
