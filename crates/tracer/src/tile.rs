@@ -131,25 +131,14 @@ pub(crate) fn shared_material(hits: &HitRows) -> Option<u32> {
     hit.all(|k| hits.material[k] == first).then_some(first)
 }
 
-/// The ka and ke rows and the [`Reflectance`] of each hit lane's material. Lanes that missed
-/// hold no meaning (zeros; a batch where no lane hit gets them without a look at its lanes).
+/// The ka and ke rows and the [`Reflectance`] of each hit lane's material, for a batch where
+/// some lane hit. Lanes that missed hold no meaning.
 fn materials(
     scene: &Scene,
     hits: &HitRows,
     textured: &TexturedLanes,
 ) -> ([Rows; 2], Reflectance<f32x16>) {
     let material = |k: usize| &scene.materials[hits.material[k] as usize];
-    if hits.found == 0 {
-        let (zero, none) = ([f32x16::ZERO; 3], lane_mask(0));
-        let nothing = Reflectance {
-            kd: zero,
-            ks: zero,
-            ns: f32x16::ZERO,
-            phong: none,
-            shiny: none,
-        };
-        return ([zero, zero], nothing);
-    }
     if let Some(id) = shared_material(hits) {
         // One material for the whole packet: its colours in every lane, the textured lanes'
         // own where its maps gave them.
@@ -306,18 +295,43 @@ impl Tile {
                 layers.vis[i..i + lights].iter_mut().for_each(|v| *v += 1.0);
             }
         }
+        if self.hits.found == 0 {
+            self.add_background::<ALL>(frame, batch);
+            return;
+        }
         // Only the parts a batch's sample fills (and `add_sample` reads) start at zero.
         let filled: &[Part] = if ALL { &CAMERA_PARTS } else { &Part::LOCAL[0] };
         for p in filled {
             self.sample[p.index()] = [f32x16::ZERO; 3];
         }
         self.texture(frame, batch);
-        if self.shade::<ALL>(frame, batch) {
-            self.trace_shadows::<ALL>(frame, batch, layers, counts);
-        }
+        self.shade::<ALL>(frame, batch);
+        self.trace_shadows::<ALL>(frame, batch, layers, counts);
         self.add_sample::<ALL>(batch);
-        if frame.bounces && self.hits.found != 0 {
+        if frame.bounces {
             self.bounce(frame, batch, counts);
+        }
+    }
+
+    /// Adds what a batch where every ray missed sees, the background weighted by the rays'
+    /// weights, to the sums: as [`Tile::add_sample`] adds it after [`Tile::shade`] (each of
+    /// the other parts would add +0, which leaves a sum as it is).
+    fn add_background<const ALL: bool>(&mut self, frame: &Frame, batch: &RayBatch) {
+        let background = v3::splat(frame.options.settings.background);
+        let seen = v3::only(lane_mask(batch.used), &v3::mul(&background, &batch.weight));
+        let sums = &mut self.sums;
+        match batch.branch {
+            Purpose::Camera => add(&mut sums[Part::Emission.index()], &seen),
+            branch => {
+                let (shadowed, unshadowed) = match branch {
+                    Purpose::Reflected => (Part::Reflection, Part::UnshadowedReflection),
+                    _ => (Part::Transmission, Part::UnshadowedTransmission),
+                };
+                add(&mut sums[shadowed.index()], &seen);
+                if ALL {
+                    add(&mut sums[unshadowed.index()], &seen);
+                }
+            }
         }
     }
 
@@ -350,8 +364,8 @@ impl Tile {
     /// The shading stage: ka·Ia and ke (the background where a ray missed) into the sample's
     /// parts; for each light, its incident light and terms at every hit, the unshadowed parts
     /// (if `ALL`) into the sample's parts, and a shadow batch queued with the contributions.
-    /// Everything is weighted by the rays' weights. False when no lane hit.
-    fn shade<const ALL: bool>(&mut self, frame: &Frame, batch: &RayBatch) -> bool {
+    /// Everything is weighted by the rays' weights. For a batch where some lane hit.
+    fn shade<const ALL: bool>(&mut self, frame: &Frame, batch: &RayBatch) {
         let (scene, options) = (frame.scene, frame.options);
         let Tile {
             hits,
@@ -361,21 +375,19 @@ impl Tile {
         } = self;
         let hit = lane_mask(hits.found);
         let weight = &batch.weight;
+        let background = v3::mul(&v3::splat(options.settings.background), weight);
+        let used = lane_mask(batch.used);
         let ([ka, ke], reflectance) = materials(scene, hits, &self.textured);
         let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
         add(
             &mut sample[Part::Ambient.index()],
             &v3::only(hit, &lit_ambient),
         );
-        let background = v3::splat(options.settings.background);
-        let emission = v3::select(hit, &v3::mul(&ke, weight), &v3::mul(&background, weight));
+        let emission = v3::select(hit, &v3::mul(&ke, weight), &background);
         add(
             &mut sample[Part::Emission.index()],
-            &v3::only(lane_mask(batch.used), &emission),
+            &v3::only(used, &emission),
         );
-        if hits.found == 0 {
-            return false;
-        }
         let surface = Surface {
             position: v3::rows(&hits.position),
             normal: v3::rows(&hits.shading_normal),
@@ -397,6 +409,5 @@ impl Tile {
         for (l, sl) in scene.lights.iter().enumerate() {
             work.queue_light::<ALL>(l, sl, options.shadows && sl.shadows, &lit);
         }
-        true
     }
 }
