@@ -13,6 +13,7 @@
 //! film's kept layers, with its own counters summed afterwards; a pixel's value depends only on
 //! its own samples, so the result is the same bits for any number of threads and any schedule.
 
+use crate::batch::RayBatch;
 use crate::error::TracerError;
 use crate::film::{Film, Layers};
 use crate::parts::Part;
@@ -169,6 +170,8 @@ fn render_band<const ALL: bool>(
     let lights = scene.lights.len();
     let mut counts = RayCounts::default();
     let mut tile = Tile::new(lights);
+    // The camera rays of a tile's sample (its weights stay 1).
+    let mut camera = RayBatch::EMPTY;
     let raster = scene.camera.raster(s.width, s.height);
     for ty in (0..rows).step_by(TILE) {
         for tx in (0..w).step_by(TILE) {
@@ -194,7 +197,8 @@ fn render_band<const ALL: bool>(
                 blocked: &mut *blocked,
             };
             // Each lane's pixel in the image, which the light samples' scrambles read.
-            tile.camera.pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
+            camera.pixel = std::array::from_fn(|k| py[k] * s.width + px[k]);
+            camera.used = lanes::mask::first(n);
             tile.clear_sums::<ALL>();
             for sample in 0..s.spp {
                 let (mut sx, mut sy) = ([0.5f32; PACKET], [0.5f32; PACKET]);
@@ -203,18 +207,21 @@ fn render_band<const ALL: bool>(
                     let (dx, dy) = sample_offset(px[k], py[k], sample, s.spp, s.seed);
                     (sx[k], sy[k]) = (px[k] as f32 + dx, py[k] as f32 + dy);
                 }
-                // The camera batch's rays and sample index (its weights stay 1).
-                (tile.camera.rays, tile.camera.sample) = (raster.packet(&sx, &sy, n), sample);
-                tile.trace_sample::<ALL>(frame, &mut layers, &mut counts);
+                (camera.rays, camera.sample) = (raster.packet(&sx, &sy, n), sample);
+                tile.trace_sample::<ALL>(frame, &camera, &mut layers, &mut counts);
             }
-            // The means, as the oracle works them out, lane by lane.
-            let means = tile.sums.map(|part| v3::scale(&part, f32x16::splat(inv)));
-            let picture = v3::arrays(&sum_rows(&means, &Part::SHADOWED));
+            // The means, as the oracle works them out, lane by lane: of the picture's parts
+            // alone unless every layer is kept.
+            let mean = |part: Part| v3::scale(&tile.sums[part.index()], f32x16::splat(inv));
+            let picture = v3::arrays(&sum_rows(mean, &Part::SHADOWED));
             for (k, &p) in pixels[..n].iter().enumerate() {
                 image[p] = Vec3::new(picture[0][k], picture[1][k], picture[2][k]);
-                if !ALL {
-                    continue;
-                }
+            }
+            if !ALL {
+                continue;
+            }
+            let means = Part::ALL.map(mean);
+            for (k, &p) in pixels[..n].iter().enumerate() {
                 for (layer, part) in parts.iter_mut().zip(&means) {
                     layer[p] = v3::lane(part, k);
                 }
@@ -229,12 +236,12 @@ fn render_band<const ALL: bool>(
     counts
 }
 
-/// The sum of the rows of the parts named by `which`, added in that order (as
+/// The sum of the rows `part` gives for the parts named by `which`, added in that order (as
 /// [`crate::film::sum_of`] adds one pixel's).
-fn sum_rows(parts: &[V3<f32x16>; Part::COUNT], which: &[Part]) -> V3<f32x16> {
+fn sum_rows(part: impl Fn(Part) -> V3<f32x16>, which: &[Part]) -> V3<f32x16> {
     let mut it = which.iter();
-    let first = it.next().map_or([f32x16::ZERO; 3], |p| parts[p.index()]);
-    it.fold(first, |s, p| v3::add(&s, &parts[p.index()]))
+    let first = it.next().map_or([f32x16::ZERO; 3], |&p| part(p));
+    it.fold(first, |s, &p| v3::add(&s, &part(p)))
 }
 
 /// How far a shadow ray towards a light `distance` away goes: short of a local light by

@@ -96,8 +96,6 @@ impl LightLayers<'_> {
 
 /// A tile's working state, reused from tile to tile (no allocation per pixel or ray).
 pub(crate) struct Tile {
-    /// The sample's camera rays, one per lane.
-    pub camera: RayBatch,
     /// The closest hits of the batch being shaded.
     pub(crate) hits: HitRows,
     /// The batch's local parts (ambient, emission, and each light's summed in order).
@@ -196,7 +194,6 @@ impl Tile {
     /// A tile with no rays and zero sums, with room for `lights` shadow batches a sample.
     pub fn new(lights: usize) -> Self {
         Tile {
-            camera: RayBatch::EMPTY,
             hits: HitRows::EMPTY,
             sample: NO_SUMS,
             pending: Vec::new(),
@@ -220,20 +217,20 @@ impl Tile {
         }
     }
 
-    /// One sample of every pixel of the tile: the camera batch traced, shaded and its shadow
-    /// batches traced, then the mirror and refracted batches it sends on, depth first; each
-    /// lane's parts added to its sums and (if `ALL`) the camera hits' per-light visibility and
-    /// the luminance shadows took to `layers`.
+    /// One sample of every pixel of the tile, its camera rays `camera` (one per pixel of
+    /// `layers`): the camera batch traced, shaded and its shadow batches traced, then the
+    /// mirror and refracted batches it sends on, depth first; each lane's parts added to its
+    /// sums and (if `ALL`) the camera hits' per-light visibility and the luminance shadows took
+    /// to `layers`.
     pub fn trace_sample<const ALL: bool>(
         &mut self,
         frame: &Frame,
+        camera: &RayBatch,
         layers: &mut LightLayers,
         counts: &mut RayCounts,
     ) {
-        self.camera.used = lanes::mask::first(layers.pixels.len());
-        let camera = self.camera;
         self.followed = [0; PACKET];
-        self.trace_batch::<ALL>(frame, &camera, Some(layers), counts);
+        self.trace_batch::<ALL>(frame, camera, Some(layers), counts);
         while let Some(batch) = self.pending.pop() {
             self.trace_batch::<ALL>(frame, &batch, None, counts);
         }
