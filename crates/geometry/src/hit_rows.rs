@@ -125,7 +125,7 @@ impl Bvh {
         b1: F,
         b2: F,
     ) -> Described<F> {
-        let (mut v0, mut e1, mut e2, mut n): (Rows3, Rows3, Rows3, Rows3) = Default::default();
+        let (mut v0, mut e1, mut e2): (Rows3, Rows3, Rows3) = Default::default();
         let mut vn: [Rows3; 3] = Default::default();
         let mut material = [0u32; PACKET];
         let mut smooth = 0u32;
@@ -134,13 +134,10 @@ impl Bvh {
             let slot = slot[k] as usize;
             let group = &self.wide().groups[slot / 4];
             let [c, a, b] = group.corner_and_edges(slot % 4);
-            // [`Tri4::normal`] of the edges just read.
-            let g = -a.cross(b);
             let info = self.lane_attributes(slot);
             material[k] = info.material();
             for axis in 0..3 {
                 (v0[axis][k], e1[axis][k], e2[axis][k]) = (c[axis], a[axis], b[axis]);
-                n[axis][k] = g[axis];
             }
             if info.smooth() {
                 smooth |= 1 << k;
@@ -151,11 +148,15 @@ impl Bvh {
             }
         }
         let row = |r: &Rows3| r.each_ref().map(F::load);
+        let (e1, e2) = (row(&e1), row(&e2));
+        // [`Tri4::normal`] of the edges, all lanes at once (products and differences lane by
+        // lane: the same bits as one lane's).
+        let n = crate::tri4::cross(&e1, &e2).map(|r| -r);
         Loaded {
             v0: row(&v0),
-            e1: row(&e1),
-            e2: row(&e2),
-            n: row(&n),
+            e1,
+            e2,
+            n,
             vn: vn.map(|r| row(&r)),
             smooth,
             material,
