@@ -485,6 +485,13 @@ mod tests {
         scene
     }
 
+    /// A background that is not black, so that rays leaving the scene add to the parts
+    /// (camera rays to the emission, mirror and glass rays to the reflection and transmission).
+    fn sky(mut scene: Scene) -> Scene {
+        scene.settings.background = Vec3::new(0.3, 0.5, 0.7);
+        scene
+    }
+
     /// No bounce followed: every surface blocks shadows, glass too.
     fn local_only(mut scene: Scene) -> Scene {
         scene.settings.max_depth = 0;
@@ -506,6 +513,8 @@ mod tests {
             scene("spot.toml", 29, 23, 1),
             scene("sibenik.toml", 31, 23, 1),
             deepest(scene("cornell-sphere.toml", 13, 11, 1)),
+            sky(scene("cornell-sphere.toml", 29, 27, 1)),
+            sky(scene("spotlights.toml", 21, 17, 2)),
             local_only(scene("globe.toml", 17, 13, 1)),
             gridded(
                 scene("cornell-box.toml", 23, 19, 2),
