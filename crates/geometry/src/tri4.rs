@@ -90,8 +90,16 @@ impl Tri4 {
     /// One lane's v0, e1 = v0 − v1 and e2 = v2 − v0.
     #[inline]
     pub fn corner_and_edges(&self, lane: usize) -> [Vec3; 3] {
-        let v = |r: &[Vec4; 3]| Vec3::new(r[0][lane], r[1][lane], r[2][lane]);
-        [v(&self.v0), v(&self.e1), v(&self.e2)]
+        // Read from the group's 36 floats (v0, e1, e2, each x, y, z rows of four lanes) by
+        // offset: a `Vec4` indexed by a variable lane compiles to a jump table, whose indirect
+        // jump is a guess for each hit described.
+        let floats: &[f32] = bytemuck::cast_slice(std::slice::from_ref(self));
+        let lane = lane & 3;
+        let v = |field: usize| {
+            let at = |axis: usize| floats[field * 12 + axis * 4 + lane];
+            Vec3::new(at(0), at(1), at(2))
+        };
+        [v(0), v(1), v(2)]
     }
 
     /// The four lanes' normals ng = e1 × e2, axis by axis.
