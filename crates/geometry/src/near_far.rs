@@ -92,14 +92,17 @@ impl<'s> NearStack<'s> {
             mask &= mask - 1;
             key(near[i], child[i])
         };
+        // Tested one after another, fewest children first (the commonest for incoherent
+        // rays): a `match` compiles to a jump table, one indirect jump a node.
+        if count <= 1 {
+            return (count == 1).then(|| next() as u32);
+        }
+        if count == 2 {
+            let (a, b) = order(next(), next());
+            self.push(b, &mut pushed);
+            return Some(a as u32);
+        }
         match count {
-            0 => None,
-            1 => Some(next() as u32),
-            2 => {
-                let (a, b) = order(next(), next());
-                self.push(b, &mut pushed);
-                Some(a as u32)
-            }
             3 => {
                 // A sorting network: three compare-exchanges.
                 let (a, b, c) = (next(), next(), next());
