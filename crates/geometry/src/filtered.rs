@@ -48,11 +48,14 @@ impl Bvh {
     ) -> bool {
         self.any_from(node, r, |g, h| {
             let mut hit = h.mask;
+            // Lanes read from arrays: a vector indexed by a variable lane compiles to a jump
+            // table, whose indirect jump is a guess.
+            let (t, b1, b2) = (h.t.to_array(), h.b1.to_array(), h.b2.to_array());
             while hit != 0 {
-                let lane = hit.trailing_zeros() as usize;
+                let lane = hit.trailing_zeros() as usize & 3;
                 hit &= hit - 1;
-                let b = Vec2::new(h.b1[lane], h.b2[lane]);
-                if blocks(&self.candidate(g, lane, h.t[lane], b)) {
+                let b = Vec2::new(b1[lane], b2[lane]);
+                if blocks(&self.candidate(g, lane, t[lane], b)) {
                     return true;
                 }
             }
