@@ -129,6 +129,21 @@ pub(crate) fn shared_material(hits: &HitRows) -> Option<u32> {
     hit.all(|k| hits.material[k] == first).then_some(first)
 }
 
+/// The parts a secondary batch of `branch` adds its local model to, shadowed and unshadowed
+/// (`None` for camera rays, whose parts are the local model's own).
+fn branch_parts(branch: Purpose) -> Option<(Part, Part)> {
+    match branch {
+        Purpose::Camera => None,
+        Purpose::Reflected => Some((Part::Reflection, Part::UnshadowedReflection)),
+        Purpose::Refracted => Some((Part::Transmission, Part::UnshadowedTransmission)),
+    }
+}
+
+/// The background a batch's rays see where they miss: its colour times their weights.
+fn weighted_background(frame: &Frame, batch: &RayBatch) -> Rows {
+    v3::mul(&v3::splat(frame.options.settings.background), &batch.weight)
+}
+
 /// The ka and ke rows and the [`Reflectance`] of each hit lane's material, for a batch where
 /// some lane hit. Lanes that missed hold no meaning.
 fn materials(
@@ -314,16 +329,11 @@ impl Tile {
     /// weights, to the sums: as [`Tile::add_sample`] adds it after [`Tile::shade`] (each of
     /// the other parts would add +0, which leaves a sum as it is).
     fn add_background<const ALL: bool>(&mut self, frame: &Frame, batch: &RayBatch) {
-        let background = v3::splat(frame.options.settings.background);
-        let seen = v3::only(lane_mask(batch.used), &v3::mul(&background, &batch.weight));
+        let seen = v3::only(lane_mask(batch.used), &weighted_background(frame, batch));
         let sums = &mut self.sums;
-        match batch.branch {
-            Purpose::Camera => add(&mut sums[Part::Emission.index()], &seen),
-            branch => {
-                let (shadowed, unshadowed) = match branch {
-                    Purpose::Reflected => (Part::Reflection, Part::UnshadowedReflection),
-                    _ => (Part::Transmission, Part::UnshadowedTransmission),
-                };
+        match branch_parts(batch.branch) {
+            None => add(&mut sums[Part::Emission.index()], &seen),
+            Some((shadowed, unshadowed)) => {
                 add(&mut sums[shadowed.index()], &seen);
                 if ALL {
                     add(&mut sums[unshadowed.index()], &seen);
@@ -337,16 +347,12 @@ impl Tile {
     /// to its branch's part and (if `ALL`) the unshadowed sum to its unshadowed twin.
     fn add_sample<const ALL: bool>(&mut self, batch: &RayBatch) {
         let (sample, sums) = (&self.sample, &mut self.sums);
-        let (shadowed, unshadowed) = match batch.branch {
-            Purpose::Camera => {
-                let parts: &[Part] = if ALL { &CAMERA_PARTS } else { &Part::LOCAL[0] };
-                for p in parts {
-                    add(&mut sums[p.index()], &sample[p.index()]);
-                }
-                return;
+        let Some((shadowed, unshadowed)) = branch_parts(batch.branch) else {
+            let parts: &[Part] = if ALL { &CAMERA_PARTS } else { &Part::LOCAL[0] };
+            for p in parts {
+                add(&mut sums[p.index()], &sample[p.index()]);
             }
-            Purpose::Reflected => (Part::Reflection, Part::UnshadowedReflection),
-            Purpose::Refracted => (Part::Transmission, Part::UnshadowedTransmission),
+            return;
         };
         let local = |parts: &[Part; 4]| {
             let [a, e, d, s] = parts.map(|p| &sample[p.index()]);
@@ -372,7 +378,7 @@ impl Tile {
         } = self;
         let hit = lane_mask(hits.found);
         let weight = &batch.weight;
-        let background = v3::mul(&v3::splat(options.settings.background), weight);
+        let background = weighted_background(frame, batch);
         let used = lane_mask(batch.used);
         let ([ka, ke], reflectance) = materials(scene, hits, &self.textured);
         let lit_ambient = v3::mul(&v3::mul(&ka, &v3::splat(scene.ambient)), weight);
